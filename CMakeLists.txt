@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.25)
+# ITK's CMake package runs C try_compile checks (HDF5), so C must be enabled.
+project(cbrtf VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra)
+
+find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOGDCM)
+find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(cbrtf_lib STATIC
+  src/volume/volume_io.cpp
+  src/volume/dicom_series.cpp
+  src/core/progress.cpp
+  src/core/paths.cpp
+  src/volume/volume.cpp
+  src/volume/soi.cpp
+  src/volume/structures.cpp
+  src/volume/intensity_stats.cpp
+  src/volume/label_map.cpp
+  src/volume/nifti_check.cpp
+  src/volume/ircadb.cpp
+  src/volume/dataset.cpp
+  src/phantom/phantom.cpp
+  src/phantom/phantom_writer.cpp
+  src/rays/ray_grid.cpp
+  src/rays/profile_sampling.cpp
+  src/rays/coplanar_images.cpp
+  src/rays/oblique_ray.cpp
+  src/kb/kb_store.cpp
+  src/kb/kb_build.cpp
+  src/kb/kb_info.cpp
+  src/app/commands.cpp
+)
+# ITK headers stay inside the two files that wrap it, so the rest builds fast.
+# (/usr/include as a plain -I would break the compiler's #include_next.)
+set(ITK_PRIVATE_INCLUDES ${ITK_INCLUDE_DIRS})
+list(REMOVE_ITEM ITK_PRIVATE_INCLUDES /usr/include)
+set_source_files_properties(src/volume/volume_io.cpp src/volume/dicom_series.cpp PROPERTIES
+  INCLUDE_DIRECTORIES "${ITK_PRIVATE_INCLUDES}" COMPILE_DEFINITIONS "${ITK_DEFINITIONS}")
+target_include_directories(cbrtf_lib PUBLIC src)
+target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES})
+target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG
+  nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads)
+
+add_executable(cbrtf src/app/main.cpp)
+target_link_libraries(cbrtf PRIVATE cbrtf_lib)
+
+option(CBRTF_TESTS "Build the tests" ON)
+if(CBRTF_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+option(CBRTF_BENCH "Build the benchmarks" OFF)
+if(CBRTF_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,100 @@
+// Volumes -> rays -> KB rows, with resumable, all-or-nothing builds.
+#include "kb/kb_build.h"
+
+#include <set>
+
+#include "core/error.h"
+#include "core/paths.h"
+#include "core/progress.h"
+#include "rays/ray_grid.h"
+#include "volume/dataset.h"
+#include "volume/intensity_stats.h"
+
+namespace fs = std::filesystem;
+
+namespace cbr {
+namespace {
+
+std::vector<CaseSpec> allCases(const std::vector<fs::path>& inputs) {
+    if (inputs.empty()) throw Error("no inputs given", "INPUT");
+    std::vector<CaseSpec> cases;
+    std::set<std::string> names;
+    for (const auto& in : inputs)
+        for (auto& c : discoverCases(in)) {
+            if (!names.insert(c.name).second) throw Error("two inputs hold a volume named '" + c.name + "'", in.string());
+            cases.push_back(std::move(c));
+        }
+    return cases;
+}
+
+KbBuildReport addCases(KbStore& kb, const std::vector<CaseSpec>& cases, bool progress) {
+    KbBuildReport report;
+    Progress bar("kb", cases.size(), progress);
+    const StructureTable table = StructureTable::defaults();
+    for (const CaseSpec& c : cases) {
+        if (auto existing = kb.findVolume(c.name)) {
+            if (existing->source != c.image.string())
+                throw Error("the KB already holds a volume named '" + c.name + "' from " + existing->source, c.image.string());
+            ++report.skipped;
+            bar.step(c.name + " (already in the KB)");
+            continue;
+        }
+        const LabelledVolume v = loadCase(c, kb.vocab(), table);
+        for (const auto& w : v.warnings) warn(w);
+        const VolumeRays rays = extractRays(v.ct, v.labels, kb.vocab(), kb.params());
+        kb.addVolume(v.name, v.source, v.ct.geom, intensityStatsByLabel(v.ct, v.labels), rays);
+        ++report.added;
+        bar.step(c.name);
+    }
+    bar.finish();
+    return report;
+}
+
+}  // namespace
+
+fs::path partialPath(const fs::path& out) { return fs::path(out.string() + ".partial"); }
+
+KbBuildReport buildKb(const std::vector<fs::path>& inputs, const fs::path& out, const KbBuildOptions& options) {
+    requireNewOutput(out, options.force);
+    const std::vector<CaseSpec> cases = allCases(inputs);
+    const fs::path partial = partialPath(out);
+    std::error_code ec;
+    KbBuildReport report;
+    {
+        std::optional<KbStore> kb;
+        if (fs::exists(partial, ec)) {
+            try {
+                kb = KbStore::open(partial, true);
+                if (kb->vocab() != options.vocab || kb->params().raysPerAxis != options.params.raysPerAxis ||
+                    kb->params().stepMm != options.params.stepMm || kb->params().minRun != options.params.minRun)
+                    kb.reset();
+            } catch (const Error&) {
+                kb.reset();
+            }
+            if (kb) {
+                if (options.progress)
+                    std::fprintf(stderr, "resuming the interrupted build in %s\n", partial.string().c_str());
+            } else {
+                fs::remove(partial, ec);
+            }
+        }
+        if (!kb) kb = KbStore::create(partial, options.vocab, options.params);
+        try {
+            report = addCases(*kb, cases, options.progress);
+        } catch (...) {
+            // Bad input ends the build cleanly: no partial KB is left (a killed build keeps it to resume).
+            kb.reset();
+            fs::remove(partial, ec);
+            throw;
+        }
+    }
+    commitTemporary(partial, out);
+    return report;
+}
+
+KbBuildReport addToKb(const std::vector<fs::path>& inputs, const fs::path& kbPath, bool progress) {
+    KbStore kb = KbStore::open(kbPath, true);
+    return addCases(kb, allCases(inputs), progress);
+}
+
+}  // namespace cbr

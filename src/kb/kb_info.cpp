@@ -1,0 +1,48 @@
+// KB summary formatting.
+#include "kb/kb_info.h"
+
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+namespace cbr {
+
+std::string soiOccurrenceLine(const KbSummary& s) {
+    std::string out;
+    for (std::size_t v = 2; v < s.vocab.size(); ++v) {
+        const auto it = s.raysPerSoi.find(s.vocab.names[v]);
+        out += (out.empty() ? "" : ", ") + s.vocab.names[v] + " " + std::to_string(it == s.raysPerSoi.end() ? 0 : it->second);
+    }
+    return out;
+}
+
+std::string formatKbInfo(const KbSummary& s) {
+    char size[32];
+    std::snprintf(size, sizeof size, "%.1f MB", s.fileBytes / 1e6);
+    std::string out = "schema version " + std::to_string(s.schemaVersion) + ", " + size + "\n";
+    out += "volumes " + std::to_string(s.volumes) + ", rays " + std::to_string(s.rays) + ", images " +
+           std::to_string(s.images) + "\n";
+    char params[128];
+    std::snprintf(params, sizeof params, "rays per axis %d, step %.3g mm, min run %d\n", s.params.raysPerAxis,
+                  s.params.stepMm, s.params.minRun);
+    out += params;
+    out += "SOI occurrences over rays: " + soiOccurrenceLine(s) + "\n";
+    if (s.featuresPerExtractor.empty())
+        out += "features: none\n";
+    for (const auto& [id, n] : s.featuresPerExtractor) out += "features " + id + ": " + std::to_string(n) + " images\n";
+    return out;
+}
+
+nlohmann::json kbInfoJson(const KbSummary& s) {
+    return {{"schema_version", s.schemaVersion},
+            {"file_bytes", s.fileBytes},
+            {"volumes", s.volumes},
+            {"rays", s.rays},
+            {"images", s.images},
+            {"vocabulary", s.vocab.names},
+            {"ray_params", {{"rays_per_axis", s.params.raysPerAxis}, {"step_mm", s.params.stepMm}, {"min_run", s.params.minRun}}},
+            {"soi_occurrences", s.raysPerSoi},
+            {"features", s.featuresPerExtractor}};
+}
+
+}  // namespace cbr

@@ -1,0 +1,398 @@
+// SQLite storage of the KB. Small RAII wrappers keep statements and transactions safe;
+// vectors and images go in as little-endian BLOBs (pixels as zlib-compressed int16).
+#include "kb/kb_store.h"
+
+#include <sqlite3.h>
+#include <zlib.h>
+
+#include <cmath>
+#include <cstring>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace cbr {
+namespace {
+
+const char* kSchema = R"SQL(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE volumes(
+  id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, source TEXT NOT NULL,
+  geometry TEXT NOT NULL,          -- {"dims":[..],"spacing":[..],"origin":[..],"direction":[9]}
+  soi_stats TEXT NOT NULL,         -- per label: voxels, mean, stddev, min, max, p02, p50, p98
+  added_at TEXT NOT NULL DEFAULT (datetime('now')));
+CREATE TABLE images(
+  id INTEGER PRIMARY KEY, volume_id INTEGER NOT NULL REFERENCES volumes(id),
+  normal_axis INTEGER NOT NULL, slice_index INTEGER NOT NULL,
+  width INTEGER NOT NULL, height INTEGER NOT NULL,
+  frame TEXT NOT NULL,             -- {"origin":[..],"u":[..],"v":[..],"u_spacing":..,"v_spacing":..}
+  pixels BLOB NOT NULL);           -- zlib(int16 HU, row-major)
+CREATE TABLE rays(
+  id INTEGER PRIMARY KEY, volume_id INTEGER NOT NULL REFERENCES volumes(id),
+  axis INTEGER NOT NULL, grid_u INTEGER NOT NULL, grid_v INTEGER NOT NULL,
+  entry_mm TEXT NOT NULL, exit_mm TEXT NOT NULL, entry_voxel TEXT NOT NULL, exit_voxel TEXT NOT NULL,
+  step_mm REAL NOT NULL, samples INTEGER NOT NULL,
+  intensity BLOB NOT NULL,         -- float32 HU
+  labels BLOB NOT NULL,            -- uint8 label values
+  sois TEXT NOT NULL,              -- comma-separated SOI names
+  image_a INTEGER NOT NULL REFERENCES images(id), image_b INTEGER NOT NULL REFERENCES images(id));
+CREATE INDEX rays_by_volume ON rays(volume_id);
+CREATE INDEX images_by_volume ON images(volume_id);
+CREATE TABLE extractors(id TEXT PRIMARY KEY, dim INTEGER NOT NULL, description TEXT NOT NULL, params TEXT NOT NULL);
+CREATE TABLE features(
+  extractor TEXT NOT NULL REFERENCES extractors(id), image_id INTEGER NOT NULL REFERENCES images(id),
+  vec BLOB NOT NULL, PRIMARY KEY(extractor, image_id));
+)SQL";
+
+class Stmt {
+public:
+    Stmt(sqlite3* db, const char* sql, const std::string& where) : db_(db), where_(where) {
+        if (sqlite3_prepare_v2(db, sql, -1, &s_, nullptr) != SQLITE_OK) fail();
+    }
+    ~Stmt() { sqlite3_finalize(s_); }
+    Stmt(const Stmt&) = delete;
+    Stmt& operator=(const Stmt&) = delete;
+
+    Stmt& bind(int i, std::int64_t v) { return check(sqlite3_bind_int64(s_, i, v)); }
+    Stmt& bind(int i, double v) { return check(sqlite3_bind_double(s_, i, v)); }
+    Stmt& bind(int i, const std::string& v) { return check(sqlite3_bind_text(s_, i, v.c_str(), int(v.size()), SQLITE_TRANSIENT)); }
+    Stmt& blob(int i, const void* p, std::size_t n) { return check(sqlite3_bind_blob(s_, i, p, int(n), SQLITE_TRANSIENT)); }
+    bool step() {
+        const int rc = sqlite3_step(s_);
+        if (rc == SQLITE_ROW) return true;
+        if (rc != SQLITE_DONE) fail();
+        return false;
+    }
+    void run() {
+        step();
+        sqlite3_reset(s_);
+    }
+    std::int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
+    double real(int c) const { return sqlite3_column_double(s_, c); }
+    std::string text(int c) const {
+        const auto* p = sqlite3_column_text(s_, c);
+        return p ? reinterpret_cast<const char*>(p) : "";
+    }
+    template <class T>
+    std::vector<T> vec(int c) const {
+        const auto n = std::size_t(sqlite3_column_bytes(s_, c));
+        std::vector<T> out(n / sizeof(T));
+        if (n) std::memcpy(out.data(), sqlite3_column_blob(s_, c), out.size() * sizeof(T));
+        return out;
+    }
+
+private:
+    Stmt& check(int rc) {
+        if (rc != SQLITE_OK) fail();
+        return *this;
+    }
+    [[noreturn]] void fail() {
+        const int code = sqlite3_errcode(db_);
+        if (code == SQLITE_NOTADB) throw Error("not a cbrtf KB (the file is not an SQLite database)", where_);
+        if (code == SQLITE_CORRUPT) throw Error("the KB file is corrupt", where_);
+        throw Error(std::string("database error: ") + sqlite3_errmsg(db_), where_);
+    }
+    sqlite3* db_;
+    sqlite3_stmt* s_ = nullptr;
+    std::string where_;
+};
+
+json vecJson(Vec3 v) { return json::array({v.x, v.y, v.z}); }
+Vec3 jsonVec(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
+
+json geometryJson(const Geometry& g) {
+    return {{"dims", g.dims}, {"spacing", vecJson(g.spacing)}, {"origin", vecJson(g.origin)}, {"direction", g.direction}};
+}
+Geometry jsonGeometry(const json& j) {
+    Geometry g;
+    g.dims = j.at("dims").get<std::array<int, 3>>();
+    g.spacing = jsonVec(j.at("spacing"));
+    g.origin = jsonVec(j.at("origin"));
+    g.direction = j.at("direction").get<std::array<double, 9>>();
+    return g;
+}
+
+json statsJson(const std::vector<LabelIntensityStats>& stats, const SoiVocabulary& vocab) {
+    json out = json::object();
+    for (const auto& s : stats)
+        out[s.label < vocab.size() ? vocab.names[s.label] : std::to_string(s.label)] = {
+            {"label", s.label}, {"voxels", s.voxels}, {"mean", s.mean}, {"stddev", s.stddev}, {"min", s.min},
+            {"max", s.max}, {"p02", s.p02}, {"p50", s.p50}, {"p98", s.p98}};
+    return out;
+}
+std::vector<LabelIntensityStats> jsonStats(const json& j) {
+    std::vector<LabelIntensityStats> out;
+    for (const auto& [name, s] : j.items())
+        out.push_back({s.at("label").get<std::uint8_t>(), s.at("voxels").get<std::uint64_t>(), s.at("mean"), s.at("stddev"),
+                       s.at("min"), s.at("max"), s.at("p02"), s.at("p50"), s.at("p98")});
+    std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.label < b.label; });
+    return out;
+}
+
+std::vector<unsigned char> compressPixels(const std::vector<float>& px) {
+    std::vector<std::int16_t> hu(px.size());
+    for (std::size_t i = 0; i < px.size(); ++i) hu[i] = std::int16_t(std::clamp(std::lround(px[i]), -32768L, 32767L));
+    uLongf n = compressBound(hu.size() * 2);
+    std::vector<unsigned char> out(n);
+    if (compress2(out.data(), &n, reinterpret_cast<const Bytef*>(hu.data()), hu.size() * 2, 1) != Z_OK)
+        throw Error("cannot compress a slice image");
+    out.resize(n);
+    return out;
+}
+
+std::vector<float> decompressPixels(const std::vector<unsigned char>& z, std::size_t count, const std::string& where) {
+    std::vector<std::int16_t> hu(count);
+    uLongf n = count * 2;
+    if (uncompress(reinterpret_cast<Bytef*>(hu.data()), &n, z.data(), z.size()) != Z_OK || n != count * 2)
+        throw Error("a slice image in the KB is corrupt", where);
+    return {hu.begin(), hu.end()};
+}
+
+std::vector<std::string> splitNames(const std::string& csv) {
+    std::vector<std::string> out;
+    std::size_t start = 0;
+    while (start < csv.size()) {
+        const std::size_t end = std::min(csv.find(',', start), csv.size());
+        out.push_back(csv.substr(start, end - start));
+        start = end + 1;
+    }
+    return out;
+}
+
+std::string soiNames(const std::vector<std::uint8_t>& sois, const SoiVocabulary& vocab) {
+    std::string out;
+    for (auto s : sois) out += (out.empty() ? "" : ",") + vocab.names.at(s);
+    return out;
+}
+
+}  // namespace
+
+struct KbStore::Impl {
+    fs::path path;
+    sqlite3* db = nullptr;
+    SoiVocabulary vocab;
+    RayParams params;
+
+    ~Impl() { sqlite3_close(db); }
+    std::string where() const { return path.string(); }
+    void exec(const char* sql) {
+        char* msg = nullptr;
+        if (sqlite3_exec(db, sql, nullptr, nullptr, &msg) != SQLITE_OK) {
+            const int code = sqlite3_errcode(db);
+            std::string m = msg ? msg : "unknown";
+            sqlite3_free(msg);
+            if (code == SQLITE_NOTADB) throw Error("not a cbrtf KB (the file is not an SQLite database)", where());
+            throw Error("database error: " + m, where());
+        }
+    }
+    std::string metaValue(const std::string& key) {
+        Stmt s(db, "SELECT value FROM meta WHERE key = ?", where());
+        s.bind(1, key);
+        if (!s.step()) throw Error("not a cbrtf KB (meta has no '" + key + "')", where());
+        return s.text(0);
+    }
+    void putMeta(const std::string& key, const std::string& value) {
+        Stmt s(db, "INSERT OR REPLACE INTO meta(key, value) VALUES(?, ?)", where());
+        s.bind(1, key).bind(2, value).run();
+    }
+};
+
+KbStore::KbStore(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+KbStore::KbStore(KbStore&&) noexcept = default;
+KbStore& KbStore::operator=(KbStore&&) noexcept = default;
+KbStore::~KbStore() = default;
+
+const SoiVocabulary& KbStore::vocab() const { return impl_->vocab; }
+const RayParams& KbStore::params() const { return impl_->params; }
+const fs::path& KbStore::path() const { return impl_->path; }
+
+KbStore KbStore::create(const fs::path& path, const SoiVocabulary& vocab, const RayParams& params) {
+    std::error_code ec;
+    if (fs::exists(path, ec)) throw Error("KB file already exists", path.string());
+    auto impl = std::make_unique<Impl>();
+    impl->path = path;
+    impl->vocab = vocab;
+    impl->params = params;
+    if (sqlite3_open_v2(path.c_str(), &impl->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
+        throw Error("cannot create KB file", path.string());
+    impl->exec("PRAGMA foreign_keys = ON");
+    impl->exec("BEGIN");
+    impl->exec(kSchema);
+    impl->putMeta("application", kKbApplication);
+    impl->putMeta("schema_version", std::to_string(kKbSchemaVersion));
+    impl->putMeta("vocabulary", json(vocab.names).dump());
+    impl->putMeta("ray_params", json{{"rays_per_axis", params.raysPerAxis}, {"step_mm", params.stepMm}, {"min_run", params.minRun}}.dump());
+    impl->exec("COMMIT");
+    return KbStore(std::move(impl));
+}
+
+KbStore KbStore::open(const fs::path& path, bool writable) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error("no such KB file", path.string());
+    if (!fs::is_regular_file(path, ec)) throw Error("KB path is not a file", path.string());
+    auto impl = std::make_unique<Impl>();
+    impl->path = path;
+    const int flags = writable ? SQLITE_OPEN_READWRITE : SQLITE_OPEN_READONLY;
+    if (sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr) != SQLITE_OK)
+        throw Error("cannot open KB file", path.string());
+    {
+        Stmt s(impl->db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'", impl->where());
+        s.step();
+        if (s.i64(0) == 0) throw Error("not a cbrtf KB (an SQLite file without the KB's tables)", path.string());
+    }
+    if (impl->metaValue("application") != kKbApplication) throw Error("not a cbrtf KB (another application's database)", path.string());
+    const std::string version = impl->metaValue("schema_version");
+    if (version != std::to_string(kKbSchemaVersion))
+        throw Error("KB schema version " + version + " is not the version this cbrtf reads (" + std::to_string(kKbSchemaVersion) +
+                        "); rebuild the KB",
+                    path.string());
+    try {
+        impl->vocab.names = json::parse(impl->metaValue("vocabulary")).get<std::vector<std::string>>();
+        const json p = json::parse(impl->metaValue("ray_params"));
+        impl->params = {p.at("rays_per_axis"), p.at("step_mm"), p.at("min_run")};
+    } catch (const json::exception& e) {
+        throw Error("the KB's meta table is damaged: " + std::string(e.what()), path.string());
+    }
+    impl->exec("PRAGMA foreign_keys = ON");
+    return KbStore(std::move(impl));
+}
+
+std::optional<KbVolumeRecord> KbStore::findVolume(const std::string& name) const {
+    for (auto& v : volumes())
+        if (v.name == name) return v;
+    return std::nullopt;
+}
+
+std::vector<KbVolumeRecord> KbStore::volumes() const {
+    Stmt s(impl_->db, "SELECT id, name, source, geometry, soi_stats FROM volumes ORDER BY id", impl_->where());
+    std::vector<KbVolumeRecord> out;
+    while (s.step())
+        out.push_back({s.i64(0), s.text(1), s.text(2), jsonGeometry(json::parse(s.text(3))), jsonStats(json::parse(s.text(4)))});
+    return out;
+}
+
+std::int64_t KbStore::addVolume(const std::string& name, const std::string& source, const Geometry& geom,
+                                const std::vector<LabelIntensityStats>& stats, const VolumeRays& rays) {
+    Impl& m = *impl_;
+    m.exec("BEGIN IMMEDIATE");
+    try {
+        Stmt vol(m.db, "INSERT INTO volumes(name, source, geometry, soi_stats) VALUES(?, ?, ?, ?)", m.where());
+        vol.bind(1, name).bind(2, source).bind(3, geometryJson(geom).dump()).bind(4, statsJson(stats, m.vocab).dump()).run();
+        const std::int64_t volumeId = sqlite3_last_insert_rowid(m.db);
+
+        Stmt img(m.db,
+                 "INSERT INTO images(volume_id, normal_axis, slice_index, width, height, frame, pixels) VALUES(?,?,?,?,?,?,?)",
+                 m.where());
+        std::vector<std::int64_t> imageIds;
+        for (const SliceImage& im : rays.images) {
+            const json frame = {{"origin", vecJson(im.origin)}, {"u", vecJson(im.u)}, {"v", vecJson(im.v)},
+                                {"u_spacing", im.uSpacing}, {"v_spacing", im.vSpacing}};
+            const auto z = compressPixels(im.pixels);
+            img.bind(1, volumeId).bind(2, std::int64_t(im.normalAxis)).bind(3, std::int64_t(im.sliceIndex));
+            img.bind(4, std::int64_t(im.width)).bind(5, std::int64_t(im.height)).bind(6, frame.dump()).blob(7, z.data(), z.size());
+            img.run();
+            imageIds.push_back(sqlite3_last_insert_rowid(m.db));
+        }
+        Stmt ray(m.db,
+                 "INSERT INTO rays(volume_id, axis, grid_u, grid_v, entry_mm, exit_mm, entry_voxel, exit_voxel, step_mm, "
+                 "samples, intensity, labels, sois, image_a, image_b) VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                 m.where());
+        for (const RayRecord& r : rays.rays) {
+            const RayProfile& p = r.profile;
+            ray.bind(1, volumeId).bind(2, std::int64_t(r.axis)).bind(3, std::int64_t(r.gridU)).bind(4, std::int64_t(r.gridV));
+            ray.bind(5, vecJson(p.entryMm).dump()).bind(6, vecJson(p.exitMm).dump());
+            ray.bind(7, vecJson(p.entryVoxel).dump()).bind(8, vecJson(p.exitVoxel).dump());
+            ray.bind(9, p.stepMm).bind(10, std::int64_t(p.intensity.size()));
+            ray.blob(11, p.intensity.data(), p.intensity.size() * sizeof(float));
+            ray.blob(12, p.labels.data(), p.labels.size());
+            ray.bind(13, soiNames(r.sois, m.vocab));
+            ray.bind(14, imageIds.at(r.imageA)).bind(15, imageIds.at(r.imageB));
+            ray.run();
+        }
+        m.exec("COMMIT");
+        return volumeId;
+    } catch (...) {
+        sqlite3_exec(m.db, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+    }
+}
+
+std::vector<KbRay> KbStore::rays() const {
+    Stmt s(impl_->db,
+           "SELECT id, volume_id, axis, grid_u, grid_v, entry_mm, exit_mm, entry_voxel, exit_voxel, step_mm, intensity, "
+           "labels, sois, image_a, image_b FROM rays ORDER BY id",
+           impl_->where());
+    std::vector<KbRay> out;
+    while (s.step()) {
+        KbRay k;
+        k.id = s.i64(0);
+        k.volumeId = s.i64(1);
+        RayRecord& r = k.ray;
+        r.axis = int(s.i64(2));
+        r.gridU = int(s.i64(3));
+        r.gridV = int(s.i64(4));
+        r.profile.entryMm = jsonVec(json::parse(s.text(5)));
+        r.profile.exitMm = jsonVec(json::parse(s.text(6)));
+        r.profile.entryVoxel = jsonVec(json::parse(s.text(7)));
+        r.profile.exitVoxel = jsonVec(json::parse(s.text(8)));
+        r.profile.stepMm = s.real(9);
+        r.profile.intensity = s.vec<float>(10);
+        r.profile.labels = s.vec<std::uint8_t>(11);
+        for (const auto& name : splitNames(s.text(12)))
+            if (auto v = impl_->vocab.find(name)) r.sois.push_back(*v);
+        r.imageA = int(s.i64(13));
+        r.imageB = int(s.i64(14));
+        out.push_back(std::move(k));
+    }
+    return out;
+}
+
+SliceImage KbStore::image(std::int64_t imageId) const {
+    Stmt s(impl_->db, "SELECT normal_axis, slice_index, width, height, frame, pixels FROM images WHERE id = ?", impl_->where());
+    s.bind(1, imageId);
+    if (!s.step()) throw Error("the KB has no image " + std::to_string(imageId), impl_->where());
+    SliceImage im;
+    im.normalAxis = int(s.i64(0));
+    im.sliceIndex = int(s.i64(1));
+    im.width = int(s.i64(2));
+    im.height = int(s.i64(3));
+    const json f = json::parse(s.text(4));
+    im.origin = jsonVec(f.at("origin"));
+    im.u = jsonVec(f.at("u"));
+    im.v = jsonVec(f.at("v"));
+    im.uSpacing = f.at("u_spacing");
+    im.vSpacing = f.at("v_spacing");
+    im.pixels = decompressPixels(s.vec<unsigned char>(5), std::size_t(im.width) * im.height, impl_->where());
+    return im;
+}
+
+KbSummary KbStore::summary() const {
+    KbSummary k;
+    k.schemaVersion = kKbSchemaVersion;
+    k.vocab = impl_->vocab;
+    k.params = impl_->params;
+    auto count = [&](const char* sql) {
+        Stmt s(impl_->db, sql, impl_->where());
+        s.step();
+        return s.i64(0);
+    };
+    k.volumes = count("SELECT count(*) FROM volumes");
+    k.images = count("SELECT count(*) FROM images");
+    k.rays = count("SELECT count(*) FROM rays");
+    for (std::size_t v = 2; v < k.vocab.size(); ++v) k.raysPerSoi[k.vocab.names[v]] = 0;
+    Stmt s(impl_->db, "SELECT sois FROM rays", impl_->where());
+    while (s.step())
+        for (const auto& name : splitNames(s.text(0))) ++k.raysPerSoi[name];
+    Stmt f(impl_->db, "SELECT e.id, count(f.image_id) FROM extractors e LEFT JOIN features f ON f.extractor = e.id GROUP BY e.id",
+           impl_->where());
+    while (f.step()) k.featuresPerExtractor[f.text(0)] = f.i64(1);
+    std::error_code ec;
+    k.fileBytes = fs::file_size(impl_->path, ec);
+    return k;
+}
+
+}  // namespace cbr

@@ -1,0 +1,77 @@
+// The knowledge database: one SQLite file holding the schema version, the SOI vocabulary
+// and ray parameters, the volumes (source, geometry, per-SOI intensity statistics), the
+// deduplicated co-planar slice images, the rays (geometry, profiles, SOI sets) and image
+// features keyed by extractor id. SQLite stays inside kb_store.cpp.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rays/ray_types.h"
+#include "volume/intensity_stats.h"
+#include "volume/soi.h"
+
+namespace cbr {
+
+inline constexpr int kKbSchemaVersion = 1;
+inline constexpr const char* kKbApplication = "cbrtf-kb";
+
+struct KbVolumeRecord {
+    std::int64_t id = 0;
+    std::string name, source;
+    Geometry geom;
+    std::vector<LabelIntensityStats> stats;
+};
+
+struct KbSummary {
+    int schemaVersion = 0;
+    SoiVocabulary vocab;
+    RayParams params;
+    std::int64_t volumes = 0, images = 0, rays = 0;
+    std::map<std::string, std::int64_t> raysPerSoi;      // rays containing each SOI
+    std::map<std::string, std::int64_t> featuresPerExtractor;
+    std::uint64_t fileBytes = 0;
+};
+
+struct KbRay {
+    std::int64_t id = 0, volumeId = 0;
+    RayRecord ray;  // imageA/imageB hold image row ids
+};
+
+class KbStore {
+public:
+    // A new KB at `path` (which must not exist).
+    static KbStore create(const std::filesystem::path& path, const SoiVocabulary& vocab, const RayParams& params);
+    // An existing KB; throws Error if the file is missing, not SQLite, not a cbrtf KB, or
+    // of another schema version.
+    static KbStore open(const std::filesystem::path& path, bool writable);
+
+    KbStore(KbStore&&) noexcept;
+    KbStore& operator=(KbStore&&) noexcept;
+    ~KbStore();
+
+    const SoiVocabulary& vocab() const;
+    const RayParams& params() const;
+    const std::filesystem::path& path() const;
+
+    std::optional<KbVolumeRecord> findVolume(const std::string& name) const;
+    std::vector<KbVolumeRecord> volumes() const;
+    // Adds a volume with its images and rays in one transaction: all or nothing.
+    std::int64_t addVolume(const std::string& name, const std::string& source, const Geometry& geom,
+                           const std::vector<LabelIntensityStats>& stats, const VolumeRays& rays);
+    std::vector<KbRay> rays() const;
+    SliceImage image(std::int64_t imageId) const;
+    KbSummary summary() const;
+
+private:
+    struct Impl;
+    explicit KbStore(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cbr

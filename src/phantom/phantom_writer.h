@@ -1,0 +1,30 @@
+// Writing a phantom population to disk: NIfTI pairs with a label-map JSON (the form of
+// ../shared/data/realct/), or the 3D-IRCADb-01 layout; plus population.md, a per-SOI
+// intensity summary. The output folder appears only when complete.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "phantom/phantom.h"
+
+namespace cbr {
+
+enum class PhantomLayout { Nifti, Ircadb };
+
+struct PhantomPopulationOptions {
+    int count = 20;
+    std::uint64_t seed = 1;
+    PhantomLayout layout = PhantomLayout::Nifti;
+    bool force = false;
+    bool progress = true;
+};
+
+void writePhantomPopulation(const std::filesystem::path& out, const PhantomPopulationOptions& options);
+
+// One patient in the 3D-IRCADb layout under `patientDir` (created): PATIENT_DICOM/,
+// MASKS_DICOM/<structure>/ and MASKS_DICOM/skin/ (the body outline).
+void writePhantomIrcadb(const PhantomCase& c, const std::filesystem::path& patientDir);
+
+}  // namespace cbr

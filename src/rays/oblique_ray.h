@@ -1,0 +1,30 @@
+// A query ray of any direction (the triplet input query's ray and images): from two
+// physical points, clipped to the volume, sampled at the fixed step, with its two
+// perpendicular co-planar planes resampled trilinearly.
+#pragma once
+
+#include <array>
+
+#include "rays/ray_types.h"
+#include "volume/volume.h"
+
+namespace cbr {
+
+struct QueryRay {
+    int primaryAxis = 0;              // the volume axis closest to the ray direction
+    RayProfile profile;               // labels filled only when a label volume was given
+    std::array<SliceImage, 2> images;  // paired with KB images: [0] by the lower normal axis
+};
+
+struct QueryOptions {
+    double stepMm = 1.0;
+    bool extendToVolume = false;  // use the whole line through the volume, not just the segment
+    int minSamples = 3;
+};
+
+// Throws Error when the line misses the volume, has zero length, or yields fewer than
+// `minSamples` samples inside it.
+QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm, Vec3 toMm,
+                      const QueryOptions& options = {});
+
+}  // namespace cbr

@@ -1,0 +1,28 @@
+// DICOM series through ITK/GDCM: reading a folder as one volume, and writing a volume as
+// one file per slice (CT in HU, or a binary 0/255 mask as 3D-IRCADb ships them).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "volume/volume.h"
+
+namespace cbr {
+
+// Reads the largest series in `dir`; ITK sorts the slices by position.
+Volume<float> readDicomSeries(const std::filesystem::path& dir);
+
+struct DicomSeriesInfo {
+    std::string patientName;
+    std::string patientId;
+    std::uint64_t uidSeed = 0;  // the UIDs are derived from it, so output is reproducible
+    std::string seriesDescription;
+};
+
+// Writes into `dir` (which must exist and be empty) as `image_0`, `image_1`, ...
+// like 3D-IRCADb. `mask` writes uint8 0/255; otherwise int16 HU.
+void writeDicomSeries(const CtVolume& ct, const std::filesystem::path& dir, const DicomSeriesInfo& info);
+void writeDicomMask(const Volume<std::uint8_t>& mask, const std::filesystem::path& dir, const DicomSeriesInfo& info);
+
+}  // namespace cbr

@@ -1,0 +1,57 @@
+// Histogram-based per-label statistics (one pass, bounded memory).
+#include "volume/intensity_stats.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cbr {
+
+std::vector<LabelIntensityStats> intensityStatsByLabel(const CtVolume& ct, const LabelVolume& labels) {
+    constexpr int kLo = -4096, kHi = 8191;  // histogram range in HU; outliers clamp to the ends
+    constexpr int kBins = kHi - kLo + 1;
+    struct Acc {
+        std::uint64_t n = 0;
+        double sum = 0, sum2 = 0, min = INFINITY, max = -INFINITY;
+        std::vector<std::uint32_t> hist;
+    };
+    std::vector<Acc> acc(256);
+    for (std::size_t i = 0; i < ct.voxels.size(); ++i) {
+        Acc& a = acc[labels.voxels[i]];
+        const double x = ct.voxels[i];
+        if (a.hist.empty()) a.hist.assign(kBins, 0);
+        ++a.n;
+        a.sum += x;
+        a.sum2 += x * x;
+        a.min = std::min(a.min, x);
+        a.max = std::max(a.max, x);
+        ++a.hist[std::clamp(int(std::lround(x)), kLo, kHi) - kLo];
+    }
+    std::vector<LabelIntensityStats> out;
+    for (int l = 0; l < 256; ++l) {
+        const Acc& a = acc[l];
+        if (!a.n) continue;
+        LabelIntensityStats s;
+        s.label = std::uint8_t(l);
+        s.voxels = a.n;
+        s.mean = a.sum / a.n;
+        s.stddev = std::sqrt(std::max(0.0, a.sum2 / a.n - s.mean * s.mean));
+        s.min = a.min;
+        s.max = a.max;
+        auto percentile = [&](double q) {
+            const double target = q * (a.n - 1);
+            std::uint64_t seen = 0;
+            for (int b = 0; b < kBins; ++b) {
+                seen += a.hist[b];
+                if (double(seen) > target) return double(b + kLo);
+            }
+            return double(kHi);
+        };
+        s.p02 = percentile(0.02);
+        s.p50 = percentile(0.50);
+        s.p98 = percentile(0.98);
+        out.push_back(s);
+    }
+    return out;
+}
+
+}  // namespace cbr

@@ -1,0 +1,29 @@
+// Reading and writing volumes through ITK: NIfTI (.nii, .nii.gz), NRRD, MetaImage and
+// DICOM series (a folder). ITK headers stay in the .cpp files so the rest builds fast.
+// Every failure is an Error naming the file and the reason; writes are atomic.
+#pragma once
+
+#include <filesystem>
+
+#include "volume/volume.h"
+
+namespace cbr {
+
+// A file in any ITK format, or a folder holding one DICOM series. Intensities as float.
+// Rejects 2-D or 4-D images, volumes under 2 voxels along an axis, and NaN/Inf values.
+CtVolume readCtVolume(const std::filesystem::path& path);
+
+// An integer label image (values 0..255); rejects fractional or out-of-range values.
+LabelVolume readLabelVolume(const std::filesystem::path& path);
+
+enum class CtPixel { Int16, Float32 };
+// The format follows the extension (.nii.gz recommended). Written to a temporary file
+// beside `path` and renamed, so a failed write leaves nothing behind.
+void writeVolume(const CtVolume& v, const std::filesystem::path& path, CtPixel pixel = CtPixel::Int16);
+void writeVolume(const LabelVolume& v, const std::filesystem::path& path);
+
+// Checks shared by every reader (also used on volumes made in memory).
+void checkVolumeShape(const Geometry& g, const std::filesystem::path& path);
+void checkFinite(const CtVolume& v, const std::filesystem::path& path);
+
+}  // namespace cbr

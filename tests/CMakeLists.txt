@@ -1,0 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests find ../shared beside the repository root; CI (CI=true) fails where it is absent.
+set(CBRTF_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "the shared data folder")
+
+add_executable(cbrtf_tests
+  test_support.cpp
+  volume_test.cpp
+  phantom_test.cpp
+  phantom_layout_test.cpp
+  rays_test.cpp
+  kb_test.cpp
+  cli_test.cpp
+)
+target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main)
+target_compile_definitions(cbrtf_tests PRIVATE
+  CBRTF_SHARED_DIR="${CBRTF_SHARED_DIR}"
+  CBRTF_BINARY="$<TARGET_FILE:cbrtf>")
+add_dependencies(cbrtf_tests cbrtf)
+gtest_discover_tests(cbrtf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

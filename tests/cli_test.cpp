@@ -1,0 +1,76 @@
+// The cbrtf command line: each bad input is one error line naming the file, a non-zero
+// exit and no output; the happy path prints the KB summary in the paper's form.
+#include <fstream>
+#include <regex>
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+using namespace cbr::test;
+
+namespace {
+
+void expectOneErrorLine(const RunResult& r, const std::string& mention) {
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.rfind("cbrtf: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(mention), std::string::npos) << r.err;
+}
+
+}  // namespace
+
+TEST(Cli, PhantomThenKbBuildAndInfo) {
+    ScratchDir tmp;
+    const RunResult ph = runCbrtf("phantom --count 3 --seed 4 --quiet --out " + (tmp / "pop").string());
+    ASSERT_EQ(ph.exitCode, 0) << ph.err;
+    const RunResult build = runCbrtf("kb build --quiet --out " + (tmp / "kb.sqlite").string() + " " + (tmp / "pop").string());
+    ASSERT_EQ(build.exitCode, 0) << build.err;
+    const RunResult info = runCbrtf("kb info --kb " + (tmp / "kb.sqlite").string());
+    ASSERT_EQ(info.exitCode, 0) << info.err;
+    EXPECT_NE(info.out.find("volumes 3, rays 576"), std::string::npos) << info.out;
+    EXPECT_TRUE(std::regex_search(info.out, std::regex(
+        "SOI occurrences over rays: artery \\d+, bone \\d+, kidney \\d+, liver \\d+, lung \\d+, spleen \\d+")))
+        << info.out;
+    const RunResult json = runCbrtf("kb info --json --kb " + (tmp / "kb.sqlite").string());
+    EXPECT_NE(json.out.find("\"soi_occurrences\""), std::string::npos);
+
+    // Refusals: existing outputs, unless --force.
+    expectOneErrorLine(runCbrtf("phantom --count 1 --quiet --out " + (tmp / "pop").string()), "--force");
+    expectOneErrorLine(runCbrtf("kb build --quiet --out " + (tmp / "kb.sqlite").string() + " " + (tmp / "pop").string()),
+                       "kb.sqlite");
+    EXPECT_EQ(runCbrtf("kb build --quiet --force --out " + (tmp / "kb.sqlite").string() + " " + (tmp / "pop").string()).exitCode, 0);
+}
+
+TEST(Cli, BadInputsGiveOneLineAndNoOutput) {
+    ScratchDir tmp;
+    const std::string kb = (tmp / "kb.sqlite").string();
+    expectOneErrorLine(runCbrtf("kb build --out " + kb + " " + (tmp / "nothing").string()), "nothing");
+    EXPECT_FALSE(fs::exists(kb));
+    EXPECT_FALSE(fs::exists(kb + ".partial"));
+
+    fs::create_directories(tmp / "empty");
+    expectOneErrorLine(runCbrtf("kb build --out " + kb + " " + (tmp / "empty").string()), "no volumes found");
+    EXPECT_FALSE(fs::exists(kb));
+
+    std::ofstream(tmp / "labels.json") << "{ not json";
+    expectOneErrorLine(runCbrtf("kb build --out " + kb + " " + (tmp / "labels.json").string()), "labels.json");
+    EXPECT_FALSE(fs::exists(kb));
+
+    std::ofstream(tmp / "fake.sqlite") << "hello, I am not a database, but I am long enough to have a header";
+    expectOneErrorLine(runCbrtf("kb info --kb " + (tmp / "fake.sqlite").string()), "fake.sqlite");
+    expectOneErrorLine(runCbrtf("kb info --kb " + (tmp / "missing.sqlite").string()), "missing.sqlite");
+    expectOneErrorLine(runCbrtf("kb build --soi liver,liver --out " + kb + " " + (tmp / "empty").string()), "--soi");
+}
+
+TEST(Cli, CorruptVolumeInADatasetFailsWithoutPartialKb) {
+    ScratchDir tmp;
+    ASSERT_EQ(runCbrtf("phantom --count 2 --seed 3 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
+    const fs::path victim = tmp / "pop" / "phantom_001_ct.nii.gz";
+    fs::resize_file(victim, fs::file_size(victim) / 3);
+    const std::string kb = (tmp / "kb.sqlite").string();
+    expectOneErrorLine(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()), "phantom_001_ct.nii.gz");
+    EXPECT_FALSE(fs::exists(kb)) << "a failed build must not leave a KB";
+    EXPECT_FALSE(fs::exists(kb + ".partial"));
+}

@@ -1,0 +1,70 @@
+// Test helpers.
+#include "test_support.h"
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace cbr::test {
+
+fs::path sharedDir() {
+    const fs::path p = CBRTF_SHARED_DIR;
+    std::error_code ec;
+    return fs::is_directory(p / "data" / "realct", ec) ? fs::canonical(p) : fs::path();
+}
+
+bool underCi() {
+    const char* ci = std::getenv("CI");
+    return ci && std::string(ci) == "true";
+}
+
+ScratchDir::ScratchDir() {
+    std::string tmpl = (fs::temp_directory_path() / "cbrtf-test-XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+    path_ = tmpl;
+}
+
+ScratchDir::~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+}
+
+std::string cbrtfBinary() { return CBRTF_BINARY; }
+
+RunResult runCbrtf(const std::string& args) {
+    ScratchDir tmp;
+    const fs::path out = tmp / "out", err = tmp / "err";
+    const std::string cmd = cbrtfBinary() + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    auto slurp = [](const fs::path& p) {
+        std::ifstream in(p);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        return ss.str();
+    };
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+}
+
+Geometry makeGeometry(std::array<int, 3> dims, Vec3 spacing, Vec3 origin) {
+    Geometry g;
+    g.dims = dims;
+    g.spacing = spacing;
+    g.origin = origin;
+    return g;
+}
+
+CtVolume rampVolume(const Geometry& g, Vec3 gradient, double offset) {
+    CtVolume v(g);
+    for (int k = 0; k < g.dims[2]; ++k)
+        for (int j = 0; j < g.dims[1]; ++j)
+            for (int i = 0; i < g.dims[0]; ++i)
+                v.at(i, j, k) = float(offset + dot(gradient, g.indexToPhysical({double(i), double(j), double(k)})));
+    return v;
+}
+
+}  // namespace cbr::test

@@ -1,0 +1,50 @@
+// Shared test helpers: the ../shared folder (skip visibly where absent, fail under CI),
+// scratch folders, running the cbrtf binary, and small synthetic volumes.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "volume/volume.h"
+
+namespace cbr::test {
+
+// The shared folder, or empty when it is absent (then the caller skips or fails).
+std::filesystem::path sharedDir();
+bool underCi();
+
+#define REQUIRE_SHARED()                                                                                   \
+    do {                                                                                                   \
+        if (::cbr::test::sharedDir().empty()) {                                                            \
+            if (::cbr::test::underCi()) FAIL() << "../shared is missing, and CI=true requires it";         \
+            GTEST_SKIP() << "../shared is missing beside the repository: skipping a test that needs its data"; \
+        }                                                                                                  \
+    } while (0)
+
+class ScratchDir {
+public:
+    ScratchDir();
+    ~ScratchDir();
+    const std::filesystem::path& path() const { return path_; }
+    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+private:
+    std::filesystem::path path_;
+};
+
+struct RunResult {
+    int exitCode = -1;
+    std::string out, err;
+};
+// Runs the cbrtf executable with `args` (a shell-quoted string), capturing both streams.
+RunResult runCbrtf(const std::string& args);
+std::string cbrtfBinary();
+
+// A volume whose value is a linear function of the physical position, so trilinear
+// interpolation reproduces it exactly.
+CtVolume rampVolume(const Geometry& g, Vec3 gradient, double offset);
+Geometry makeGeometry(std::array<int, 3> dims, Vec3 spacing, Vec3 origin = {0, 0, 0});
+
+}  // namespace cbr::test
