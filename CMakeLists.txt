@@ -37,6 +37,8 @@ add_library(cbrtf_lib STATIC
   src/rays/profile_sampling.cpp
   src/rays/coplanar_images.cpp
   src/rays/oblique_ray.cpp
+  src/render/png_image.cpp
+  src/render/mpr.cpp
   src/kb/kb_store.cpp
   src/kb/kb_build.cpp
   src/kb/kb_info.cpp

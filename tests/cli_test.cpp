@@ -33,6 +33,8 @@ TEST(Cli, PhantomThenKbBuildAndInfo) {
     EXPECT_TRUE(std::regex_search(info.out, std::regex(
         "SOI occurrences over rays: artery \\d+, bone \\d+, kidney \\d+, liver \\d+, lung \\d+, spleen \\d+")))
         << info.out;
+    const RunResult list = runCbrtf("kb info --volumes --kb " + (tmp / "kb.sqlite").string());
+    EXPECT_NE(list.out.find("phantom_002  "), std::string::npos) << list.out;
     const RunResult json = runCbrtf("kb info --json --kb " + (tmp / "kb.sqlite").string());
     EXPECT_NE(json.out.find("\"soi_occurrences\""), std::string::npos);
 

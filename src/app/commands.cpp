@@ -85,6 +85,8 @@ int runCli(int argc, char** argv) {
     auto* kbInfo = kb->add_subcommand("info", "summarise a KB");
     kbInfo->add_option("--kb", kbPath, "KB file")->required();
     kbInfo->add_flag("--json", json, "print JSON");
+    bool listVolumes = false;
+    kbInfo->add_flag("--volumes", listVolumes, "also list the volumes");
 
     DemoOptions demo;
     auto* demoCmd = app.add_subcommand("demo", "generate phantoms, build the KB and report");
@@ -113,8 +115,10 @@ int runCli(int argc, char** argv) {
             const auto r = addToKb(inputs, kbPath, !quiet);
             std::cout << "added " << r.added << " volumes, " << r.skipped << " already present\n";
         } else if (*kbInfo) {
-            const KbSummary s = KbStore::open(kbPath, false).summary();
+            const KbStore store = KbStore::open(kbPath, false);
+            const KbSummary s = store.summary();
             std::cout << (json ? kbInfoJson(s).dump(2) + "\n" : formatKbInfo(s));
+            if (listVolumes && !json) std::cout << formatVolumeList(store.volumes());
         } else if (*demoCmd) {
             runDemo(demo);
         }

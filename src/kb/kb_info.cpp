@@ -33,6 +33,17 @@ std::string formatKbInfo(const KbSummary& s) {
     return out;
 }
 
+std::string formatVolumeList(const std::vector<KbVolumeRecord>& volumes) {
+    std::string out;
+    for (const auto& v : volumes) {
+        char line[512];
+        std::snprintf(line, sizeof line, "%s  %dx%dx%d  %.3gx%.3gx%.3g mm  %s\n", v.name.c_str(), v.geom.dims[0],
+                      v.geom.dims[1], v.geom.dims[2], v.geom.spacing.x, v.geom.spacing.y, v.geom.spacing.z, v.source.c_str());
+        out += line;
+    }
+    return out;
+}
+
 nlohmann::json kbInfoJson(const KbSummary& s) {
     return {{"schema_version", s.schemaVersion},
             {"file_bytes", s.fileBytes},

@@ -12,6 +12,7 @@ namespace cbr {
 
 std::string soiOccurrenceLine(const KbSummary& s);  // "artery 1058, bone 1824, ..."
 std::string formatKbInfo(const KbSummary& s);
+std::string formatVolumeList(const std::vector<KbVolumeRecord>& volumes);  // one line per volume
 nlohmann::json kbInfoJson(const KbSummary& s);
 
 }  // namespace cbr

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/paths.h"
 #include "core/progress.h"
+#include "render/mpr.h"
 #include "volume/intensity_stats.h"
 #include "volume/ircadb.h"
 #include "volume/soi.h"
@@ -31,7 +32,7 @@ std::string maskFolder(const PhantomStructure& s, const SoiVocabulary& vocab, co
 
 struct PopulationStats {
     std::map<std::uint8_t, std::vector<LabelIntensityStats>> perLabel;  // one entry per patient holding it
-    std::vector<std::string> descriptions;
+    std::vector<std::pair<std::string, std::string>> descriptions;  // (id, description)
 };
 
 void writeSummary(const fs::path& path, const PopulationStats& pop, const PhantomPopulationOptions& o) {
@@ -52,8 +53,8 @@ void writeSummary(const fs::path& path, const PopulationStats& pop, const Phanto
                       vocab.names.at(label).c_str(), list.size(), lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
         md << row;
     }
-    md << "\n## Patients\n\n";
-    for (const auto& d : pop.descriptions) md << "- " << d << "\n";
+    md << "\n## Patients\n\nEach preview: the central axial, coronal and sagittal slices, SOIs in colour.\n\n";
+    for (const auto& [id, d] : pop.descriptions) md << "### " << id << "\n\n" << d << "\n\n![" << id << "](previews/" << id << ".png)\n\n";
     if (!md) throw Error("cannot write population summary", path.string());
 }
 
@@ -81,11 +82,13 @@ void writePhantomPopulation(const fs::path& out, const PhantomPopulationOptions&
     const SoiVocabulary vocab = SoiVocabulary::defaults();
     PopulationStats pop;
     json cases = json::object();
+    fs::create_directories(folder.path() / "previews");
     Progress bar("phantom", std::size_t(o.count), o.progress);
     for (int i = 0; i < o.count; ++i) {
         const PhantomCase c = generatePhantom(o.seed, i);
         for (const auto& s : intensityStatsByLabel(c.ct, c.labels)) pop.perLabel[s.label].push_back(s);
-        pop.descriptions.push_back(c.id + ": " + c.info.description);
+        pop.descriptions.push_back({c.id, c.info.description});
+        writePng(mprStrip(c.ct, &c.labels, {40, 400}), folder.path() / "previews" / (c.id + ".png"));
         if (o.layout == PhantomLayout::Nifti) {
             const std::string ct = c.id + "_ct.nii.gz", labels = c.id + "_labels.nii.gz";
             writeVolume(c.ct, folder.path() / ct);

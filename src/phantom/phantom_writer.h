@@ -1,6 +1,7 @@
 // Writing a phantom population to disk: NIfTI pairs with a label-map JSON (the form of
 // ../shared/data/realct/), or the 3D-IRCADb-01 layout; plus population.md, a per-SOI
-// intensity summary. The output folder appears only when complete.
+// intensity summary with a three-slice preview PNG per patient. The output folder
+// appears only when complete.
 #pragma once
 
 #include <cstdint>
