@@ -4,6 +4,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/paths.h"
 #include "core/progress.h"
 #include "rays/ray_grid.h"
@@ -30,22 +31,39 @@ std::vector<CaseSpec> allCases(const std::vector<fs::path>& inputs) {
 KbBuildReport addCases(KbStore& kb, const std::vector<CaseSpec>& cases, bool progress) {
     KbBuildReport report;
     Progress bar("kb", cases.size(), progress);
-    const StructureTable table = StructureTable::defaults();
+    std::vector<const CaseSpec*> todo;
     for (const CaseSpec& c : cases) {
         if (auto existing = kb.findVolume(c.name)) {
             if (existing->source != c.image.string())
                 throw Error("the KB already holds a volume named '" + c.name + "' from " + existing->source, c.image.string());
             ++report.skipped;
             bar.step(c.name + " (already in the KB)");
-            continue;
+        } else {
+            todo.push_back(&c);
         }
-        const LabelledVolume v = loadCase(c, kb.vocab(), table);
-        for (const auto& w : v.warnings) warn(w);
-        const VolumeRays rays = extractRays(v.ct, v.labels, kb.vocab(), kb.params());
-        kb.addVolume(v.name, v.source, v.ct.geom, intensityStatsByLabel(v.ct, v.labels), rays);
-        ++report.added;
-        bar.step(c.name);
     }
+    struct Extracted {
+        LabelledVolume volume;
+        std::vector<LabelIntensityStats> stats;
+        VolumeRays rays;
+    };
+    const StructureTable table = StructureTable::defaults();
+    // Reading and ray extraction run two volumes at a time; SQLite writes stay on this thread.
+    orderedParallel<Extracted>(
+        todo.size(), 2,
+        [&](std::size_t i) {
+            Extracted e;
+            e.volume = loadCase(*todo[i], kb.vocab(), table);
+            e.stats = intensityStatsByLabel(e.volume.ct, e.volume.labels);
+            e.rays = extractRays(e.volume.ct, e.volume.labels, kb.vocab(), kb.params());
+            return e;
+        },
+        [&](std::size_t, Extracted e) {
+            for (const auto& w : e.volume.warnings) warn(w);
+            kb.addVolume(e.volume.name, e.volume.source, e.volume.ct.geom, e.stats, e.rays);
+            ++report.added;
+            bar.step(e.volume.name);
+        });
     bar.finish();
     return report;
 }

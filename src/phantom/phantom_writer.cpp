@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/paths.h"
 #include "core/progress.h"
 #include "render/mpr.h"
@@ -84,21 +85,34 @@ void writePhantomPopulation(const fs::path& out, const PhantomPopulationOptions&
     json cases = json::object();
     fs::create_directories(folder.path() / "previews");
     Progress bar("phantom", std::size_t(o.count), o.progress);
-    for (int i = 0; i < o.count; ++i) {
-        const PhantomCase c = generatePhantom(o.seed, i);
-        for (const auto& s : intensityStatsByLabel(c.ct, c.labels)) pop.perLabel[s.label].push_back(s);
-        pop.descriptions.push_back({c.id, c.info.description});
-        writePng(mprStrip(c.ct, &c.labels, {40, 400}), folder.path() / "previews" / (c.id + ".png"));
-        if (o.layout == PhantomLayout::Nifti) {
-            const std::string ct = c.id + "_ct.nii.gz", labels = c.id + "_labels.nii.gz";
-            writeVolume(c.ct, folder.path() / ct);
-            writeVolume(c.labels, folder.path() / labels);
-            cases[c.id] = {{"files", {{"ct", ct}, {"soi", labels}}}, {"description", c.info.description}};
-        } else {
-            writePhantomIrcadb(c, folder.path() / c.id);
-        }
-        bar.step(c.id);
-    }
+    struct Written {
+        std::string id, description;
+        std::vector<LabelIntensityStats> stats;
+        json files;
+    };
+    // Two patients at a time: generation is parallel inside, compression and DICOM writing are not.
+    orderedParallel<Written>(
+        std::size_t(o.count), 2,
+        [&](std::size_t i) {
+            const PhantomCase c = generatePhantom(o.seed, int(i));
+            Written w{c.id, c.info.description, intensityStatsByLabel(c.ct, c.labels), json()};
+            writePng(mprStrip(c.ct, &c.labels, {40, 400}), folder.path() / "previews" / (c.id + ".png"));
+            if (o.layout == PhantomLayout::Nifti) {
+                const std::string ct = c.id + "_ct.nii.gz", labels = c.id + "_labels.nii.gz";
+                writeVolume(c.ct, folder.path() / ct);
+                writeVolume(c.labels, folder.path() / labels);
+                w.files = {{"ct", ct}, {"soi", labels}};
+            } else {
+                writePhantomIrcadb(c, folder.path() / c.id);
+            }
+            return w;
+        },
+        [&](std::size_t, Written w) {
+            for (const auto& s : w.stats) pop.perLabel[s.label].push_back(s);
+            pop.descriptions.push_back({w.id, w.description});
+            if (o.layout == PhantomLayout::Nifti) cases[w.id] = {{"files", w.files}, {"description", w.description}};
+            bar.step(w.id);
+        });
     bar.finish();
     if (o.layout == PhantomLayout::Nifti) {
         json soi = json::object();
