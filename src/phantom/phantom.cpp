@@ -4,6 +4,15 @@
 // deformed by smooth noise and classified voxel by voxel; CT values follow tissue, contrast
 // phase and patient, then get a small blur and Gaussian noise. No I/O here: the NIfTI and
 // 3D-IRCADb layouts are phantom_writer's job.
+
+// Fused multiply-adds round differently from a product and a sum, and compilers emit them
+// wherever the target CPU has them; the phantom's bytes must not depend on the CPU.
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
 #include "phantom/phantom.h"
 
 #include <algorithm>
@@ -19,7 +28,7 @@
 #include "core/error.h"
 #include "volume/soi.h"
 
-namespace cbrtf {
+namespace cbr {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -56,7 +65,7 @@ double detLog(double x) {
     }
     const double s = (m - 1) / (m + 1), s2 = s * s;
     double power = s, sum = 0;
-    for (int n = 1; n <= 23; n += 2) {
+    for (int n = 1; n <= 17; n += 2) {
         sum += power / n;
         power *= s2;
     }
@@ -72,7 +81,7 @@ SinCos detSinCos(double x) {
     const double r = (x - k * kPio2Hi) - k * kPio2Lo;
     const double r2 = r * r;
     double ts = r, tc = 1, s = r, c = 1;
-    for (int n = 1; n <= 10; ++n) {
+    for (int n = 1; n <= 8; ++n) {
         ts *= -r2 / double((2 * n) * (2 * n + 1));
         tc *= -r2 / double((2 * n - 1) * (2 * n));
         s += ts;
@@ -345,6 +354,7 @@ Ellipsoid ellipsoid(Vec3 c, Vec3 r, Vec3 axis = {0, 0, 1}, Vec3 hint = {1, 0, 0}
 struct TubeInfo {
     std::uint8_t structure = 0;
     std::uint8_t kind = 0;
+    std::uint8_t content = 0;
     float hu = 0;
     float gas = 0;   // gas level (absolute y) or gas fraction of the lumen
     float wall = 0;  // wall thickness
@@ -385,7 +395,6 @@ public:
         for (std::size_t i = 0; i + 1 < pts.size(); ++i) addSegment(tube, pts[i], pts[i + 1], radii[i], radii[i + 1]);
     }
     const TubeInfo& info(std::uint32_t tube) const { return infos_[tube]; }
-    TubeInfo& info(std::uint32_t tube) { return infos_[tube]; }
 
     void index(double cellMm) {
         Box all;
@@ -472,8 +481,9 @@ struct StructureName {
     const char* soi;
 };
 
+// The skin layer is written as "softtissue": in 3D-IRCADb, "skin" is the body outline mask.
 constexpr std::array<StructureName, kStructureCount> kStructureNames{{
-    {"air", "background"},     {"skin", "other"},          {"fat", "other"},
+    {"air", "background"},     {"softtissue", "other"},          {"fat", "other"},
     {"muscle", "other"},       {"psoas", "other"},         {"diaphragm", "other"},
     {"bone", "bone"},          {"disc", "other"},          {"spinalcanal", "other"},
     {"costalcartilage", "other"}, {"artery", "artery"},    {"venoussystem", "other"},
@@ -504,8 +514,8 @@ enum class Protocol { UpperAbdomen, AbdomenPelvis, ChestAbdomen, LowerAbdomen };
 // Each block of ten consecutive indices deals this deck in a seed-dependent order, so any
 // population of 20 holds scans without kidneys and scans without lungs.
 constexpr std::array<Protocol, 10> kProtocolDeck{
-    Protocol::UpperAbdomen,  Protocol::UpperAbdomen,  Protocol::UpperAbdomen, Protocol::UpperAbdomen,
-    Protocol::UpperAbdomen,  Protocol::AbdomenPelvis, Protocol::AbdomenPelvis, Protocol::ChestAbdomen,
+    Protocol::UpperAbdomen,  Protocol::UpperAbdomen,  Protocol::UpperAbdomen,  Protocol::UpperAbdomen,
+    Protocol::UpperAbdomen,  Protocol::UpperAbdomen,  Protocol::AbdomenPelvis, Protocol::AbdomenPelvis,
     Protocol::ChestAbdomen,  Protocol::LowerAbdomen};
 
 Protocol protocolFor(std::uint64_t populationSeed, int index) {
@@ -533,7 +543,7 @@ struct Patient {
     double contrast = 1;            // injection strength
     double noiseSigma = 12, blurXY = 0.6, blurZ = 0.5;  // HU; voxels
     double zLo = 0, zHi = 250;      // anatomical scan range, mm
-    double spacingXY = 1.5, spacingZ = 2.5;
+    double spacingZ = 2.5;          // in-plane spacing follows the body size in chooseGeometry
     Vec3 angles;                    // small rotations (rad) about x, y, z
 };
 
@@ -558,7 +568,7 @@ Patient drawPatient(std::uint64_t populationSeed, int index, std::uint64_t seed)
 
     double lo = 0, hi = 0;
     switch (p.protocol) {
-        case Protocol::UpperAbdomen: lo = rng.range(15, 80); hi = rng.range(255, 310); break;
+        case Protocol::UpperAbdomen: lo = rng.range(35, 95); hi = rng.range(250, 300); break;
         case Protocol::AbdomenPelvis: lo = rng.range(-175, -120); hi = rng.range(215, 260); break;
         case Protocol::ChestAbdomen: lo = rng.range(195, 210); hi = rng.range(330, 390); break;
         case Protocol::LowerAbdomen: lo = rng.range(-180, -150); hi = rng.range(95, 130); break;
@@ -568,7 +578,6 @@ Patient drawPatient(std::uint64_t populationSeed, int index, std::uint64_t seed)
     const double coverage = p.zHi - p.zLo;
     const double sMin = std::max(1.5, coverage / 200), sMax = std::min(4.0, coverage / 80);
     p.spacingZ = rng.range(sMin, std::max(sMin, sMax));
-    p.spacingXY = rng.range(1.2, 1.8);  // refined to the body size in chooseGeometry
     return p;
 }
 
@@ -645,7 +654,7 @@ TissueHu drawTissueHu(const Patient& p) {
 
 struct Torso {
     ZTable halfWidth, halfDepthFront, back, fatProfile;
-    double fat = 20, muscularity = 1, skin = 2, groove = 6, hs = 1;
+    double fat = 20, muscularity = 1, skin = 2, groove = 6, ws = 1, hs = 1;
 };
 
 struct Layers {
@@ -683,6 +692,7 @@ Torso buildTorso(const Patient& p) {
     t.muscularity = p.muscularity;
     t.skin = rng.range(1.5, 2.5);
     t.groove = rng.range(3, 9);
+    t.ws = ws;
     t.hs = hs;
     return t;
 }
@@ -699,7 +709,7 @@ double frameRadius(const Torso& t, const NoiseBank& nb, double ux, double uy, do
 double fatThickness(const Torso& t, const NoiseBank& nb, double ux, double uy, double z) {
     const double ant = std::max(0.0, -uy), post = std::max(0.0, uy);
     const double shape = 0.85 + 0.6 * ant * ant + 0.35 * ux * ux - 0.45 * post;
-    const double wobble = 0.3 * nb.medium(Vec3{ux * 140, uy * 140, z} + channel(2));
+    const double wobble = 0.35 * nb.coarse(Vec3{ux * 160, uy * 160, z} + channel(2));
     return std::max(1.0, t.fat * t.fatProfile(z) * (shape + wobble));
 }
 
@@ -712,9 +722,10 @@ double ribZone(const Torso& t, double uy, double z) {
 
 double muscleThickness(const Torso& t, double ux, double uy, double z) {
     const double ant = std::max(0.0, -uy);
-    const double rectus = smoothstep(0.75, 0.93, ant) * (std::abs(ux) < 0.045 ? 0.2 : 1.0);
-    const double gluteal = smoothstep(25 * t.hs, -50 * t.hs, z) * smoothstep(-0.6, 0.2, uy);
-    return t.muscularity * (8 + 7 * rectus + 30 * gluteal) + 12 * ribZone(t, uy, z);
+    const double rectus = smoothstep(0.72, 0.9, ant) * (std::abs(ux) < 0.045 ? 0.15 : 1.0);
+    const double obliques = smoothstep(0.3, 0.8, std::abs(ux)) * (1 - smoothstep(0.2, 0.6, uy));
+    const double gluteal = smoothstep(25 * t.hs, -50 * t.hs, z) * smoothstep(-0.25, 0.35, uy);
+    return t.ws * (t.muscularity * (11 + 6 * rectus + 9 * obliques + 30 * gluteal) + 11 * ribZone(t, uy, z));
 }
 
 Layers torsoLayers(const Torso& t, const NoiseBank& nb, Vec3 q) {
@@ -753,17 +764,6 @@ struct Spine {
     double cortex = 2.2;
     double front(double z) const { return y(z) - ry(z); }
     double canalY(double z) const { return y(z) + ry(z) + canalRy(z) - 1; }
-    const Vertebra* find(const std::string_view name) const {
-        const bool thoracic = name[0] == 'T';
-        const int number = std::atoi(std::string(name.substr(1)).c_str());
-        for (const Vertebra& v : levels)
-            if (v.thoracic == thoracic && v.number == number) return &v;
-        return nullptr;
-    }
-    double centre(std::string_view name) const {
-        const Vertebra* v = find(name);
-        return v ? 0.5 * (v->zLow + v->zHigh) : 0;
-    }
 };
 
 Spine buildSpine(const Patient& p) {
@@ -775,10 +775,10 @@ Spine buildSpine(const Patient& p) {
     // (thoracic, number, body height, disc above) from L5 up to T1.
     struct Spec { bool thoracic; int number; double height, disc; };
     std::vector<Spec> specs;
-    for (int n = 5; n >= 1; --n) specs.push_back({false, n, n == 1 ? 26 : 27, n == 1 ? 8.5 : 10});
+    for (int n = 5; n >= 1; --n) specs.push_back({false, n, n == 1 ? 26.0 : 27.0, n == 1 ? 8.5 : 10.0});
     for (int n = 12; n >= 1; --n) {
         const double h = n >= 11 ? 24.5 - (12 - n) * 1.5 : 22 - (10 - n) * 0.5;
-        specs.push_back({true, n, h, n >= 11 ? 7 : 5.5});
+        specs.push_back({true, n, h, n >= 11 ? 7.0 : 5.5});
     }
     for (const Spec& spec : specs) {
         Vertebra v;
@@ -831,7 +831,8 @@ struct Dome {
     double x, y, z, ax, ayFront, ayBack, drop;
     double height(double qx, double qy) const {
         const double dx = (qx - x) / ax, dy = (qy - y) / (qy < y ? ayFront : ayBack);
-        return z - drop * (dx * dx + dy * dy);
+        const double r2 = dx * dx + dy * dy;
+        return z - drop * (r2 + 0.8 * r2 * r2);
     }
 };
 
@@ -850,8 +851,8 @@ Diaphragm buildDiaphragm(const Patient& p) {
     const double zr = 245 * hs + rng.jitter(10, 20);
     const double leftDrop = rng.range(5, 25);
     Diaphragm d;
-    d.right = {-65 * ws, 0, zr, 95 * ws, 150 * ws, 62 * ws, 75};
-    d.left = {70 * ws, 5, zr - leftDrop, 90 * ws, 150 * ws, 62 * ws, 75};
+    d.right = {-65 * ws, 0, zr, 82 * ws, 150 * ws, 62 * ws, 75};
+    d.left = {75 * ws, 18 * ws, zr - leftDrop, 80 * ws, 150 * ws, 72 * ws, 75};
     d.central = {5, -30 * ws, zr - 22, 60 * ws, 140 * ws, 80 * ws, 40};
     d.floor = (150 + rng.jitter(6, 12)) * hs;
     d.thickness = rng.range(3.5, 5.5);
@@ -864,12 +865,17 @@ Diaphragm buildDiaphragm(const Patient& p) {
 struct IliacWing {
     double side = 1;
     ZTable cx, cy, ra, rb, psi0, psi1;
-    double crestTop = 0, thin = 2.5;
+    double crestTop = 0, thin = 2.5, hs = 1;
+};
+
+struct Ball {
+    Vec3 c;
+    double r = 1;
 };
 
 struct Pelvis {
     std::array<IliacWing, 2> wings;
-    std::array<Ellipsoid, 2> femoralHeads;
+    std::array<Ball, 2> femoralHeads;
     double iliacusDepth = 16;
 };
 
@@ -890,10 +896,11 @@ Pelvis buildPelvis(const Patient& p) {
         w.psi0 = ZTable({{-150 * hs, 1.0}, {-110 * hs, 0.5}, {-90 * hs, -0.2}, {top, -0.26}});
         w.psi1 = ZTable({{-150 * hs, 2.0}, {-60 * hs, 1.9}, {-30 * hs, 2.05}, {top, 2.05}});
         w.thin = rng.range(2.0, 3.2);
+        w.hs = hs;
     }
     for (int i = 0; i < 2; ++i) {
         const double s = i == 0 ? -1 : 1;
-        pel.femoralHeads[i] = ellipsoid({s * 88 * ws, -5 * ws, -168 * hs}, Vec3{23, 23, 23} * ws);
+        pel.femoralHeads[i] = {{s * 88 * ws, -5 * ws, -168 * hs}, 23 * ws};
     }
     pel.iliacusDepth = rng.range(12, 20) * p.muscularity;
     return pel;
@@ -944,7 +951,7 @@ struct Organ {
 enum BoneKind : std::uint8_t { kBoneTube, kCartilageTube };
 enum VesselKind : std::uint8_t { kVesselPlain, kVesselInLiver };
 enum ViscusKind : std::uint8_t { kViscusStomach, kViscusLoop };
-enum Content : std::uint8_t { kContentFluid, kContentStool, kContentSolid };
+enum Content : std::uint8_t { kContentFluid, kContentStool };
 enum MuscleKind : std::uint8_t { kMuscleBack, kMuscleTrunk };
 
 // ---------------------------------------------------------------------------------------
@@ -958,13 +965,15 @@ struct Anatomy {
     Spine spine;
     Diaphragm diaphragm;
     Pelvis pelvis;
-    TubeSet bones{2}, muscles{2}, vessels{6}, viscera{2}, solids{4}, lungVessels{1};
+    TubeSet bones{2}, muscles{2}, vessels{6}, viscera{2}, solids{4}, lungVessels{2};
+    TubeSet mesentery{1};                   // small vessels drawn only where there is fat
+    std::vector<Vec3> smaPath, smvPath;     // roots of the mesenteric vessels
+    Vec3 hepaticArteryEnd;                  // where the hepatic artery enters the liver
     std::array<Kidney, 2> kidneys;  // right, left
     Spleen spleen;
     Liver liver;
     Heart heart;
     Organ gallbladder, bladder;
-    int lesionCount = 0;
 
     explicit Anatomy(const Patient& p) : patient(p), noise(p.seed) {}
 };
@@ -985,7 +994,7 @@ struct Probe {
 double texture(const Anatomy& a, Vec3 q, int c) { return a.noise.fine(q + channel(c)); }
 double shade(const Anatomy& a, Vec3 q, double mean, double amp, int c) { return mean + amp * texture(a, q, c); }
 Voxel fatVoxel(const Anatomy& a, Vec3 q) {
-    return {kFat, a.hu.fat + 10 * texture(a, q, 3) + 6 * a.noise.detail(q + channel(3))};
+    return {kFat, a.hu.fat + 14 * texture(a, q, 3)};
 }
 Voxel muscleVoxel(const Anatomy& a, Vec3 q, std::uint8_t s = kMuscle) { return {s, shade(a, q, a.hu.muscle, 9, 4)}; }
 
@@ -1071,7 +1080,7 @@ WingPoint wingPoint(const IliacWing& w, Vec3 q) {
     wp.crest = w.crestTop - 22 * along * along;
     const double nearSi = smoothstep(0.35, -0.15, psi - p0);
     const double nearCrest = smoothstep(-14, -2, q.z - wp.crest);
-    const double low = smoothstep(-60, -130, q.z / 1.0);
+    const double low = smoothstep(-60, -130, q.z / w.hs);
     wp.half = w.thin + 5 * nearCrest + 9 * nearSi + 9 * low;
     return wp;
 }
@@ -1088,11 +1097,11 @@ std::optional<Voxel> iliumAt(const Anatomy& a, Vec3 q) {
 }
 
 std::optional<Voxel> hipAt(const Anatomy& a, Vec3 q) {
-    for (const Ellipsoid& head : a.pelvis.femoralHeads) {
-        const double d = norm(q - head.o.c) - head.r.x;
+    for (const Ball& head : a.pelvis.femoralHeads) {
+        const double d = norm(q - head.c) - head.r;
         if (d < 0) return boneByDepth(a, q, -d, 1.5);
-        // Acetabular roof: a cup over the upper half of the head.
-        if (d > 1.5 && d < 10 && q.z > head.o.c.z - 6) return boneByDepth(a, q, std::min(d - 1.5, 10 - d), 1.5);
+        // Acetabular roof: a cup over the upper half of the head, past the joint space.
+        if (d > 1.5 && d < 10 && q.z > head.c.z - 6) return boneByDepth(a, q, std::min(d - 1.5, 10 - d), 1.5);
     }
     return std::nullopt;
 }
@@ -1121,21 +1130,21 @@ double kidneySdf(const Kidney& k, Vec3 q) {
     if (!k.box.contains(q)) return kFar;
     const Vec3 l = k.o.local(q);
     const double outer = ellipsoidSdf(l, k.r);
-    const Vec3 h{l.x - k.r.x * 1.15, l.y, l.z + 0.05 * k.r.z};
-    return smax(outer, -(norm(h) - k.r.x * 0.6), 6);
+    const Vec3 h{l.x - k.r.x * 1.25, l.y, l.z + 0.05 * k.r.z};
+    return smax(outer, -(norm(h) - k.r.x * 0.55), 5);
 }
 
 Voxel kidneyVoxel(const Anatomy& a, const Kidney& k, Vec3 q, double sdf) {
     const TissueHu& hu = a.hu;
     const Vec3 l = k.o.local(q);
-    const Vec3 sinusC{k.r.x * 0.5, 0, -0.05 * k.r.z};
-    const double sinus = ellipsoidSdf(l - sinusC, Vec3{k.r.x * 0.55, k.r.y * 0.42, k.r.z * 0.6});
+    const Vec3 sinusC{k.r.x * 0.55, 0, -0.05 * k.r.z};
+    const double sinus = ellipsoidSdf(l - sinusC, Vec3{k.r.x * 0.45, k.r.y * 0.36, k.r.z * 0.48});
     if (sinus < 0) {
         // Renal pelvis: a funnel from the centre widening towards the hilum.
         const double t = clamp01((l.x - sinusC.x + k.r.x * 0.4) / (k.r.x * 0.9));
         const double radial = std::sqrt(l.y * l.y + (l.z - sinusC.z) * (l.z - sinusC.z));
         if (radial < lerp(3, 8, t) + 2 * texture(a, q, 10)) return {k.structure, shade(a, q, hu.urine, 4, 10)};
-        return {k.structure, shade(a, q, hu.fat + 20, 12, 10)};
+        return {kFat, shade(a, q, hu.fat + 20, 12, 10)};
     }
     if (-sdf < k.cortex) return {k.structure, shade(a, q, hu.kidneyCortex, 10, 11)};
     // Pyramids separated by columns of cortex, arranged around the sinus.
@@ -1182,16 +1191,18 @@ Voxel spleenVoxel(const Anatomy& a, Vec3 q) {
     return {kSpleen, a.hu.spleen + a.hu.spleenMottle * 2.2 * mottle + 4 * texture(a, q, 19)};
 }
 
-std::optional<Voxel> heartAt(const Anatomy& a, const Probe& pr, double& sdfOut) {
+// The heart rests on the central tendon of the diaphragm.
+double heartSdf(const Anatomy& a, const Probe& pr) {
     const Heart& h = a.heart;
-    sdfOut = kFar;
-    if (!h.box.contains(pr.q)) return std::nullopt;
-    const double d = std::max(h.body.sdf(pr.q), (pr.dome + 2) - pr.q.z);
-    sdfOut = d;
-    if (d >= 0) return std::nullopt;
+    if (!h.box.contains(pr.q)) return kFar;
+    return std::max(h.body.sdf(pr.q), (pr.dome + 2) - pr.q.z);
+}
+
+Voxel heartVoxel(const Anatomy& a, const Probe& pr, double sdf) {
+    const Heart& h = a.heart;
     const double septum = dot(pr.q - h.body.o.c, h.septumNormal);
-    if (-d < 9 || std::abs(septum) < 5) return Voxel{kHeart, shade(a, pr.q, a.hu.myocardium, 8, 20)};
-    return Voxel{kHeart, shade(a, pr.q, septum > 0 ? a.hu.heartLeft : a.hu.heartRight, 8, 20)};
+    if (-sdf < 9 || std::abs(septum) < 5) return {kHeart, shade(a, pr.q, a.hu.myocardium, 8, 20)};
+    return {kHeart, shade(a, pr.q, septum > 0 ? a.hu.heartLeft : a.hu.heartRight, 8, 20)};
 }
 
 // --- hollow organs ----------------------------------------------------------------------
@@ -1203,15 +1214,11 @@ Voxel lumenVoxel(const Anatomy& a, const TubeHit& hit, const TubeInfo& info, Vec
                                                  : q.y - hit.axis.y < hit.radius * (2 * info.gas - 1);
     if (gas) return {info.structure, -1000 + 15 * texture(a, q, 22)};
     const double t = a.noise.detail(q + channel(23));
-    switch (info.kind == kViscusStomach ? kContentFluid : Content(std::uint8_t(info.hu < 0 ? kContentStool : kContentFluid))) {
-        case kContentStool:
-            if (t > 0.3) return {info.structure, -900 + 1500 * (t - 0.3) * (t - 0.3)};
-            return {info.structure, 20 + 50 * t + 20 * texture(a, q, 24)};
-        default:
-            break;
+    if (info.content == kContentStool) {
+        if (t > 0.3) return {info.structure, -900 + 1500 * (t - 0.3) * (t - 0.3)};
+        return {info.structure, 20 + 50 * t + 20 * texture(a, q, 24)};
     }
-    const double hu = std::abs(info.hu);
-    return {info.structure, hu + (hu > 100 ? 35 : 6) * t + 5 * texture(a, q, 24)};
+    return {info.structure, info.hu + (info.hu > 100 ? 35 : 6) * t + 5 * texture(a, q, 24)};
 }
 
 // --- lungs ------------------------------------------------------------------------------
@@ -1223,7 +1230,7 @@ std::optional<std::uint8_t> lungSide(const Anatomy& a, const Probe& pr, double h
     if (heartSdf < 7 || pr.vessel.sdf < 4 || pr.muscle.sdf < 1) return std::nullopt;
     const double midX = a.spine.x(q.z) + 4, front = a.spine.front(q.z);
     if (std::abs(q.x - midX) < 17 && q.y > front - 28) return std::nullopt;
-    if (std::abs(q.x - midX) < 10) return std::nullopt;
+    if (std::abs(q.x - midX) < 3) return std::nullopt;
     return q.x > midX ? kLeftLung : kRightLung;
 }
 
@@ -1256,12 +1263,18 @@ std::optional<Voxel> vesselAt(const Anatomy& a, const Probe& pr) {
     return Voxel{info.structure, shade(a, pr.q, info.hu, 6, 27)};
 }
 
+// Above the abdomen only the oesophagus of the gut continues.
+std::optional<Voxel> esophagusAt(const Anatomy& a, Vec3 q) {
+    const TubeHit gut = a.viscera.nearest(q);
+    if (gut.sdf >= 0 || a.viscera.info(gut.tube).structure != kEsophagus) return std::nullopt;
+    return lumenVoxel(a, gut, a.viscera.info(gut.tube), q);
+}
+
 Voxel thoraxAt(const Anatomy& a, const Probe& pr) {
-    double heartSdf = kFar;
-    if (auto v = heartAt(a, pr, heartSdf)) return *v;
-    const TubeHit gut = a.viscera.nearest(pr.q);
-    if (gut.sdf < 0) return lumenVoxel(a, gut, a.viscera.info(gut.tube), pr.q);
-    if (auto side = lungSide(a, pr, heartSdf)) return lungVoxel(a, pr, *side);
+    const double heart = heartSdf(a, pr);
+    if (heart < 0) return heartVoxel(a, pr, heart);
+    if (auto v = esophagusAt(a, pr.q)) return *v;
+    if (auto side = lungSide(a, pr, heart)) return lungVoxel(a, pr, *side);
     return fatVoxel(a, pr.q);
 }
 
@@ -1304,6 +1317,8 @@ Voxel abdomenAt(const Anatomy& a, const Probe& pr) {
         if (d < 0) return {kBladder, -d < 3 ? shade(a, q, a.hu.muscle, 8, 31) : shade(a, q, a.hu.urine, 4, 31)};
     }
     if (gutHere) return lumenVoxel(a, gut, *gutInfo, q);
+    const TubeHit mes = a.mesentery.nearest(q);
+    if (mes.sdf < 0) return {a.mesentery.info(mes.tube).structure, shade(a, q, a.mesentery.info(mes.tube).hu, 6, 27)};
     return fatVoxel(a, q);
 }
 
@@ -1319,8 +1334,7 @@ Voxel classify(const Anatomy& a, Vec3 q) {
     if (auto v = vesselAt(a, pr)) return *v;
     if (q.z > pr.dome) return thoraxAt(a, pr);
     if (q.z > pr.dome - a.diaphragm.thickness) {
-        const TubeHit gut = a.viscera.nearest(q);
-        if (gut.sdf < 0) return lumenVoxel(a, gut, a.viscera.info(gut.tube), q);
+        if (auto v = esophagusAt(a, q)) return *v;
         return muscleVoxel(a, q, kDiaphragm);
     }
     return abdomenAt(a, pr);
@@ -1350,7 +1364,7 @@ Vec3 besideSpine(const Spine& s, double z, double phi, double radius, double gap
 
 void addVertebralProcesses(Anatomy& a) {
     const Spine& s = a.spine;
-    const std::uint32_t tube = a.bones.addTube({kBone, kBoneTube, 0, 0, 0});
+    const std::uint32_t tube = a.bones.addTube(TubeInfo{kBone, kBoneTube});
     Rng rng(hashTag(a.patient.seed, "processes"));
     for (const Vertebra& v : s.levels) {
         const double zc = 0.5 * (v.zLow + v.zHigh), h = v.zHigh - v.zLow;
@@ -1362,80 +1376,109 @@ void addVertebralProcesses(Anatomy& a) {
             a.bones.addSegment(tube, {x, cy + cry + 3, zs + dz}, {x, cy + cry + length, zs + dz - drop}, 4.2, 3.5);
             if (v.thoracic) break;
         }
-        const double span = v.thoracic ? s.rx(zc) + 16 : s.rx(zc) + (v.number == 3 ? 30 : 24);
+        const double span = v.thoracic ? s.rx(zc) + 16 : s.rx(zc) + (v.number == 3 ? 22 : 17);
         for (double side : {-1.0, 1.0}) {
             const Vec3 root{x + side * (crx + 3), cy - 2, zc};
             const Vec3 tip = v.thoracic ? Vec3{x + side * span, cy + 9, zc + 3} : Vec3{x + side * span, cy - 7, zc + 2};
-            a.bones.addSegment(tube, root, tip, 5, v.thoracic ? 4.5 : 3.5);
+            for (double dz : {-3.0, 3.0}) {
+                a.bones.addSegment(tube, root + Vec3{0, 0, dz}, tip + Vec3{0, 0, dz}, 4.5, v.thoracic ? 4.5 : 3.2);
+                if (v.thoracic) break;
+            }
         }
+    }
+}
+
+// Rib centre line: from the head beside the vertebral body past the transverse process,
+// then round the inside of the wall, falling by `fall` towards its front end.
+struct RibPath {
+    std::vector<Vec3> pts;
+    std::vector<double> radii;
+};
+
+RibPath ribPath(const Anatomy& a, const Vertebra& v, double side, double thetaEnd, double fall, double radius) {
+    const Spine& s = a.spine;
+    const double zc = 0.5 * (v.zLow + v.zHigh);
+    const bool floating = v.number >= 11;
+    RibPath rib{{{s.x(zc) + side * s.rx(zc) * 0.8, s.y(zc) + s.ry(zc) * 0.3, zc + 3},
+                 {s.x(zc) + side * (s.rx(zc) + 15), s.canalY(zc) + 5, zc - 1}},
+                {radius * 0.8, radius}};
+    constexpr double kAngle = 0.8;  // the rib angle, measured from the posterior midline
+    constexpr int kSteps = 12;
+    for (int i = 0; i <= kSteps; ++i) {
+        const double f = double(i) / kSteps;
+        const double theta = lerp(kAngle, thetaEnd, f);
+        const double z = zc - 4 - fall * (f > 0 ? detExp(1.4 * detLog(f)) : 0.0);
+        const SinCos sc = detSinCos(theta);
+        const double inset = std::min(13.0, 0.45 * muscleThickness(a.torso, side * sc.s, sc.c, z) + 2);
+        rib.pts.push_back(framePoint(a.torso, a.noise, side, theta, z, inset));
+        rib.radii.push_back(floating ? lerp(radius, 2.5, f * f) : radius);
+    }
+    return rib;
+}
+
+// Costal cartilage continues a rib towards the front and rises to the sternum (ribs 5-7)
+// or to the costal arch (ribs 8-10).
+void addCostalCartilage(Anatomy& a, std::uint32_t tube, int n, double side, double thetaEnd, Vec3 ribEnd, double radius) {
+    const double rise = (n <= 7 ? 30 : 26) * a.patient.hs;
+    const double thetaCart = n <= 7 ? 3.05 : std::min(3.0, thetaEnd + 0.5);
+    std::vector<Vec3> pts{ribEnd};
+    std::vector<double> radii{radius};
+    for (int i = 1; i <= 5; ++i) {
+        const double f = i / 5.0;
+        pts.push_back(framePoint(a.torso, a.noise, side, lerp(thetaEnd, thetaCart, f), ribEnd.z + rise * f, 10));
+        radii.push_back(lerp(radius, 4.2, f));
+    }
+    a.bones.addPath(tube, pts, radii);
+}
+
+// Xiphoid and sternum body, just inside the anterior wall: a plate of three tubes.
+void addSternum(Anatomy& a, std::uint32_t tube) {
+    const double zx = a.diaphragm.right.z - 12;
+    std::vector<Vec3> mid;
+    for (double z = zx; z <= zx + 200; z += 20) mid.push_back(framePoint(a.torso, a.noise, 1, kPi, z, 12));
+    for (double dx : {-10.0, 0.0, 10.0}) {
+        std::vector<Vec3> pts;
+        std::vector<double> radii;
+        for (std::size_t i = 0; i < mid.size(); ++i) {
+            const bool xiphoid = i == 0;
+            pts.push_back(mid[i] + Vec3{dx * (xiphoid ? 0.1 : 1.0), 0, 0});
+            radii.push_back(xiphoid ? 4 : 6);
+        }
+        a.bones.addPath(tube, pts, radii);
     }
 }
 
 void addRibs(Anatomy& a) {
-    const Spine& s = a.spine;
-    const Torso& t = a.torso;
     Rng rng(hashTag(a.patient.seed, "ribs"));
-    const std::uint32_t rib = a.bones.addTube({kBone, kBoneTube, 0, 0, 0});
-    const std::uint32_t cart = a.bones.addTube({kCostalCartilage, kCartilageTube, 0, 0, 0});
+    const std::uint32_t rib = a.bones.addTube(TubeInfo{kBone, kBoneTube});
+    const std::uint32_t cart = a.bones.addTube(TubeInfo{kCostalCartilage, kCartilageTube});
+    // Per rib number: where its bony part ends (angle from the posterior midline) and how far
+    // it falls from head to front end.
     const std::array<double, 13> endAngle{0, 0, 0, 0, 0, 2.8, 2.75, 2.65, 2.45, 2.25, 2.05, 1.65, 1.15};
     const std::array<double, 13> drop{0, 0, 0, 0, 0, 90, 92, 88, 85, 80, 72, 55, 35};
-    for (const Vertebra& v : s.levels) {
+    for (const Vertebra& v : a.spine.levels) {
         if (!v.thoracic || v.number < 5) continue;
         const int n = v.number;
-        const double zc = 0.5 * (v.zLow + v.zHigh);
         for (double side : {-1.0, 1.0}) {
             const double thetaEnd = endAngle[n] + rng.jitter(0.05, 0.1);
             const double fall = drop[n] * a.patient.hs * (1 + rng.jitter(0.06, 0.12));
-            const double radius = n >= 11 ? 4.6 : 5.4;
-            std::vector<Vec3> pts{{s.x(zc) + side * s.rx(zc) * 0.8, s.y(zc) + s.ry(zc) * 0.3, zc + 3},
-                                  {s.x(zc) + side * (s.rx(zc) + 15), s.canalY(zc) + 5, zc - 1}};
-            std::vector<double> radii{radius * 0.8, radius};
-            const double theta0 = 0.8;
-            const int steps = 12;
-            for (int i = 0; i <= steps; ++i) {
-                const double f = double(i) / steps;
-                const double theta = lerp(theta0, thetaEnd, f);
-                const double z = zc - 4 - fall * std::pow(f, 1.4);
-                const double uy = detSinCos(theta).c;
-                const double inset = std::min(13.0, 0.45 * muscleThickness(t, side * detSinCos(theta).s, uy, z) + 2);
-                pts.push_back(framePoint(t, a.noise, side, theta, z, inset));
-                radii.push_back(n >= 11 ? lerp(radius, 2.5, f * f) : radius);
+            const double radius = n >= 11 ? 4.0 : 4.6;
+            const RibPath path = ribPath(a, v, side, thetaEnd, fall, radius);
+            // Ribs are flat bars, taller than thick: two stacked tubes.
+            for (double dz : {-2.5, 2.5}) {
+                std::vector<Vec3> shifted = path.pts;
+                for (Vec3& p : shifted) p.z += dz;
+                a.bones.addPath(rib, shifted, path.radii);
             }
-            a.bones.addPath(rib, pts, radii);
-            if (n > 10) continue;
-            const double rise = (n <= 7 ? 30 : 26) * a.patient.hs;
-            const double thetaCart = n <= 7 ? 3.05 : std::min(3.0, thetaEnd + 0.5);
-            std::vector<Vec3> cp{pts.back()};
-            std::vector<double> cr{radius};
-            const double zEnd = pts.back().z;
-            for (int i = 1; i <= 5; ++i) {
-                const double f = i / 5.0;
-                const double theta = lerp(thetaEnd, thetaCart, f);
-                cp.push_back(framePoint(t, a.noise, side, theta, zEnd + rise * f, 10));
-                cr.push_back(lerp(radius, 4.2, f));
-            }
-            a.bones.addPath(cart, cp, cr);
+            if (n <= 10) addCostalCartilage(a, cart, n, side, thetaEnd, path.pts.back(), radius);
         }
     }
-    // Xiphoid and sternum body, just inside the anterior wall.
-    const double zx = a.diaphragm.right.z - 12;
-    std::vector<Vec3> st;
-    for (double z = zx; z <= zx + 200; z += 20) st.push_back(framePoint(t, a.noise, 1, kPi, z, 12));
-    for (double dx : {-7.0, 7.0}) {
-        std::vector<Vec3> shifted;
-        std::vector<double> radii;
-        for (std::size_t i = 0; i < st.size(); ++i) {
-            const double w = i == 0 ? 0.1 : 1.0;
-            shifted.push_back(st[i] + Vec3{dx * w, 0, 0});
-            radii.push_back(i == 0 ? 4 : 7.5);
-        }
-        a.bones.addPath(rib, shifted, radii);
-    }
+    addSternum(a, rib);
 }
 
 void addPelvicRami(Anatomy& a) {
     const Scale S{a.patient.ws, a.patient.hs};
-    const std::uint32_t tube = a.bones.addTube({kBone, kBoneTube, 0, 0, 0});
+    const std::uint32_t tube = a.bones.addTube(TubeInfo{kBone, kBoneTube});
     for (double s : {-1.0, 1.0}) {
         a.bones.addPath(tube, {S(s * 72, -18, -158), S(s * 40, -50, -178), S(s * 8, -62, -186)}, {13, 9, 8});
         a.bones.addPath(tube, {S(s * 80, 10, -170), S(s * 62, 30, -200), S(s * 50, 25, -225)}, {15, 14, 12});
@@ -1449,7 +1492,7 @@ void addMuscles(Anatomy& a) {
     const Scale S{p.ws, p.hs};
     Rng rng(hashTag(p.seed, "muscles"));
     const double m = p.muscularity;
-    const std::uint32_t back = a.muscles.addTube({kMuscle, kMuscleBack, 0, 0, 0});
+    const std::uint32_t back = a.muscles.addTube(TubeInfo{kMuscle, kMuscleBack});
     for (double side : {-1.0, 1.0}) {
         std::vector<Vec3> medial, lateral;
         std::vector<double> rm, rl;
@@ -1457,38 +1500,40 @@ void addMuscles(Anatomy& a) {
             const double thoracic = smoothstep(150 * p.hs, 220 * p.hs, z);
             const double sacral = smoothstep(s.sacrumTop, s.sacrumTop - 50 * p.hs, z);
             const double cy = z < s.sacrumTop ? s.y(z) + 22 : s.canalY(z);
-            medial.push_back({s.x(z) + side * 15, cy + s.canalRy(z) + 12, z});
-            rm.push_back(m * lerp(12, 10, thoracic) * (1 - 0.4 * sacral));
-            lateral.push_back({s.x(z) + side * lerp(38, 34, thoracic), cy + 12, z});
-            rl.push_back(m * lerp(19, 14, thoracic) * (1 - 0.7 * sacral));
+            const double rMedial = m * lerp(17, 13, thoracic) * (1 - 0.4 * sacral);
+            const double rLateral = m * lerp(23, 17, thoracic) * (1 - 0.7 * sacral);
+            medial.push_back({s.x(z) + side * (6 + rMedial * 0.7), cy + s.canalRy(z) + rMedial + 2, z});
+            rm.push_back(rMedial);
+            lateral.push_back({s.x(z) + side * (18 + rLateral), cy + rLateral * 0.6, z});
+            rl.push_back(rLateral);
         }
         a.muscles.addPath(back, medial, rm);
         a.muscles.addPath(back, lateral, rl);
     }
-    const std::uint32_t psoas = a.muscles.addTube({kPsoas, kMuscleTrunk, 0, 0, 0});
-    const std::uint32_t ql = a.muscles.addTube({kMuscle, kMuscleTrunk, 0, 0, 0});
+    const std::uint32_t psoas = a.muscles.addTube(TubeInfo{kPsoas, kMuscleTrunk});
+    const std::uint32_t ql = a.muscles.addTube(TubeInfo{kMuscle, kMuscleTrunk});
     for (double side : {-1.0, 1.0}) {
         std::vector<Vec3> pts;
         std::vector<double> radii;
         const double jx = rng.jitter(2, 4);
         for (const auto& c : std::initializer_list<std::array<double, 4>>{
-                 {150, 4, 3, 4}, {110, 9, 0, 10}, {60, 14, -3, 16}, {10, 18, -6, 20}}) {
+                 {150, 4, 3, 6}, {110, 9, 0, 13}, {60, 14, -3, 19}, {10, 18, -6, 24}}) {
             const double z = c[0] * p.hs, r = c[3] * m;
             pts.push_back({s.x(z) + side * (s.rx(z) + r * 0.75 + jx), s.y(z) + c[2], z});
             radii.push_back(r);
         }
         for (const auto& c : std::initializer_list<std::array<double, 4>>{
-                 {-40, 50, 12, 22}, {-90, 57, -4, 21}, {-140, 66, -22, 19}, {-190, 72, -40, 17}}) {
+                 {-40, 52, 12, 25}, {-90, 58, -4, 23}, {-140, 66, -22, 20}, {-190, 72, -40, 17}}) {
             pts.push_back(S(side * c[1] + jx, c[2], c[0]));
             radii.push_back(c[3] * m);
         }
         a.muscles.addPath(psoas, pts, radii);
         std::vector<Vec3> q;
-        for (const auto& c : std::initializer_list<std::array<double, 3>>{{150, 38, 8}, {100, 46, 13}, {40, 50, 14}, {5, 52, 10}}) {
+        for (const auto& c : std::initializer_list<std::array<double, 3>>{{150, 40, 8}, {100, 50, 13}, {40, 54, 15}, {5, 56, 11}}) {
             const double z = c[0] * p.hs;
-            q.push_back({s.x(z) + side * (s.rx(z) + c[1]), s.y(z) + 30, z});
+            q.push_back({s.x(z) + side * (s.rx(z) + c[1]), s.y(z) + 32, z});
         }
-        a.muscles.addPath(ql, q, {8 * m, 13 * m, 14 * m, 10 * m});
+        a.muscles.addPath(ql, q, {9 * m, 14 * m, 16 * m, 12 * m});
     }
 }
 
@@ -1515,14 +1560,15 @@ void buildSpleen(Anatomy& a) {
     const Patient& p = a.patient;
     const Scale S{p.ws, p.hs};
     Rng rng(hashTag(p.seed, "spleen"));
-    const double size = std::exp2(rng.range(-0.55, 0.55));
-    const Vec3 c = S(88, 48, 190) + Vec3{0, -12 * (size - 1), -22 * (size - 1)} + rng.jitter3(5, 10);
+    const double size = detExp(rng.range(-0.55, 0.55) * kLn2Hi);
+    const Vec3 c = S(86, 40, 185) + Vec3{0, -12 * (size - 1), -22 * (size - 1)} + rng.jitter3(5, 10);
     const Vec3 outward = normalized(Vec3{0.8, 0.6, 0});
     const Vec3 along{0, -0.35, 1};
     Spleen& sp = a.spleen;
     sp.body = ellipsoid(c, Vec3{22, 44, 55} * (size * p.ws), along, outward);
-    const Vec3 notchC = c - outward * (22 * size * p.ws * 1.7);
-    sp.notch = ellipsoid(notchC, Vec3{30, 34, 40} * (size * p.ws), along, outward);
+    // The hilum: a shallow concavity on the medial (visceral) surface.
+    const double thick = 22 * size * p.ws;
+    sp.notch = ellipsoid(c - outward * (2.0 * thick), Vec3{1.45 * thick, 30 * size * p.ws, 36 * size * p.ws}, along, outward);
     sp.box = sp.body.box(8);
 }
 
@@ -1538,9 +1584,9 @@ void buildLiver(Anatomy& a) {
         a.liver.lobes.push_back(ellipsoid(cj, r * (size * p.ws), axis, hint));
     };
     const double tilt = rng.jitter(0.1, 0.2);
-    lobe(S(-72, 8, 180), {70, 88, 82}, {0, 0, 1}, {1, tilt, 0});
-    lobe(S(-15, -45, 195), {46, 45, 42}, {0, 0, 1}, {1, 0, 0});
-    lobe(S(40, -45, 205), {54, 28, 27}, {0.25, 0, 1}, {1, 0, 0});
+    lobe(S(-72, 8, 172), {70, 88, 90}, {0, 0, 1}, {1, tilt, 0});
+    lobe(S(-15, -48, 190), {48, 46, 46}, {0, 0, 1}, {1, 0, 0});
+    lobe(S(42, -48, 200), {58, 30, 32}, {0.25, 0, 1}, {1, 0, 0});
     lobe(S(-18, 22, 175), {20, 20, 32}, {0, 0, 1}, {1, 0, 0});
     Box box;
     for (const Ellipsoid& e : a.liver.lobes) {
@@ -1567,9 +1613,9 @@ void buildSmallOrgans(Anatomy& a) {
     bl.box = bl.shape.box(1);
     Heart& h = a.heart;
     const double hsz = rng.range(0.9, 1.15) * p.ws;
-    const double zc = a.diaphragm.central.z + 50 * hsz;
-    h.body = ellipsoid(Vec3{a.spine.x(zc) + 22 * p.ws, -48 * p.ws, zc}, Vec3{62, 50, 56} * hsz, {0.55, -0.5, -0.65}, {1, 1, 0});
-    h.septumNormal = normalized(Vec3{0.75, 0.55, -0.1});
+    const double zc = a.diaphragm.central.z + 42 * hsz;
+    h.body = ellipsoid(Vec3{a.spine.x(zc) + 35 * p.ws, -32 * p.ws, zc}, Vec3{44, 38, 64} * hsz, {0.7, -0.45, -0.55}, {1, 1, 0});
+    h.septumNormal = normalized(Vec3{0.6, 0.75, -0.1});
     h.box = h.body.box(10);
 }
 
@@ -1579,7 +1625,7 @@ void buildPancreas(Anatomy& a) {
     Rng rng(hashTag(p.seed, "pancreas"));
     const double size = 1 + rng.jitter(0.1, 0.2);
     const Vec3 shift = rng.jitter3(4, 8);
-    const std::uint32_t tube = a.solids.addTube({kPancreas, 0, 0, 0, 0});
+    const std::uint32_t tube = a.solids.addTube(TubeInfo{kPancreas, 0});
     std::vector<Vec3> pts;
     for (const Vec3& c : {S(-38, -12, 98), S(-24, -28, 110), S(-5, -38, 116), S(25, -32, 123), S(55, -8, 133),
                           S(80, 18, 145)})
@@ -1589,54 +1635,83 @@ void buildPancreas(Anatomy& a) {
     a.solids.addPath(tube, pts, radii);
 }
 
-// Oral contrast mixes unevenly; a negative hu marks stool-like content for the colon.
-TubeInfo gutInfo(std::uint8_t structure, ViscusKind kind, double hu, double gas, double wall) {
-    return {structure, kind, float(hu), float(gas), float(wall)};
+TubeInfo vesselInfo(std::uint8_t structure, VesselKind kind, double hu) {
+    return {structure, kind, kContentFluid, float(hu), 0, 0};
+}
+
+TubeInfo gutInfo(std::uint8_t structure, ViscusKind kind, Content content, double hu, double gas, double wall) {
+    return {structure, kind, content, float(hu), float(gas), float(wall)};
+}
+
+// The stomach as a J-shaped tube: fundus under the left dome, body, antrum, pylorus. Gas
+// floats to the front (the patient is supine) above a horizontal level.
+struct Stomach {
+    std::vector<Vec3> centre;
+    double fundusRadius = 38;
+    double fill = 20;  // HU of the content, shared with the duodenum
+};
+
+Stomach addStomach(Anatomy& a, Rng& rng) {
+    const Patient& p = a.patient;
+    const double size = rng.range(0.65, 1.25);
+    Stomach st;
+    st.fill = p.oralContrast && rng.chance(0.8) ? a.hu.oral : (rng.chance(0.3) ? 45 : a.hu.fluid);
+    const double domeL = a.diaphragm.height(55 * p.ws, 20 * p.ws);
+    st.fundusRadius = 38 * size * p.ws;
+    const double zF = domeL - st.fundusRadius * 0.7;
+    const Vec3 shift = rng.jitter3(4, 8);
+    st.centre = {Vec3{55 * p.ws, 22 * p.ws, zF}, Vec3{62 * p.ws, -12 * p.ws, zF - 35 * p.hs},
+                 Vec3{45 * p.ws, -45 * p.ws, zF - 62 * p.hs}, Vec3{10 * p.ws, -60 * p.ws, zF - 78 * p.hs},
+                 Vec3{-22 * p.ws, -50 * p.ws, zF - 76 * p.hs}};
+    for (Vec3& v : st.centre) v = v + shift;
+    const std::vector<double> radii{st.fundusRadius, 36 * size * p.ws, 30 * size * p.ws, 24 * size * p.ws, 11};
+    double yMin = kFar, yMax = -kFar;
+    for (std::size_t i = 0; i < st.centre.size(); ++i) {
+        yMin = std::min(yMin, st.centre[i].y - radii[i]);
+        yMax = std::max(yMax, st.centre[i].y + radii[i]);
+    }
+    const double gasLevel = yMin + rng.range(0.0, 0.4) * (yMax - yMin);
+    const double wall = lerp(7, 4, clamp01((size - 0.65) / 0.6));  // a collapsed stomach has a thick wall
+    const std::uint32_t tube = a.viscera.addTube(gutInfo(kStomach, kViscusStomach, kContentFluid, st.fill, gasLevel, wall));
+    a.viscera.addPath(tube, st.centre, radii);
+    return st;
+}
+
+// Duodenal C-loop round the pancreatic head; its third part crosses between the aorta and
+// the superior mesenteric artery.
+void addDuodenum(Anatomy& a, const Stomach& st, Rng& rng) {
+    const Patient& p = a.patient;
+    const Scale S{p.ws, p.hs};
+    const Vec3 pylorus = st.centre.back();
+    const double sfLow = a.spine.front(65 * p.hs);
+    const std::vector<Vec3> pts{pylorus, Vec3{-42 * p.ws, -35 * p.ws, pylorus.z + 3}, Vec3{-55 * p.ws, -8 * p.ws, pylorus.z - 15},
+                                S(-55, 0, 72), Vec3{-25 * p.ws, sfLow - 30, 62 * p.hs}, Vec3{15 * p.ws, sfLow - 30, 65 * p.hs},
+                                Vec3{32 * p.ws, a.spine.front(90 * p.hs) - 30, 92 * p.hs}};
+    const std::uint32_t tube = a.viscera.addTube(gutInfo(kDuodenum, kViscusLoop, kContentFluid, st.fill, rng.range(0.0, 0.3), 2.5));
+    a.viscera.addPath(tube, pts, {11, 14, 13, 13, 12, 12, 11});
+}
+
+// Oesophagus in front of the spine, right of the descending aorta, down to the cardia.
+void addEsophagus(Anatomy& a, const Stomach& st) {
+    const Patient& p = a.patient;
+    const Spine& s = a.spine;
+    std::vector<Vec3> pts;
+    for (double z : {480.0, 380.0, 300.0}) {
+        const double zz = z * p.hs;
+        pts.push_back({s.x(zz) + 3, s.front(zz) - 14 - 0.04 * (z - 300), zz});
+    }
+    const double zHiatus = st.centre.front().z + 20;
+    pts.push_back({s.x(zHiatus) + 18, s.front(zHiatus) - 32, zHiatus});
+    pts.push_back(st.centre.front() + Vec3{-st.fundusRadius * 0.6, 0, st.fundusRadius * 0.3});
+    const std::uint32_t tube = a.viscera.addTube(gutInfo(kEsophagus, kViscusLoop, kContentFluid, 40, 0.1, 5));
+    a.viscera.addPath(tube, pts, {8, 8, 8, 8, 9});
 }
 
 void buildUpperGi(Anatomy& a) {
-    const Patient& p = a.patient;
-    const Scale S{p.ws, p.hs};
-    Rng rng(hashTag(p.seed, "stomach"));
-    const double size = rng.range(0.65, 1.25);
-    const double fill = p.oralContrast && rng.chance(0.8) ? a.hu.oral : (rng.chance(0.3) ? 45 : a.hu.fluid);
-    const double domeL = a.diaphragm.height(55 * p.ws, 20 * p.ws);
-    const double rF = 38 * size * p.ws;
-    const double zF = domeL - rF - 8;
-    const Vec3 shift = rng.jitter3(4, 8);
-    std::vector<Vec3> pts{Vec3{55 * p.ws, 22 * p.ws, zF}, Vec3{62 * p.ws, -12 * p.ws, zF - 35 * p.hs},
-                          Vec3{45 * p.ws, -45 * p.ws, zF - 62 * p.hs}, Vec3{10 * p.ws, -60 * p.ws, zF - 78 * p.hs},
-                          Vec3{-22 * p.ws, -50 * p.ws, zF - 76 * p.hs}};
-    for (Vec3& v : pts) v = v + shift;
-    std::vector<double> radii{rF, 36 * size * p.ws, 30 * size * p.ws, 24 * size * p.ws, 11};
-    double yMin = kFar, yMax = -kFar;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-        yMin = std::min(yMin, pts[i].y - radii[i]);
-        yMax = std::max(yMax, pts[i].y + radii[i]);
-    }
-    const double gasLevel = yMin + rng.range(0.0, 0.4) * (yMax - yMin);
-    const double wall = lerp(7, 4, clamp01((size - 0.65) / 0.6));
-    const std::uint32_t stomach = a.viscera.addTube(gutInfo(kStomach, kViscusStomach, fill, gasLevel, wall));
-    a.viscera.addPath(stomach, pts, radii);
-
-    const double zp = pts.back().z;
-    const double sfLow = a.spine.front(65 * p.hs);
-    std::vector<Vec3> duo{pts.back(), Vec3{-42 * p.ws, -35 * p.ws, zp + 3}, Vec3{-55 * p.ws, -8 * p.ws, zp - 15},
-                          S(-55, 0, 72), Vec3{-25 * p.ws, sfLow - 30, 62 * p.hs}, Vec3{15 * p.ws, sfLow - 30, 65 * p.hs},
-                          Vec3{32 * p.ws, a.spine.front(90 * p.hs) - 30, 92 * p.hs}};
-    const std::uint32_t duodenum = a.viscera.addTube(gutInfo(kDuodenum, kViscusLoop, fill, rng.range(0.0, 0.3), 2.5));
-    a.viscera.addPath(duodenum, duo, {11, 14, 13, 13, 12, 12, 11});
-
-    const Spine& s = a.spine;
-    std::vector<Vec3> eso;
-    for (double z : {480.0, 380.0, 300.0}) {
-        const double zz = z * p.hs;
-        eso.push_back({s.x(zz) + 3, s.front(zz) - 14 - 0.04 * (z - 300), zz});
-    }
-    eso.push_back({s.x(zF + 20) + 18, s.front(zF + 20) - 32, zF + 20});
-    eso.push_back(pts.front() + Vec3{-rF * 0.6, 0, rF * 0.3});
-    const std::uint32_t esophagus = a.viscera.addTube(gutInfo(kEsophagus, kViscusLoop, 40, 0.1, 5));
-    a.viscera.addPath(esophagus, eso, {8, 8, 8, 8, 9});
+    Rng rng(hashTag(a.patient.seed, "stomach"));
+    const Stomach st = addStomach(a, rng);
+    addDuodenum(a, st, rng);
+    addEsophagus(a, st);
 }
 
 void buildColon(Anatomy& a) {
@@ -1644,82 +1719,97 @@ void buildColon(Anatomy& a) {
     const Scale S{p.ws, p.hs};
     Rng rng(hashTag(p.seed, "colon"));
     const bool contrast = p.oralContrast && rng.chance(0.5);
-    const double content = contrast ? a.hu.oral * 0.8 : -1;
-    struct Part { std::vector<std::array<double, 4>> pts; double gas; };
-    const std::vector<Part> parts{
-        {{{-85, -25, -50, 28}, {-95, 5, 0, 25}, {-98, 12, 60, 24}, {-85, -20, 105, 23}}, 0.25},
-        {{{-85, -20, 105, 23}, {-50, -68, 95, 22}, {0, -76, 75, 21}, {50, -65, 100, 22}, {85, -15, 145, 22}}, 0.5},
-        {{{85, -15, 145, 22}, {100, -2, 110, 19}, {102, 25, 40, 18}, {95, 15, -20, 18}}, 0.3},
-        {{{95, 15, -20, 18}, {70, -20, -70, 18}, {30, -30, -90, 17}, {0, 20, -115, 16}, {0, 55, -150, 20}, {0, 62, -200, 18}}, 0.2}};
-    for (const Part& part : parts) {
+    const Content content = contrast ? kContentFluid : kContentStool;
+    // Caecum, ascending, transverse (sagging), descending, sigmoid colon and rectum; parts
+    // share their end points so the flexures join.
+    const std::vector<std::array<double, 4>> ctrl{
+        {-85, -25, -50, 28}, {-95, 5, 0, 25},    {-98, 12, 60, 24},   {-85, -20, 105, 23}, {-50, -68, 95, 22},
+        {0, -76, 75, 21},    {50, -65, 100, 22}, {85, -15, 145, 22},  {100, -2, 110, 19},  {102, 25, 40, 18},
+        {95, 15, -20, 18},   {70, -20, -70, 18}, {30, -30, -90, 17},  {0, 20, -115, 16},   {0, 55, -150, 20},
+        {0, 62, -200, 18}};
+    std::vector<Vec3> centre;
+    std::vector<double> radius;
+    for (const auto& c : ctrl) {
+        const Vec3 j = rng.jitter3(4, 9);
+        centre.push_back(S(c[0], c[1], c[2]) + j);
+        radius.push_back(c[3] * p.ws * (1 + rng.jitter(0.1, 0.2)));
+    }
+    struct Part { std::size_t first, last; double gas; };
+    for (const Part& part : {Part{0, 3, 0.25}, Part{3, 7, 0.5}, Part{7, 10, 0.3}, Part{10, 15, 0.2}}) {
         const double gas = clamp01(part.gas + rng.jitter(0.1, 0.2));
-        const std::uint32_t tube = a.viscera.addTube(gutInfo(kColon, kViscusLoop, content, gas, 2.5));
-        std::vector<Vec3> pts;
-        std::vector<double> radii;
-        for (const auto& c : part.pts) {
-            const Vec3 j = rng.jitter3(4, 9);
-            const Vec3 v = S(c[0], c[1], c[2]) + j;
-            const double r = c[3] * p.ws * (1 + rng.jitter(0.1, 0.2));
-            // Haustra: subdivide and alternate the radius every ~18 mm.
-            if (!pts.empty()) {
-                const Vec3 from = pts.back();
-                const int n = std::max(1, int(norm(v - from) / 18));
-                for (int i = 1; i < n; ++i) {
-                    pts.push_back(from + (v - from) * (double(i) / n));
-                    radii.push_back(r * (i % 2 ? 0.82 : 1.05));
-                }
+        const std::uint32_t tube = a.viscera.addTube(gutInfo(kColon, kViscusLoop, content, a.hu.oral * 0.8, gas, 2.5));
+        std::vector<Vec3> pts{centre[part.first]};
+        std::vector<double> radii{radius[part.first]};
+        for (std::size_t i = part.first + 1; i <= part.last; ++i) {
+            // Haustra: the radius alternates every ~18 mm.
+            const Vec3 from = centre[i - 1], to = centre[i];
+            const int n = std::max(1, int(norm(to - from) / 18));
+            for (int k = 1; k < n; ++k) {
+                pts.push_back(from + (to - from) * (double(k) / n));
+                radii.push_back(radius[i] * (k % 2 ? 0.82 : 1.05));
             }
-            pts.push_back(v);
-            radii.push_back(r);
+            pts.push_back(to);
+            radii.push_back(radius[i]);
         }
         a.viscera.addPath(tube, pts, radii);
     }
 }
 
-void buildMajorVessels(Anatomy& a) {
+// The aorta's centre line: descending thoracic aorta left of the spine, abdominal aorta
+// left-anterior of it, ending at the bifurcation.
+struct Aorta {
+    std::vector<Vec3> centre;
+    std::vector<double> radius;
+    // Centre and radius at height z (clamped to the ends).
+    std::pair<Vec3, double> at(double z) const {
+        for (std::size_t i = 0; i + 1 < centre.size(); ++i)
+            if (z <= centre[i].z && z >= centre[i + 1].z) {
+                const double t = (centre[i].z - z) / (centre[i].z - centre[i + 1].z);
+                return {centre[i] + (centre[i + 1] - centre[i]) * t, lerp(radius[i], radius[i + 1], t)};
+            }
+        return {centre.back(), radius.back()};
+    }
+};
+
+Aorta buildAorta(const Anatomy& a, Rng& rng) {
+    const Patient& p = a.patient;
+    const double scale = (1 + rng.jitter(0.05, 0.08)) * std::sqrt(p.ws);
+    struct Ctrl { double z, phi, r, gap; };
+    const std::vector<Ctrl> ctrl{{480, 1.1, 13.5, 3}, {380, 1.05, 13.2, 3}, {290, 0.95, 12.8, 3}, {210, 0.65, 12.2, 3},
+                                 {160, 0.45, 11.8, 2}, {120, 0.4, 11.5, 2}, {70, 0.4, 11, 2}, {30, 0.3, 10.8, 2}};
+    Aorta ao;
+    for (const Ctrl& c : ctrl) {
+        const Vec3 wobble = rng.jitter3(1.5, 3);
+        ao.centre.push_back(besideSpine(a.spine, c.z * p.hs, c.phi, c.r * scale, c.gap) + Vec3{wobble.x, wobble.y, 0});
+        ao.radius.push_back(c.r * scale);
+    }
+    return ao;
+}
+
+// Iliac, coeliac, mesenteric, renal and lumbar arteries.
+void addArterialBranches(Anatomy& a, const Aorta& ao, std::uint32_t artery, Rng& rng) {
     const Patient& p = a.patient;
     const Spine& s = a.spine;
     const Scale S{p.ws, p.hs};
-    const TissueHu& hu = a.hu;
-    Rng rng(hashTag(p.seed, "vessels"));
-    const double ar = (1 + rng.jitter(0.07, 0.14)) * std::sqrt(p.ws);
-    const std::uint32_t artery = a.vessels.addTube({kArtery, kVesselPlain, float(hu.aorta), 0, 0});
-
-    // Aorta: descending thoracic aorta left of the spine, abdominal aorta left-anterior.
-    struct Ctrl { double z, phi, r, gap; };
-    const std::vector<Ctrl> ctrl{{480, 1.1, 13.5, 3}, {380, 1.05, 13.2, 3}, {290, 0.95, 12.8, 3}, {210, 0.65, 12.2, 3},
-                                 {160, 0.45, 11.8, 2}, {120, 0.4, 11.2, 2}, {70, 0.4, 10.6, 2}, {30, 0.3, 10.2, 2}};
-    std::vector<Vec3> aorta;
-    std::vector<double> ra;
-    for (const Ctrl& c : ctrl) {
-        const double z = c.z * p.hs;
-        const Vec3 wobble = rng.jitter3(1.5, 3);
-        aorta.push_back(besideSpine(s, z, c.phi, c.r * ar, c.gap) + Vec3{wobble.x, wobble.y, 0});
-        ra.push_back(c.r * ar);
-    }
-    a.vessels.addPath(artery, aorta, ra);
-    const Vec3 bif = aorta.back() + Vec3{-4, 0, -12 * p.hs};
-    a.vessels.addSegment(artery, aorta.back(), bif, ra.back(), ra.back() * 0.95);
-    auto aortaAt = [&](double z) {
-        for (std::size_t i = 0; i + 1 < aorta.size(); ++i)
-            if (z <= aorta[i].z && z >= aorta[i + 1].z) {
-                const double t = (aorta[i].z - z) / (aorta[i].z - aorta[i + 1].z);
-                return std::pair<Vec3, double>{aorta[i] + (aorta[i + 1] - aorta[i]) * t, lerp(ra[i], ra[i + 1], t)};
-            }
-        return std::pair<Vec3, double>{aorta.back(), ra.back()};
-    };
+    const Vec3 end = ao.centre.back();
+    const double rEnd = ao.radius.back();
+    const Vec3 bif = end + Vec3{-4, 0, -12 * p.hs};
+    a.vessels.addSegment(artery, end, bif, rEnd, rEnd * 0.95);
     for (double side : {-1.0, 1.0}) {
         const Vec3 ci = Vec3{side * 28 * p.ws, s.front(-40 * p.hs) - 8, -40 * p.hs};
-        a.vessels.addSegment(artery, bif, ci, ra.back() * 0.7, 6.5);
+        a.vessels.addSegment(artery, bif, ci, rEnd * 0.7, 6.5);
         a.vessels.addPath(artery, {ci, S(side * 40, -12, -85), S(side * 52, -32, -130), S(side * 64, -48, -178)},
                           {6.5, 5.5, 5.2, 5});
         a.vessels.addPath(artery, {ci, S(side * 42, 30, -85), S(side * 48, 45, -120)}, {5, 4, 3.2});
     }
-    // Coeliac trunk with hepatic and splenic arteries; superior mesenteric artery.
-    const auto [celiacRoot, celiacR] = aortaAt(142 * p.hs);
+    const auto [celiacRoot, celiacR] = ao.at(142 * p.hs);
     const Vec3 celiac = celiacRoot + Vec3{-2, -celiacR - 12, 4};
     a.vessels.addSegment(artery, celiacRoot, celiac, 4, 3.8);
-    a.vessels.addPath(artery, {celiac, S(-25, -40, 148), S(-45, -28, 152), S(-55, -15, 160)}, {3.5, 3.2, 3, 2.6});
+    const Vec3 hepaticMid = S(-25, -40, 148);
+    a.hepaticArteryEnd = S(-55, -15, 160);
+    a.vessels.addPath(artery, {celiac, hepaticMid, S(-45, -28, 152), a.hepaticArteryEnd}, {3.5, 3.2, 3, 2.6});
+    a.vessels.addPath(artery, {hepaticMid, S(-32, -38, 125), S(-36, -34, 100)}, {2.4, 2.2, 2});  // gastroduodenal
+    a.vessels.addPath(artery, {celiac, S(10, -36, 165), S(25, -30, 182)}, {2.4, 2.2, 2});        // left gastric
     std::vector<Vec3> splenic{celiac};
     for (int i = 1; i <= 5; ++i) {
         const double t = i / 5.0;
@@ -1727,23 +1817,41 @@ void buildMajorVessels(Anatomy& a) {
         splenic.push_back(Vec3{lerp(celiac.x, 82 * p.ws, t), lerp(celiac.y, 30 * p.ws, t), lerp(celiac.z, 160 * p.hs, t)} + w);
     }
     a.vessels.addPath(artery, splenic, {3.5, 3.3, 3.2, 3.1, 3, 2.8});
-    const auto [smaRoot, smaR] = aortaAt(125 * p.hs);
+    const auto [smaRoot, smaR] = ao.at(125 * p.hs);
     const Vec3 sma1 = smaRoot + Vec3{-3, -smaR - 14, -10 * p.hs};
-    a.vessels.addPath(artery, {smaRoot, sma1, Vec3{sma1.x - 4, s.front(70 * p.hs) - 58, 65 * p.hs},
-                               Vec3{sma1.x - 14, s.front(10 * p.hs) - 55, 5 * p.hs}},
-                      {4.5, 4.2, 3.6, 3});
+    a.smaPath = {smaRoot, sma1, Vec3{sma1.x - 4, s.front(70 * p.hs) - 58, 65 * p.hs},
+                 Vec3{sma1.x - 14, s.front(10 * p.hs) - 55, 5 * p.hs}};
+    a.vessels.addPath(artery, a.smaPath, {4.5, 4.2, 3.6, 3});
+    const auto [imaRoot, imaR] = ao.at(55 * p.hs);
+    a.vessels.addPath(artery, {imaRoot + Vec3{imaR * 0.5, -imaR * 0.8, 0}, S(24, -18, 20), S(30, -10, -30), S(15, 0, -80)},
+                      {2.6, 2.4, 2.2, 2});
     for (const Kidney& k : a.kidneys) {
-        const auto [root, r] = aortaAt(k.hilum().z + 6);
+        const auto [root, r] = ao.at(k.hilum().z + 6);
         const double side = k.structure == kLeftKidney ? 1 : -1;
         const Vec3 start = root + Vec3{side * r * 0.8, 0, 0};
+        // The right renal artery passes behind the vena cava.
         const Vec3 mid = side < 0 ? Vec3{s.x(start.z) - 28 * p.ws, s.front(start.z) + 2, start.z} : (start + k.hilum()) * 0.5;
         a.vessels.addPath(artery, {start, mid, k.hilum()}, {3.6, 3.3, 3});
     }
+    // Lumbar arteries wind round the vertebral bodies into the back muscles.
+    for (const Vertebra& v : s.levels) {
+        if (v.thoracic || v.number == 5) continue;
+        const double z = 0.5 * (v.zLow + v.zHigh);
+        for (double side : {-1.0, 1.0})
+            a.vessels.addPath(artery, {ao.at(z).first, besideSpine(s, z, side * 1.6, 1.6, 1), besideSpine(s, z, side * 2.4, 1.6, 2)},
+                              {1.8, 1.6, 1.5});
+    }
+}
 
-    // Inferior vena cava with iliac and renal veins.
-    const std::uint32_t ivcLow = a.vessels.addTube({kVenous, kVesselPlain, float(hu.ivcLow), 0, 0});
-    const std::uint32_t ivcHigh = a.vessels.addTube({kVenous, kVesselPlain, float(hu.ivcHigh), 0, 0});
-    const std::uint32_t renal = a.vessels.addTube({kVenous, kVesselPlain, float(hu.renalVein), 0, 0});
+// Inferior vena cava right of the aorta, with the iliac and renal veins; the left renal vein
+// crosses between the aorta and the superior mesenteric artery.
+void addVenaCava(Anatomy& a, const Aorta& ao, Rng& rng) {
+    const Patient& p = a.patient;
+    const Spine& s = a.spine;
+    const Scale S{p.ws, p.hs};
+    const std::uint32_t ivcLow = a.vessels.addTube(vesselInfo(kVenous, kVesselPlain, a.hu.ivcLow));
+    const std::uint32_t ivcHigh = a.vessels.addTube(vesselInfo(kVenous, kVesselPlain, a.hu.ivcHigh));
+    const std::uint32_t renal = a.vessels.addTube(vesselInfo(kVenous, kVesselPlain, a.hu.renalVein));
     const double vr = (1 + rng.jitter(0.08, 0.15)) * p.ws;
     const double zRenal = a.kidneys[0].hilum().z + 4;
     std::vector<Vec3> low, high;
@@ -1766,20 +1874,36 @@ void buildMajorVessels(Anatomy& a) {
         const Vec3 join = low.back() + Vec3{0, 0, left ? 2.0 : -4.0};
         std::vector<Vec3> path{k.hilum()};
         if (left) {
-            const auto [ao, r] = aortaAt(join.z);
-            path.push_back(Vec3{ao.x + r + 6, ao.y - r - 2, join.z});
-            path.push_back(Vec3{ao.x, ao.y - r - 6, join.z});
+            const auto [c, r] = ao.at(join.z);
+            path.push_back(Vec3{c.x + r + 6, c.y - r - 2, join.z});
+            path.push_back(Vec3{c.x, c.y - r - 6, join.z});
         }
         path.push_back(join);
         a.vessels.addPath(renal, path, std::vector<double>(path.size(), 5));
     }
 }
 
+void buildMajorVessels(Anatomy& a) {
+    Rng rng(hashTag(a.patient.seed, "vessels"));
+    const Aorta ao = buildAorta(a, rng);
+    const std::uint32_t artery = a.vessels.addTube(vesselInfo(kArtery, kVesselPlain, a.hu.aorta));
+    a.vessels.addPath(artery, ao.centre, ao.radius);
+    addArterialBranches(a, ao, artery, rng);
+    addVenaCava(a, ao, rng);
+}
+
+struct TreeShape {
+    double narrowing = 0.79;  // child / parent radius; 0.79 is Murray's law for two equal children
+    double reach = 0.5;       // how far towards its group's centroid a branch runs before splitting
+    double minRadius = 1.4;
+};
+
 // Grows a vessel tree from `root` into `targets` by recursive median splits: each branch runs
-// part of the way to its group's centroid, then splits, narrowing by Murray's law.
-void growTree(TubeSet& set, std::uint32_t tube, Vec3 root, double radius, std::vector<Vec3> targets, Rng& rng) {
+// part of the way to its group's centroid, then splits in two and narrows.
+void growTree(TubeSet& set, std::uint32_t tube, Vec3 root, double radius, std::vector<Vec3> targets,
+              const TreeShape& shape, Rng& rng) {
     if (targets.empty()) return;
-    if (targets.size() == 1 || radius < 1.4) {
+    if (targets.size() == 1 || radius < shape.minRadius) {
         for (const Vec3& t : targets) set.addSegment(tube, root, t, radius, std::max(0.8, radius * 0.7));
         return;
     }
@@ -1787,7 +1911,7 @@ void growTree(TubeSet& set, std::uint32_t tube, Vec3 root, double radius, std::v
     for (const Vec3& t : targets) c = c + t;
     c = c * (1.0 / double(targets.size()));
     const Vec3 w = rng.jitter3(2, 4);
-    const Vec3 branch = root + (c - root) * 0.5 + w;
+    const Vec3 branch = root + (c - root) * shape.reach + w;
     set.addSegment(tube, root, branch, radius, radius * 0.95);
     Vec3 lo{kFar, kFar, kFar}, hi{-kFar, -kFar, -kFar};
     for (const Vec3& t : targets)
@@ -1798,13 +1922,14 @@ void growTree(TubeSet& set, std::uint32_t tube, Vec3 root, double radius, std::v
     int axis = 0;
     for (int ax = 1; ax < 3; ++ax)
         if (hi[ax] - lo[ax] > hi[axis] - lo[axis]) axis = ax;
+    // A total order, so every standard library sorts the same way.
     std::sort(targets.begin(), targets.end(), [axis](const Vec3& u, const Vec3& v) {
-        return u[axis] < v[axis] || (u[axis] == v[axis] && (u.x < v.x || (u.x == v.x && u.y < v.y)));
+        return std::array<double, 4>{u[axis], u.x, u.y, u.z} < std::array<double, 4>{v[axis], v.x, v.y, v.z};
     });
     const std::size_t half = targets.size() / 2;
-    const double child = radius * 0.79;
-    growTree(set, tube, branch, child, std::vector<Vec3>(targets.begin(), targets.begin() + half), rng);
-    growTree(set, tube, branch, child, std::vector<Vec3>(targets.begin() + half, targets.end()), rng);
+    const double child = radius * shape.narrowing;
+    growTree(set, tube, branch, child, std::vector<Vec3>(targets.begin(), targets.begin() + half), shape, rng);
+    growTree(set, tube, branch, child, std::vector<Vec3>(targets.begin() + half, targets.end()), shape, rng);
 }
 
 Probe probeAt(const Anatomy& a, Vec3 q) { return makeProbe(a, q, torsoLayers(a.torso, a.noise, q)); }
@@ -1829,27 +1954,33 @@ void buildLiverVessels(Anatomy& a) {
         return [&a, depth](Vec3 q) { return liverSdf(a, probeAt(a, q)) < -depth; };
     };
     // Extrahepatic portal system: splenic vein and SMV join behind the pancreatic neck.
-    const std::uint32_t portal = a.vessels.addTube({kPortal, kVesselPlain, float(a.hu.portal), 0, 0});
+    const std::uint32_t portal = a.vessels.addTube(vesselInfo(kPortal, kVesselPlain, a.hu.portal));
     const Vec3 confluence = S(-12, -22, 112);
     const Vec3 porta = S(-50, -18, 150) + rng.jitter3(3, 6);
     a.vessels.addPath(portal, {confluence, S(-30, -22, 130), porta}, {7.5, 7.5, 7.5});
     a.vessels.addPath(portal, {confluence, S(20, -18, 120), S(55, 5, 132), S(78, 25, 150)}, {5.5, 5.2, 5, 4.8});
-    a.vessels.addPath(portal, {confluence, S(-8, -40, 90), S(-12, -48, 40), S(-20, -45, 0)}, {6, 5.5, 4.5, 3.5});
+    a.smvPath = {confluence, S(-8, -40, 90), S(-12, -48, 40), S(-20, -45, 0)};
+    a.vessels.addPath(portal, a.smvPath, {6, 5.5, 4.5, 3.5});
 
-    const std::uint32_t inPortal = a.vessels.addTube({kPortal, kVesselInLiver, float(a.hu.portal), 0, 0});
-    const std::uint32_t inHepatic = a.vessels.addTube({kVenous, kVesselInLiver, float(a.hu.hepaticVein), 0, 0});
+    const std::uint32_t inPortal = a.vessels.addTube(vesselInfo(kPortal, kVesselInLiver, a.hu.portal));
+    const std::uint32_t inHepatic = a.vessels.addTube(vesselInfo(kVenous, kVesselInLiver, a.hu.hepaticVein));
     const std::vector<Vec3> portalTargets = samplePoints(rng, a.liver.box, 48, 6000, deepInLiver(12));
     std::vector<Vec3> right, left;
     for (const Vec3& t : portalTargets) (t.x < porta.x + 25 ? right : left).push_back(t);
-    growTree(a.vessels, inPortal, porta, 6.5, right, rng);
-    growTree(a.vessels, inPortal, porta, 5.5, left, rng);
+    const TreeShape liverTree;
+    growTree(a.vessels, inPortal, porta, 6.5, right, liverTree, rng);
+    growTree(a.vessels, inPortal, porta, 5.5, left, liverTree, rng);
+    // The hepatic artery branches run with the portal branches, much thinner.
+    const std::uint32_t inArtery = a.vessels.addTube(vesselInfo(kArtery, kVesselInLiver, a.hu.aorta * 0.9));
+    const std::vector<Vec3> arteryTargets = samplePoints(rng, a.liver.box, 16, 3000, deepInLiver(12));
+    growTree(a.vessels, inArtery, a.hepaticArteryEnd, 2.4, arteryTargets, TreeShape{0.85, 0.5, 1.2}, rng);
 
     // Hepatic veins converge on the IVC just below the diaphragm.
     const Vec3 ivcTop = besideSpine(a.spine, a.diaphragm.right.z - 15, -0.4, 12 * p.ws, 14);
     const std::vector<Vec3> hepaticTargets = samplePoints(rng, a.liver.box, 36, 6000, deepInLiver(10));
     std::array<std::vector<Vec3>, 3> groups;
     for (const Vec3& t : hepaticTargets) groups[t.x < -60 * p.ws ? 0 : (t.x < -10 * p.ws ? 1 : 2)].push_back(t);
-    for (const auto& g : groups) growTree(a.vessels, inHepatic, ivcTop, 6, g, rng);
+    for (const auto& g : groups) growTree(a.vessels, inHepatic, ivcTop, 6, g, liverTree, rng);
 }
 
 void buildLesions(Anatomy& a) {
@@ -1872,104 +2003,175 @@ void buildLesions(Anatomy& a) {
         }
         a.liver.lesions.push_back(les);
     }
-    a.lesionCount = int(a.liver.lesions.size());
 }
 
 void buildLungVessels(Anatomy& a) {
     const Patient& p = a.patient;
     Rng rng(hashTag(p.seed, "lung-vessels"));
-    const std::uint32_t tube = a.lungVessels.addTube({kLeftLung, 0, 0, 0, 0});
+    const std::uint32_t tube = a.lungVessels.addTube(TubeInfo{kLeftLung, 0});
     const double zMin = a.diaphragm.floor, zMax = std::max(p.zHi, zMin + 40);
     if (p.zHi < zMin) return;
     for (double side : {-1.0, 1.0}) {
         Box box;
         box.lo = {side < 0 ? -170 * p.ws : 0, -120 * p.ws, zMin};
         box.hi = {side < 0 ? 0 : 170 * p.ws, 120 * p.ws, zMax};
-        const auto targets = samplePoints(rng, box, 90, 20000, [&a, side](Vec3 q) {
+        const auto targets = samplePoints(rng, box, 420, 16000, [&a, side](Vec3 q) {
             const Probe pr = probeAt(a, q);
-            double heart = kFar;
-            heartAt(a, pr, heart);
-            const auto s = lungSide(a, pr, heart);
+            const auto s = lungSide(a, pr, heartSdf(a, pr));
             return s && ((*s == kLeftLung) == (side > 0));
         });
         const double zh = std::max(zMax + 40, 330 * p.hs);
         const Vec3 hilum{side * 45 * p.ws, a.spine.front(zh) - 5, zh};
-        growTree(a.lungVessels, tube, hilum, 7, targets, rng);
+        growTree(a.lungVessels, tube, hilum, 8, targets, TreeShape{0.87, 0.6, 1.2}, rng);
     }
 }
 
-// Small bowel: self-avoiding walks through the free cells of a coarse grid over the fat that
-// the other organs leave; each run of a walk gets its own content.
+// Small bowel: self-avoiding walks through the free cells of a coarse grid laid over the fat
+// that the other organs leave, drawn as smooth tubes; each run of a walk has its own content.
+struct BowelGrid {
+    Vec3 lo;
+    double cell = 18;
+    std::array<int, 3> n{0, 0, 0};
+    std::vector<char> free;
+    std::vector<std::array<int, 3>> freeCells;
+    std::size_t id(const std::array<int, 3>& c) const { return (std::size_t(c[2]) * n[1] + c[1]) * n[0] + c[0]; }
+    Vec3 centre(const std::array<int, 3>& c) const { return lo + Vec3{c[0] * cell, c[1] * cell, c[2] * cell}; }
+    bool inside(const std::array<int, 3>& c) const {
+        for (int a = 0; a < 3; ++a)
+            if (c[a] < 0 || c[a] >= n[a]) return false;
+        return true;
+    }
+};
+
+BowelGrid freeBowelCells(const Anatomy& a) {
+    const Patient& p = a.patient;
+    BowelGrid g;
+    g.cell = 18 * p.ws;
+    g.lo = {-135 * p.ws, -105 * p.ws, -150 * p.hs};
+    g.n = {int(270 * p.ws / g.cell) + 1, int(150 * p.ws / g.cell) + 1, int(270 * p.hs / g.cell) + 1};
+    g.free.assign(std::size_t(g.n[0]) * g.n[1] * g.n[2], 0);
+    for (int k = 0; k < g.n[2]; ++k)
+        for (int j = 0; j < g.n[1]; ++j)
+            for (int i = 0; i < g.n[0]; ++i) {
+                const Vec3 c = g.centre({i, j, k});
+                bool ok = true;
+                for (const Vec3& d : {Vec3{0, 0, 0}, Vec3{5, 0, 0}, Vec3{-5, 0, 0}, Vec3{0, 5, 0}, Vec3{0, -5, 0},
+                                      Vec3{0, 0, 5}, Vec3{0, 0, -5}})
+                    if (structureAt(a, c + d) != kFat) {
+                        ok = false;
+                        break;
+                    }
+                if (ok) {
+                    g.free[g.id({i, j, k})] = 1;
+                    g.freeCells.push_back({i, j, k});
+                }
+            }
+    return g;
+}
+
+// One walk: cells visited in order until it is stuck or the bowel has its length.
+std::vector<std::array<int, 3>> bowelWalk(const BowelGrid& g, std::vector<char>& used, std::array<int, 3> cur,
+                                          int budget, Rng& rng) {
+    static constexpr std::array<std::array<int, 3>, 6> kSteps{{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
+    std::vector<std::array<int, 3>> walk{cur};
+    used[g.id(cur)] = 1;
+    int dir = rng.below(6);
+    while (int(walk.size()) < budget) {
+        std::array<int, 6> options{};
+        int count = 0;
+        for (int d = 0; d < 6; ++d) {
+            const std::array<int, 3> c{cur[0] + kSteps[d][0], cur[1] + kSteps[d][1], cur[2] + kSteps[d][2]};
+            if (g.inside(c) && g.free[g.id(c)] && !used[g.id(c)]) options[count++] = d;
+        }
+        if (count == 0) break;
+        bool straight = false;
+        for (int c = 0; c < count; ++c) straight = straight || options[c] == dir;
+        if (!(straight && rng.chance(0.4))) dir = options[rng.below(count)];
+        cur = {cur[0] + kSteps[dir][0], cur[1] + kSteps[dir][1], cur[2] + kSteps[dir][2]};
+        used[g.id(cur)] = 1;
+        walk.push_back(cur);
+    }
+    return walk;
+}
+
+TubeInfo bowelContent(const Anatomy& a, Rng& rng, bool& collapsed) {
+    collapsed = rng.chance(0.2);
+    const double hu = a.patient.oralContrast && rng.chance(0.7) ? a.hu.oral * rng.range(0.5, 1.1) : a.hu.fluid;
+    const double gas = rng.chance(0.15) ? rng.range(0.2, 0.6) : 0;
+    return gutInfo(kBowel, kViscusLoop, kContentFluid, hu, gas, collapsed ? 6 : 2.2);
+}
+
+// Rounds the corners of a walk with quadratic Bezier arcs between the midpoints of its steps.
+void addBowelWalk(Anatomy& a, const std::vector<Vec3>& pts, const std::vector<std::uint32_t>& tubes,
+                  const std::vector<double>& radii) {
+    const std::size_t n = pts.size();
+    if (n < 2) return;
+    auto mid = [&](std::size_t i) { return (pts[i] + pts[i + 1]) * 0.5; };
+    a.viscera.addSegment(tubes[0], pts[0], mid(0), radii[0], radii[0]);
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+        const Vec3 from = mid(i - 1), to = mid(i);
+        const Vec3 apex = from * 0.25 + pts[i] * 0.5 + to * 0.25;
+        a.viscera.addSegment(tubes[i], from, apex, radii[i], radii[i]);
+        a.viscera.addSegment(tubes[i], apex, to, radii[i], radii[i]);
+    }
+    a.viscera.addSegment(tubes[n - 1], mid(n - 2), pts[n - 1], radii[n - 1], radii[n - 1]);
+}
+
 void buildSmallBowel(Anatomy& a) {
     const Patient& p = a.patient;
     Rng rng(hashTag(p.seed, "small-bowel"));
-    const double cell = 22 * p.ws;
-    const Vec3 lo{-135 * p.ws, -105 * p.ws, -150 * p.hs};
-    const std::array<int, 3> n{int(270 * p.ws / cell) + 1, int(150 * p.ws / cell) + 1, int(275 * p.hs / cell) + 1};
-    auto centre = [&](int i, int j, int k) { return lo + Vec3{i * cell, j * cell, k * cell}; };
-    std::vector<char> free(std::size_t(n[0]) * n[1] * n[2], 0);
-    auto id = [&](int i, int j, int k) { return (std::size_t(k) * n[1] + j) * n[0] + i; };
-    std::vector<std::array<int, 3>> freeCells;
-    for (int k = 0; k < n[2]; ++k)
-        for (int j = 0; j < n[1]; ++j)
-            for (int i = 0; i < n[0]; ++i) {
-                const Vec3 c = centre(i, j, k);
-                bool ok = true;
-                for (const Vec3& d : {Vec3{0, 0, 0}, Vec3{8, 0, 0}, Vec3{-8, 0, 0}, Vec3{0, 8, 0}, Vec3{0, -8, 0},
-                                      Vec3{0, 0, 8}, Vec3{0, 0, -8}})
-                    if (structureAt(a, c + d) != kFat) { ok = false; break; }
-                if (ok) {
-                    free[id(i, j, k)] = 1;
-                    freeCells.push_back({i, j, k});
-                }
-            }
-    if (freeCells.empty()) return;
-    const double fraction = rng.range(0.5, 0.85);
-    const int target = int(fraction * double(freeCells.size()));
-    std::vector<char> used(free.size(), 0);
-    const std::array<std::array<int, 3>, 6> steps{{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
+    const BowelGrid g = freeBowelCells(a);
+    if (g.freeCells.empty()) return;
+    const int target = int(rng.range(0.65, 0.92) * double(g.freeCells.size()));
+    std::vector<char> used(g.free.size(), 0);
     int visited = 0;
-    auto jittered = [&](const std::array<int, 3>& c) {
-        const Vec3 j = rng.jitter3(3, 6);
-        return centre(c[0], c[1], c[2]) + j;
-    };
-    for (int attempt = 0; attempt < 4 * int(freeCells.size()) && visited < target; ++attempt) {
-        std::array<int, 3> cur = freeCells[rng.below(int(freeCells.size()))];
-        if (used[id(cur[0], cur[1], cur[2])]) continue;
-        used[id(cur[0], cur[1], cur[2])] = 1;
-        ++visited;
-        const bool upperLeft = centre(cur[0], cur[1], cur[2]).x > 0 && centre(cur[0], cur[1], cur[2]).z > 40 * p.hs;
-        double radius = (upperLeft ? 12.5 : 10.5) * p.ws;
-        Vec3 prev = jittered(cur);
-        int dir = rng.below(6), runLeft = 0;
+    for (int attempt = 0; attempt < 4 * int(g.freeCells.size()) && visited < target; ++attempt) {
+        const std::array<int, 3> start = g.freeCells[rng.below(int(g.freeCells.size()))];
+        if (used[g.id(start)]) continue;
+        const auto walk = bowelWalk(g, used, start, target - visited, rng);
+        visited += int(walk.size());
+        std::vector<Vec3> pts;
+        std::vector<std::uint32_t> tubes;
+        std::vector<double> radii;
         std::uint32_t tube = 0;
-        while (visited < target) {
-            if (runLeft == 0) {
-                const bool collapsed = rng.chance(0.25);
-                const double hu = p.oralContrast && rng.chance(0.7) ? a.hu.oral * rng.range(0.5, 1.1) : a.hu.fluid;
-                const double gas = rng.chance(0.15) ? rng.range(0.2, 0.6) : 0;
-                tube = a.viscera.addTube(gutInfo(kBowel, kViscusLoop, hu, gas, collapsed ? 6 : 2.2));
-                radius = collapsed ? 7 * p.ws : (upperLeft ? 12.5 : 10.5) * p.ws * rng.range(0.85, 1.15);
-                runLeft = 3 + rng.below(5);
+        double radius = 0;
+        int runLeft = 0;
+        for (const auto& c : walk) {
+            const Vec3 centre = g.centre(c);
+            if (runLeft-- <= 0) {
+                bool collapsed = false;
+                tube = a.viscera.addTube(bowelContent(a, rng, collapsed));
+                const bool jejunum = centre.x > -20 * p.ws && centre.z > 40 * p.hs;
+                radius = collapsed ? 6.5 * p.ws : (jejunum ? 11.5 : 10) * p.ws * rng.range(0.9, 1.15);
+                runLeft = 3 + rng.below(6);
             }
-            std::array<int, 6> options{};
-            int count = 0;
-            for (int d = 0; d < 6; ++d) {
-                const int i = cur[0] + steps[d][0], j = cur[1] + steps[d][1], k = cur[2] + steps[d][2];
-                if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) continue;
-                if (free[id(i, j, k)] && !used[id(i, j, k)]) options[count++] = d;
-            }
-            if (count == 0) break;
-            bool straight = false;
-            for (int c = 0; c < count; ++c) straight = straight || options[c] == dir;
-            if (!(straight && rng.chance(0.45))) dir = options[rng.below(count)];
-            cur = {cur[0] + steps[dir][0], cur[1] + steps[dir][1], cur[2] + steps[dir][2]};
-            used[id(cur[0], cur[1], cur[2])] = 1;
-            ++visited;
-            const Vec3 next = jittered(cur);
-            a.viscera.addSegment(tube, prev, next, radius, radius);
-            prev = next;
-            --runLeft;
+            const Vec3 j = rng.jitter3(2.5, 5);
+            pts.push_back(centre + j);
+            tubes.push_back(tube);
+            radii.push_back(radius);
+        }
+        addBowelWalk(a, pts, tubes, radii);
+    }
+}
+
+// Jejunal and ileal arteries and veins fan out from the superior mesenteric vessels through
+// the mesenteric fat towards the bowel loops.
+void buildMesentery(Anatomy& a) {
+    const Patient& p = a.patient;
+    Rng rng(hashTag(p.seed, "mesentery"));
+    const std::uint32_t artery = a.mesentery.addTube(vesselInfo(kArtery, kVesselPlain, a.hu.aorta * 0.85));
+    const std::uint32_t vein = a.mesentery.addTube(vesselInfo(kPortal, kVesselPlain, a.hu.portal * 0.9));
+    auto inFat = [&a](Vec3 q) { return structureAt(a, q) == kFat || structureAt(a, q) == kBowel; };
+    for (const auto& [path, tube] : {std::pair{a.smaPath, artery}, std::pair{a.smvPath, vein}}) {
+        for (int b = 0; b < 9; ++b) {
+            const double t = 1.0 + 2.0 * (b + 0.5) / 9;  // along the last two segments of the path
+            const std::size_t i = std::min<std::size_t>(path.size() - 2, std::size_t(t));
+            const Vec3 root = path[i] + (path[i + 1] - path[i]) * (t - double(i));
+            Box box;
+            box.lo = {-110 * p.ws, -95 * p.ws, root.z - 70 * p.hs};
+            box.hi = {110 * p.ws, 15 * p.ws, root.z + 15 * p.hs};
+            const auto targets = samplePoints(rng, box, 6, 300, inFat);
+            growTree(a.mesentery, tube, root, 2.3, targets, TreeShape{0.82, 0.55, 1.0}, rng);
         }
     }
 }
@@ -2005,6 +2207,8 @@ Anatomy buildAnatomy(const Patient& p) {
     a.lungVessels.index(12);
     buildSmallBowel(a);
     a.viscera.index(16);
+    buildMesentery(a);
+    a.mesentery.index(14);
     return a;
 }
 
@@ -2066,8 +2270,6 @@ Geometry chooseGeometry(const Anatomy& a, Placement& place) {
                 0.5 * (body.lo.y + body.hi.y) + dy - 0.5 * (n - 1) * spacing, tableZ};
     // The first slice sits at the bottom of the scan range.
     place.shift.z = tableZ - place.toScanner({0, 0, p.zLo}).z;
-    g.origin.x += place.shift.x;
-    g.origin.y += place.shift.y;
     return g;
 }
 
@@ -2083,15 +2285,56 @@ void parallelFor(int n, const std::function<void(int)>& fn) {
     for (std::thread& t : pool) t.join();
 }
 
-void rasterize(const Anatomy& a, const Placement& place, PhantomCase& out, std::vector<float>& hu) {
-    const Geometry& g = out.ct.geom;
+// The grid's direction is the identity by construction; computing the position here keeps the
+// phantom's arithmetic in this file, under its floating-point contract.
+Vec3 voxelCentre(const Geometry& g, double i, double j, double k) {
+    return {g.origin.x + i * g.spacing.x, g.origin.y + j * g.spacing.y, g.origin.z + k * g.spacing.z};
+}
+
+// Per row of slice k, the voxel range that may hold the body (outline plus a margin that
+// covers the tilt of the slice), so the air around the patient needs no classification.
+std::vector<std::array<int, 2>> bodySpans(const Anatomy& a, const Placement& place, const Geometry& g, int k) {
+    const int nx = g.dims[0], ny = g.dims[1];
+    const double z = place.toAnatomy(voxelCentre(g, 0.5 * (nx - 1), 0.5 * (ny - 1), k)).z;
+    constexpr int kAngles = 180;
+    std::vector<Vec3> outline;
+    for (int i = 0; i < kAngles; ++i) {
+        const SinCos sc = detSinCos(2 * kPi * i / kAngles);
+        const double r = frameRadius(a.torso, a.noise, sc.s, sc.c, z) + fatThickness(a.torso, a.noise, sc.s, sc.c, z) +
+                         a.torso.skin + 8;
+        outline.push_back(place.toScanner({r * sc.s, r * sc.c, z}));
+    }
+    std::vector<std::array<int, 2>> spans(ny, {0, -1});
+    for (int j = 0; j < ny; ++j) {
+        const double y = g.origin.y + j * g.spacing.y;
+        double lo = kFar, hi = -kFar;
+        for (int i = 0; i < kAngles; ++i) {
+            const Vec3 p0 = outline[i], p1 = outline[(i + 1) % kAngles];
+            if ((p0.y - y) * (p1.y - y) > 0 || p0.y == p1.y) continue;
+            const double x = p0.x + (p1.x - p0.x) * (y - p0.y) / (p1.y - p0.y);
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+        }
+        if (lo > hi) continue;
+        spans[j] = {std::max(0, int(std::floor((lo - g.origin.x) / g.spacing.x)) - 1),
+                    std::min(nx - 1, int(std::ceil((hi - g.origin.x) / g.spacing.x)) + 1)};
+    }
+    return spans;
+}
+
+void rasterize(const Anatomy& a, const Placement& place, const Geometry& g, LabelVolume& structures,
+               std::vector<float>& hu) {
     parallelFor(g.dims[2], [&](int k) {
+        const auto spans = bodySpans(a, place, g, k);
         for (int j = 0; j < g.dims[1]; ++j)
             for (int i = 0; i < g.dims[0]; ++i) {
-                const Vec3 p = g.indexToPhysical({double(i), double(j), double(k)});
-                const Voxel v = classify(a, place.toAnatomy(p));
-                const std::size_t idx = out.ct.index(i, j, k);
-                out.structures.voxels[idx] = v.structure;
+                const std::size_t idx = structures.index(i, j, k);
+                if (i < spans[j][0] || i > spans[j][1]) {
+                    hu[idx] = float(a.hu.air);
+                    continue;
+                }
+                const Voxel v = classify(a, place.toAnatomy(voxelCentre(g, i, j, k)));
+                structures.voxels[idx] = v.structure;
                 hu[idx] = float(v.hu);
             }
     });
@@ -2117,7 +2360,11 @@ void blur(std::vector<float>& v, const std::array<int, 3>& dims, double sigmaXY,
             float* out = &tmp[k * slice + std::size_t(j) * nx];
             for (int i = 0; i < nx; ++i) {
                 double s = 0;
-                for (int t = -2; t <= 2; ++t) s += wxy[t + 2] * row[std::clamp(i + t, 0, nx - 1)];
+                if (i >= 2 && i + 2 < nx) {
+                    for (int t = -2; t <= 2; ++t) s += wxy[t + 2] * row[i + t];
+                } else {
+                    for (int t = -2; t <= 2; ++t) s += wxy[t + 2] * row[std::clamp(i + t, 0, nx - 1)];
+                }
                 out[i] = float(s);
             }
         }
@@ -2139,20 +2386,31 @@ void blur(std::vector<float>& v, const std::array<int, 3>& dims, double sigmaXY,
     v.swap(tmp);
 }
 
-// Gaussian noise from a counter-based hash of the voxel index (Box-Muller on pairs), so the
-// result does not depend on how slices are split between threads.
+// Two standard normal values for counter `i`: Marsaglia's polar form of Box-Muller, with
+// each rejection retried on the next hash of the same counter.
+std::array<double, 2> gaussianPair(std::uint64_t key, std::uint64_t i) {
+    for (std::uint64_t attempt = 0;; ++attempt) {
+        const std::uint64_t h = hashPair(key + attempt * kGolden, i);
+        const double u = double(h >> 32) * 0x1.0p-31 - 1, v = double(h & 0xffffffffu) * 0x1.0p-31 - 1;
+        const double s = u * u + v * v;
+        if (s > 0 && s < 1) {
+            const double f = std::sqrt(-2 * detLog(s) / s);
+            return {u * f, v * f};
+        }
+    }
+}
+
+// Gaussian noise from a counter-based hash of the voxel index, so the result does not depend
+// on how slices are split between threads.
 void addNoise(std::vector<float>& v, const std::array<int, 3>& dims, std::uint64_t seed, double sigma) {
     const std::size_t slice = std::size_t(dims[0]) * dims[1];
     const std::uint64_t key = hashTag(seed, "image-noise");
     parallelFor(dims[2], [&](int k) {
-        for (std::size_t i = k * slice; i < (k + 1) * slice; i += 2) {
-            const std::uint64_t h = hashPair(key, i);
-            const double u1 = (double(h >> 32) + 1) * 0x1.0p-32;
-            const double u2 = double(h & 0xffffffffu) * 0x1.0p-32;
-            const double r = sigma * std::sqrt(-2 * detLog(u1));
-            const SinCos sc = detSinCos(2 * kPi * u2);
-            v[i] = float(std::clamp(v[i] + r * sc.c, -1024.0, 3071.0));
-            if (i + 1 < (k + 1) * slice) v[i + 1] = float(std::clamp(v[i + 1] + r * sc.s, -1024.0, 3071.0));
+        const std::size_t end = (k + 1) * slice;
+        for (std::size_t i = k * slice; i < end; i += 2) {
+            const auto g = gaussianPair(key, i);
+            v[i] = float(std::clamp(v[i] + sigma * g[0], -1024.0, 3071.0));
+            if (i + 1 < end) v[i + 1] = float(std::clamp(v[i + 1] + sigma * g[1], -1024.0, 3071.0));
         }
     });
 }
@@ -2161,10 +2419,10 @@ std::string describe(const Anatomy& a, const Geometry& g) {
     const Patient& p = a.patient;
     char buf[400];
     std::snprintf(buf, sizeof buf,
-                  "%s, z %.0f..%.0f mm, %s phase%s, body scale %.2f, fat %.0f mm, %d liver lesion(s), "
+                  "%s, z %.0f..%.0f mm, %s phase%s, body scale %.2f, fat %.0f mm, liver with %d lesion(s), "
                   "%dx%dx%d voxels of %.2fx%.2fx%.2f mm, noise %.1f HU",
                   protocolName(p.protocol), p.zLo, p.zHi, p.arterial ? "arterial" : "portal venous",
-                  p.oralContrast ? ", oral contrast" : "", p.ws, p.fat, a.lesionCount, g.dims[0], g.dims[1], g.dims[2],
+                  p.oralContrast ? ", oral contrast" : "", p.ws, p.fat, int(a.liver.lesions.size()), g.dims[0], g.dims[1], g.dims[2],
                   g.spacing.x, g.spacing.y, g.spacing.z, p.noiseSigma);
     return buf;
 }
@@ -2183,16 +2441,17 @@ PhantomCase generatePhantom(std::uint64_t populationSeed, int index) {
     char id[32];
     std::snprintf(id, sizeof id, "phantom_%03d", index);
     out.id = id;
-    out.ct = CtVolume(geom);
     out.structures = LabelVolume(geom);
     out.structureTable = structureTable();
     std::vector<float> hu(geom.voxelCount());
-    rasterize(anatomy, place, out, hu);
+    rasterize(anatomy, place, geom, out.structures, hu);
     blur(hu, geom.dims, patient.blurXY, patient.blurZ);
     addNoise(hu, geom.dims, seed, patient.noiseSigma);
+    out.ct.geom = geom;
     out.ct.voxels = std::move(hu);
 
-    out.labels = LabelVolume(geom);
+    out.labels.geom = geom;
+    out.labels.voxels.resize(geom.voxelCount());
     for (std::size_t i = 0; i < out.labels.voxels.size(); ++i)
         out.labels.voxels[i] = out.structureTable[out.structures.voxels[i]].soiLabel;
     out.info.seed = seed;
@@ -2202,4 +2461,4 @@ PhantomCase generatePhantom(std::uint64_t populationSeed, int index) {
     return out;
 }
 
-}  // namespace cbrtf
+}  // namespace cbr

@@ -29,7 +29,7 @@ struct PhantomCase {
     std::string id;                  // "phantom_000"
     CtVolume ct;                     // HU
     LabelVolume labels;              // SoiVocabulary::defaults() values
-    LabelVolume structures;          // index into `structureNames`; 0 = air outside the body
+    LabelVolume structures;          // index into `structureTable`; 0 = air outside the body
     std::vector<PhantomStructure> structureTable;  // structureTable[structures value]
     PhantomInfo info;
 };
