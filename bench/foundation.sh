@@ -43,8 +43,8 @@ mkdir -p bench/results
   echo
   echo "| step | median | budget | share of budget | peak memory |"
   echo "|---|---|---|---|---|"
-  printf '| generate and write 20 phantoms (%s MB of NIfTI) | %.1f s | 60 s | %.2f | %d MB |\n' "$popsize" "$g" 60 "$(awk "BEGIN{print $g/60}")" $((genmem / 1024))
-  printf '| extract rays and build the KB from them (%s MB) | %.1f s | 60 s | %.2f | %d MB |\n' "$size" "$b" 60 "$(awk "BEGIN{print $b/60}")" $((buildmem / 1024))
+  printf '| generate and write 20 phantoms (%s MB of NIfTI) | %.1f s | 60 s | %.2f | %d MB |\n' "$popsize" "$g" "$(awk "BEGIN{print $g/60}")" $((genmem / 1024))
+  printf '| extract rays and build the KB from them (%s MB) | %.1f s | 60 s | %.2f | %d MB |\n' "$size" "$b" "$(awk "BEGIN{print $b/60}")" $((buildmem / 1024))
   echo
   printf 'Baseline in the same script: only decompressing the 40 NIfTI files takes %.1f s, so the KB build costs %.1fx the bare I/O.\n' "$f" "$(awk "BEGIN{print $b/$f}")"
   echo

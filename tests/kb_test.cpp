@@ -24,15 +24,6 @@ using namespace cbr::test;
 
 namespace {
 
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
-
 // A small population on disk, made once for the whole suite.
 const fs::path& population() {
     static ScratchDir dir;

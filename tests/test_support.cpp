@@ -1,6 +1,8 @@
 // Test helpers.
 #include "test_support.h"
 
+#include "core/error.h"
+
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -32,6 +34,15 @@ ScratchDir::ScratchDir() {
 ScratchDir::~ScratchDir() {
     std::error_code ec;
     fs::remove_all(path_, ec);
+}
+
+std::string errorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
 }
 
 std::string cbrtfBinary() { return CBRTF_BINARY; }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -41,6 +42,9 @@ struct RunResult {
 // Runs the cbrtf executable with `args` (a shell-quoted string), capturing both streams.
 RunResult runCbrtf(const std::string& args);
 std::string cbrtfBinary();
+
+// The message of the cbr::Error that `f` throws, or "" if it throws none.
+std::string errorOf(const std::function<void()>& f);
 
 // A volume whose value is a linear function of the physical position, so trilinear
 // interpolation reproduces it exactly.

@@ -33,15 +33,6 @@ LabelledVolume loadRealCase(const std::string& name) {
     throw std::runtime_error("case not found: " + name);
 }
 
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
-
 }  // namespace
 
 TEST(RealCt, NiftiGeometryMatchesReadme) {

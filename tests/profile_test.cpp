@@ -1,0 +1,440 @@
+// Profile distances and searches: ED resampling on known inputs; exact sqrt(S)/K DTW
+// against brute-force path enumeration and a plain (i, j, diagonals) programme; warping
+// paths; classic DTW; the lower bounds; the pruned search against the exhaustive one.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <set>
+
+#include "core/error.h"
+#include "profile/bounds.h"
+#include "profile/distances.h"
+#include "profile/search.h"
+#include "profile/synthetic_profiles.h"
+
+using namespace cbr;
+
+namespace {
+
+using Profile = std::vector<float>;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double cost(const Profile& q, const Profile& c, int i, int j) {
+    const double d = double(q[i]) - double(c[j]);
+    return d * d;
+}
+
+// Every monotone path, by recursion: min over paths of sqrt(S) / K, and the least S.
+void enumeratePaths(const Profile& q, const Profile& c, int i, int j, double s, int k, double& best, double& leastS) {
+    s += cost(q, c, i, j);
+    ++k;
+    const int n = int(q.size()), m = int(c.size());
+    if (i == n - 1 && j == m - 1) {
+        best = std::min(best, std::sqrt(s) / k);
+        leastS = std::min(leastS, s);
+        return;
+    }
+    if (i + 1 < n) enumeratePaths(q, c, i + 1, j, s, k, best, leastS);
+    if (j + 1 < m) enumeratePaths(q, c, i, j + 1, s, k, best, leastS);
+    if (i + 1 < n && j + 1 < m) enumeratePaths(q, c, i + 1, j + 1, s, k, best, leastS);
+}
+
+// The band as distances.h defines it, written out plainly.
+bool inBand(int n, int m, int radius, int i, int j) {
+    if (radius < 0 || n == 1) return true;
+    std::vector<int> lo(n), hi(n);
+    const double slope = double(m - 1) / double(n - 1);
+    for (int r = 0; r < n; ++r) {
+        lo[r] = std::max(0, int(std::floor(r * slope - radius)));
+        hi[r] = std::min(m - 1, int(std::ceil(r * slope + radius)));
+    }
+    for (int r = 0; r + 1 < n; ++r) lo[r + 1] = std::min(lo[r + 1], hi[r]);
+    return j >= lo[i] && j <= hi[i];
+}
+
+// least[i][j][d]: the least S over paths from (0,0) to (i,j) with d diagonal steps.
+double referenceDtw(const Profile& q, const Profile& c, int radius = -1) {
+    const int n = int(q.size()), m = int(c.size()), dn = std::min(n, m);
+    std::vector<double> least(std::size_t(n) * m * dn, kInf);
+    auto at = [&](int i, int j, int d) -> double& { return least[(std::size_t(i) * m + j) * dn + d]; };
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < m; ++j) {
+            if (!inBand(n, m, radius, i, j)) continue;
+            for (int d = 0; d < dn; ++d) {
+                double prev = i == 0 && j == 0 && d == 0 ? 0 : kInf;
+                if (i > 0) prev = std::min(prev, at(i - 1, j, d));
+                if (j > 0) prev = std::min(prev, at(i, j - 1, d));
+                if (i > 0 && j > 0 && d > 0) prev = std::min(prev, at(i - 1, j - 1, d - 1));
+                at(i, j, d) = prev + cost(q, c, i, j);
+            }
+        }
+    double best = kInf;
+    for (int d = 0; d < dn; ++d) best = std::min(best, std::sqrt(at(n - 1, m - 1, d)) / double(n + m - 1 - d));
+    return best;
+}
+
+// Plain classic DTW: the least S.
+double referenceLeastCost(const Profile& q, const Profile& c) {
+    const int n = int(q.size()), m = int(c.size());
+    std::vector<double> s(std::size_t(n) * m);
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < m; ++j) {
+            double prev = i == 0 && j == 0 ? 0 : kInf;
+            if (i > 0) prev = std::min(prev, s[(i - 1) * m + j]);
+            if (j > 0) prev = std::min(prev, s[i * m + j - 1]);
+            if (i > 0 && j > 0) prev = std::min(prev, s[(i - 1) * m + j - 1]);
+            s[i * m + j] = prev + cost(q, c, i, j);
+        }
+    return s.back();
+}
+
+Profile randomProfile(std::mt19937& rng, int length, float scale = 100) {
+    std::uniform_real_distribution<float> u(-scale, scale);
+    Profile p(length);
+    for (float& v : p) v = u(rng);
+    return p;
+}
+
+// Piecewise constant, few levels: many equal costs and ties.
+Profile levelProfile(std::mt19937& rng, int length) {
+    Profile p(length);
+    std::uniform_int_distribution<int> level(0, 3), run(1, 4);
+    for (int i = 0; i < length;) {
+        const float v = float(level(rng)) * 10;
+        for (int r = run(rng); r > 0 && i < length; --r) p[i++] = v;
+    }
+    return p;
+}
+
+std::vector<Profile> ctProfiles(std::size_t count, std::uint64_t seed, std::size_t minLength, std::size_t maxLength) {
+    SyntheticProfileParams params;
+    params.minLength = minLength;
+    params.maxLength = maxLength;
+    return syntheticCtProfiles(count, seed, params);
+}
+
+void expectNearRel(double actual, double expected, double rel, const std::string& what) {
+    EXPECT_NEAR(actual, expected, rel * std::max(1.0, std::abs(expected))) << what;
+}
+
+// Boundary, continuity and monotonicity; returns sqrt(S) / K along the path.
+double checkPath(const Profile& q, const Profile& c, const std::vector<std::pair<int, int>>& path, int radius = -1) {
+    EXPECT_FALSE(path.empty());
+    if (path.empty()) return kInf;
+    EXPECT_EQ(path.front(), std::make_pair(0, 0));
+    EXPECT_EQ(path.back(), std::make_pair(int(q.size()) - 1, int(c.size()) - 1));
+    double s = 0;
+    for (std::size_t k = 0; k < path.size(); ++k) {
+        const auto [i, j] = path[k];
+        EXPECT_TRUE(inBand(int(q.size()), int(c.size()), radius, i, j)) << "cell " << i << "," << j;
+        if (k > 0) {
+            const int di = i - path[k - 1].first, dj = j - path[k - 1].second;
+            EXPECT_TRUE((di == 1 && dj == 0) || (di == 0 && dj == 1) || (di == 1 && dj == 1)) << "step " << k;
+        }
+        s += cost(q, c, i, j);
+    }
+    return std::sqrt(s) / double(path.size());
+}
+
+}  // namespace
+
+TEST(ProfileResampling, KnownInputs) {
+    const Profile ramp{0, 10};
+    EXPECT_EQ(resampleLinear(ramp, 3), (Profile{0, 5, 10}));
+    EXPECT_EQ(resampleLinear(ramp, 5), (Profile{0, 2.5f, 5, 7.5f, 10}));
+    const Profile four{0, 1, 2, 3};
+    EXPECT_EQ(resampleLinear(four, 2), (Profile{0, 3}));
+    EXPECT_EQ(resampleLinear(four, 7), (Profile{0, 0.5f, 1, 1.5f, 2, 2.5f, 3}));
+    EXPECT_EQ(resampleLinear(four, 1), (Profile{1.5f}));   // the midpoint
+    EXPECT_EQ(resampleLinear(Profile{7}, 3), (Profile{7, 7, 7}));
+    const Profile steps{4, -2, 9, 1, 1};
+    EXPECT_EQ(resampleLinear(steps, steps.size()), steps);  // identity keeps the samples
+    EXPECT_THROW(resampleLinear(Profile{}, 3), Error);
+    EXPECT_THROW(resampleLinear(four, 0), Error);
+}
+
+TEST(ProfileEd, ResamplesToTheQueryOrAGivenLength) {
+    // c resampled to the query's 3 samples: 3, 3.5, 4.
+    EXPECT_DOUBLE_EQ(edDistance(Profile{0, 0, 0}, Profile{3, 4}), std::sqrt(9 + 12.25 + 16));
+    // Both to 3: q 0, 1, 2 against 1, 1, 1.
+    EXPECT_DOUBLE_EQ(edDistance(Profile{0, 2}, Profile{1, 1, 1}, 3), std::sqrt(2.0));
+    EXPECT_DOUBLE_EQ(edDistance(Profile{0, 2}, Profile{1, 1, 1}), std::sqrt(2.0));  // query length 2: 0,2 vs 1,1
+    EXPECT_DOUBLE_EQ(edDistance(Profile{5, 6, 7}, Profile{5, 6, 7}), 0.0);
+    EXPECT_THROW(edDistance(Profile{}, Profile{1}), Error);
+}
+
+TEST(ProfileDtw, ExactMatchesEveryPathOnTinyProfiles) {
+    std::mt19937 rng(1);
+    for (int trial = 0; trial < 400; ++trial) {
+        const int n = 1 + trial % 6, m = 1 + (trial / 6) % 6;
+        const Profile q = trial % 3 ? randomProfile(rng, n) : levelProfile(rng, n);
+        const Profile c = trial % 3 ? randomProfile(rng, m) : levelProfile(rng, m);
+        double best = kInf, leastS = kInf;
+        enumeratePaths(q, c, 0, 0, 0, 0, best, leastS);
+        const DtwResult r = dtw(q, c, {}, true);
+        expectNearRel(r.distance, best, 1e-12, "trial " + std::to_string(trial));
+        expectNearRel(checkPath(q, c, r.path), r.distance, 1e-12, "path of trial " + std::to_string(trial));
+        const DtwResult classic = dtw(q, c, {DtwObjective::classic}, true);
+        double s = 0;
+        for (const auto& [i, j] : classic.path) s += cost(q, c, i, j);
+        expectNearRel(s, leastS, 1e-12, "classic trial " + std::to_string(trial));
+        expectNearRel(checkPath(q, c, classic.path), classic.distance, 1e-12, "classic path");
+        EXPECT_GE(classic.distance, r.distance * (1 - 1e-12));
+    }
+}
+
+TEST(ProfileDtw, ExactMatchesReferenceOnRandomProfiles) {
+    std::mt19937 rng(2);
+    for (int trial = 0; trial < 60; ++trial) {
+        std::uniform_int_distribution<int> len(2, 60);
+        const Profile q = randomProfile(rng, len(rng)), c = trial % 2 ? randomProfile(rng, len(rng), 10) : levelProfile(rng, len(rng));
+        const DtwResult r = dtw(q, c, {}, true);
+        expectNearRel(r.distance, referenceDtw(q, c), 1e-10, "trial " + std::to_string(trial));
+        expectNearRel(checkPath(q, c, r.path), r.distance, 1e-12, "path");
+        expectNearRel(dtwDistance(c, q), r.distance, 1e-10, "symmetry");
+    }
+}
+
+TEST(ProfileDtw, ExactMatchesReferenceOnCtLikeProfiles) {
+    const std::vector<Profile> short_ = ctProfiles(40, 3, 50, 150);
+    for (std::size_t k = 0; k + 1 < short_.size(); k += 2) {
+        const DtwResult r = dtw(short_[k], short_[k + 1], {}, true);
+        expectNearRel(r.distance, referenceDtw(short_[k], short_[k + 1]), 1e-10, "pair " + std::to_string(k));
+        expectNearRel(checkPath(short_[k], short_[k + 1], r.path), r.distance, 1e-12, "path");
+    }
+    const std::vector<Profile> long_ = ctProfiles(6, 4, 200, 400);
+    for (std::size_t k = 0; k + 1 < long_.size(); k += 2)
+        expectNearRel(dtwDistance(long_[k], long_[k + 1]), referenceDtw(long_[k], long_[k + 1]), 1e-10,
+                      "long pair " + std::to_string(k));
+}
+
+TEST(ProfileDtw, ExactMatchesReferenceOnNearNeighbours) {
+    // Perturbed copies of one anatomy: the flat part of sqrt(S)/K that needs most passes.
+    SyntheticProfileParams params;
+    params.minLength = 60;
+    params.maxLength = 160;
+    params.anatomies = 1;
+    params.randomShare = 0;
+    const std::vector<Profile> p = syntheticCtProfiles(16, 5, params);
+    for (std::size_t k = 0; k + 1 < p.size(); k += 2) {
+        const DtwResult r = dtw(p[k], p[k + 1], {}, true);
+        expectNearRel(r.distance, referenceDtw(p[k], p[k + 1]), 1e-10, "pair " + std::to_string(k));
+        expectNearRel(checkPath(p[k], p[k + 1], r.path), r.distance, 1e-12, "path");
+    }
+}
+
+TEST(ProfileDtw, IdenticalAndConstantProfiles) {
+    const Profile p{-100, -100, 50, 60, 700, 50, -100};
+    EXPECT_EQ(dtwDistance(p, p), 0.0);
+    EXPECT_EQ(dtwDistance(Profile{3}, Profile{3}), 0.0);
+    // One sample against three: every path is the whole column.
+    EXPECT_DOUBLE_EQ(dtwDistance(Profile{0}, Profile{1, 2, 3}), std::sqrt(14.0) / 3);
+    EXPECT_THROW(dtwDistance(Profile{}, p), Error);
+}
+
+TEST(ProfileDtw, ClassicCostIsLeastAndNeverBelowExact) {
+    const std::vector<Profile> p = ctProfiles(30, 6, 50, 200);
+    int disagree = 0;
+    for (std::size_t k = 0; k + 1 < p.size(); k += 2) {
+        const DtwResult classic = dtw(p[k], p[k + 1], {DtwObjective::classic}, true);
+        double s = 0;
+        for (const auto& [i, j] : classic.path) s += cost(p[k], p[k + 1], i, j);
+        expectNearRel(s, referenceLeastCost(p[k], p[k + 1]), 1e-12, "least cost");
+        expectNearRel(checkPath(p[k], p[k + 1], classic.path), classic.distance, 1e-12, "classic path");
+        const double exact = dtwDistance(p[k], p[k + 1]);
+        EXPECT_GE(classic.distance, exact * (1 - 1e-12));
+        disagree += classic.distance > exact * (1 + 1e-9);
+    }
+    // Dividing by K rewards long paths, which classic DTW ignores: they nearly always differ.
+    EXPECT_GT(disagree, 10);
+}
+
+TEST(ProfileDtw, BandMatchesBandedReference) {
+    std::mt19937 rng(7);
+    const std::vector<Profile> ct = ctProfiles(20, 8, 40, 120);
+    for (int trial = 0; trial < 30; ++trial) {
+        const Profile& q = trial % 2 ? ct[trial % 20] : randomProfile(rng, 5 + trial);
+        const Profile& c = trial % 2 ? ct[(trial + 7) % 20] : randomProfile(rng, 3 + 2 * trial);
+        for (int radius : {0, 2, 5, 20}) {
+            const DtwOptions banded{DtwObjective::exact, radius};
+            const DtwResult r = dtw(q, c, banded, true);
+            const std::string what = "trial " + std::to_string(trial) + " radius " + std::to_string(radius);
+            expectNearRel(r.distance, referenceDtw(q, c, radius), 1e-10, what);
+            expectNearRel(checkPath(q, c, r.path, radius), r.distance, 1e-12, what);
+            EXPECT_GE(r.distance, dtwDistance(q, c) * (1 - 1e-12)) << what;  // a band only removes paths
+        }
+        const DtwOptions wide{DtwObjective::exact, int(std::max(q.size(), c.size()))};
+        expectNearRel(dtwDistance(q, c, wide), dtwDistance(q, c), 1e-12, "wide band");
+    }
+}
+
+TEST(ProfileBounds, BoundsNeverExceedTheDistance) {
+    std::mt19937 rng(9);
+    std::vector<Profile> p = ctProfiles(60, 10, 20, 200);
+    for (int k = 0; k < 20; ++k) p.push_back(k % 2 ? randomProfile(rng, 1 + k) : levelProfile(rng, 1 + 3 * k));
+    std::vector<float> all;
+    for (const Profile& x : p) all.insert(all.end(), x.begin(), x.end());
+    const ValueBinning binning = ValueBinning::spanning(all, 128);
+    for (std::size_t k = 0; k + 1 < p.size(); ++k) {
+        const Profile& q = p[k];
+        const Profile& c = p[(k * 7 + 3) % p.size()];
+        const double d = dtwDistance(q, c);
+        CellFloors floors;
+        cellFloors(sortProfile(q), sortProfile(c), floors);
+        const std::string what = "pair " + std::to_string(k);
+        EXPECT_LE(leastDistance(valueBound(q, c, floors)), d * (1 + 1e-12)) << what;
+        const double coarse = leastDistance(valueBound(q, c, valueHistogram(q, binning), valueHistogram(c, binning)));
+        EXPECT_LE(coarse, d * (1 + 1e-12)) << what;
+        // Proven only when true; never for a tau at or above the distance.
+        for (double f : {0.0, 0.5, 0.9, 0.99, 0.999999, 1.0, 1.000001, 1.5}) {
+            const bool exceeds = dtwExceeds(q, c, floors, d * f, {});
+            if (f >= 1) {
+                EXPECT_FALSE(exceeds) << what << " tau factor " << f;
+            }
+            if (exceeds) {
+                EXPECT_GT(d, d * f) << what;
+            }
+        }
+        EXPECT_TRUE(d == 0 || dtwExceeds(q, c, floors, 0.5 * d, {}) || leastDistance(valueBound(q, c, floors)) < 0.5 * d)
+            << what;
+    }
+}
+
+TEST(ProfileBounds, FloorsAreTheRowAndColumnMinima) {
+    std::mt19937 rng(11);
+    for (int trial = 0; trial < 20; ++trial) {
+        const Profile q = trial % 2 ? randomProfile(rng, 1 + trial) : levelProfile(rng, 2 + trial);
+        const Profile c = randomProfile(rng, 1 + (trial * 5) % 17);
+        CellFloors floors;
+        cellFloors(sortProfile(q), sortProfile(c), floors);
+        for (std::size_t i = 0; i < q.size(); ++i) {
+            double least = kInf;
+            for (std::size_t j = 0; j < c.size(); ++j) least = std::min(least, cost(q, c, int(i), int(j)));
+            EXPECT_EQ(floors.row[i], least);
+        }
+        for (std::size_t j = 0; j < c.size(); ++j) {
+            double least = kInf;
+            for (std::size_t i = 0; i < q.size(); ++i) least = std::min(least, cost(q, c, int(i), int(j)));
+            EXPECT_EQ(floors.col[j], least);
+        }
+    }
+}
+
+namespace {
+
+ProfileStore storeOf(const std::vector<Profile>& profiles) {
+    ProfileStore s;
+    for (const Profile& p : profiles) s.add(p);
+    return s;
+}
+
+}  // namespace
+
+TEST(ProfileSearch, StoreKeepsProfilesBackToBack) {
+    ProfileStore s;
+    EXPECT_EQ(s.add(Profile{1, 2, 3}), 0u);
+    EXPECT_EQ(s.add(Profile{4}), 1u);
+    EXPECT_EQ(s.size(), 2u);
+    EXPECT_EQ(std::vector<float>(s[0].begin(), s[0].end()), (Profile{1, 2, 3}));
+    EXPECT_EQ(std::vector<float>(s[1].begin(), s[1].end()), (Profile{4}));
+    EXPECT_THROW(s.add(Profile{}), Error);
+}
+
+TEST(ProfileSearch, PrunedEqualsExhaustive) {
+    std::vector<Profile> kb = ctProfiles(240, 12, 50, 200);
+    // Duplicates tie exactly: ties go to the smaller id.
+    kb.push_back(kb[17]);
+    kb.push_back(kb[3]);
+    kb.insert(kb.begin() + 5, kb[100]);
+    const ProfileStore store = storeOf(kb);
+    const std::vector<Profile> queries = ctProfiles(8, 13, 50, 200);
+    std::vector<Profile> all = queries;
+    all.push_back(kb[17]);  // a query with exact matches in the KB
+    all.push_back(kb[100]);
+    for (int threads : {1, 2}) {
+        const ExhaustiveSearch exhaustive(store, {}, threads);
+        const PrunedDtwSearch pruned(store, {}, threads);
+        for (std::size_t qi = 0; qi < all.size(); ++qi) {
+            // The query's own "volume": a block of 20 ids kept out.
+            const std::size_t volume = qi * 20;
+            const IdFilter otherVolumes = [&](std::size_t id) { return id < volume || id >= volume + 20; };
+            for (std::size_t k : {std::size_t(1), std::size_t(5), std::size_t(12)}) {
+                for (const IdFilter& filter : {IdFilter{}, otherVolumes}) {
+                    PruneStats stats;
+                    const std::vector<Neighbour> expected = exhaustive.searchKnn(all[qi], k, filter);
+                    const std::vector<Neighbour> got = pruned.search(all[qi], k, filter, &stats);
+                    ASSERT_EQ(got, expected) << "query " << qi << " k " << k << " threads " << threads;
+                    EXPECT_EQ(stats.valueBound + stats.abandoned + stats.computed, stats.allowed);
+                    EXPECT_LT(stats.computed, stats.allowed / 2) << "the bounds should prune";
+                }
+            }
+        }
+    }
+}
+
+TEST(ProfileSearch, TiesAndSmallCollections) {
+    const std::vector<Profile> kb{{1, 2, 3}, {1, 2, 3}, {5, 5}, {1, 2, 3}, {0}};
+    const ProfileStore store = storeOf(kb);
+    const ExhaustiveSearch exhaustive(store, {});
+    const PrunedDtwSearch pruned(store, {}, 2);
+    const Profile q{1, 2, 3};
+    const std::vector<Neighbour> top = pruned.searchKnn(q, 3);
+    ASSERT_EQ(top.size(), 3u);
+    EXPECT_EQ(top[0], (Neighbour{0, 0.0}));
+    EXPECT_EQ(top[1], (Neighbour{1, 0.0}));
+    EXPECT_EQ(top[2], (Neighbour{3, 0.0}));
+    EXPECT_EQ(pruned.searchKnn(q, 10), exhaustive.searchKnn(q, 10));  // k beyond the collection
+    EXPECT_EQ(pruned.searchKnn(q, 10).size(), kb.size());
+    EXPECT_TRUE(pruned.searchKnn(q, 0).empty());
+    const IdFilter none = [](std::size_t) { return false; };
+    EXPECT_TRUE(pruned.searchKnn(q, 3, none).empty());
+    EXPECT_EQ(pruned.searchKnn(q, 2, [](std::size_t id) { return id % 2 == 1; }), (std::vector<Neighbour>{{1, 0.0}, {3, 0.0}}));
+    EXPECT_THROW(pruned.searchKnn(Profile{}, 1), Error);
+    EXPECT_THROW(PrunedDtwSearch(store, {DtwObjective::classic}), Error);
+}
+
+TEST(ProfileSearch, BandedPrunedEqualsBandedExhaustive) {
+    const std::vector<Profile> kb = ctProfiles(150, 14, 60, 160);
+    const ProfileStore store = storeOf(kb);
+    const DtwOptions banded{DtwObjective::exact, 15};
+    const ExhaustiveSearch exhaustive(store, {ProfileMetric::dtw, banded, 0});
+    const PrunedDtwSearch pruned(store, banded, 2);
+    for (const Profile& q : ctProfiles(4, 15, 60, 160)) EXPECT_EQ(pruned.searchKnn(q, 3), exhaustive.searchKnn(q, 3));
+}
+
+TEST(ProfileSearch, ExhaustiveEdAndClassicRankByTheirSpace) {
+    const std::vector<Profile> kb = ctProfiles(50, 16, 50, 150);
+    const ProfileStore store = storeOf(kb);
+    const Profile q = ctProfiles(1, 17, 50, 150)[0];
+    for (const ProfileSpace& space : {ProfileSpace{ProfileMetric::ed, {}, 0}, ProfileSpace{ProfileMetric::ed, {}, 100},
+                                      ProfileSpace{ProfileMetric::dtw, {DtwObjective::classic, -1}, 0}}) {
+        std::vector<Neighbour> expected;
+        for (std::size_t id = 0; id < kb.size(); ++id) expected.push_back({id, space.distance(q, kb[id])});
+        std::sort(expected.begin(), expected.end(), [](const Neighbour& a, const Neighbour& b) {
+            return a.distance < b.distance || (a.distance == b.distance && a.id < b.id);
+        });
+        expected.resize(4);
+        EXPECT_EQ(ExhaustiveSearch(store, space, 2).searchKnn(q, 4), expected);
+    }
+}
+
+TEST(SyntheticProfiles, DeterministicAndInRange) {
+    const std::vector<Profile> a = ctProfiles(50, 99, 50, 400), b = ctProfiles(50, 99, 50, 400);
+    EXPECT_EQ(a, b);
+    EXPECT_NE(a, ctProfiles(50, 100, 50, 400));
+    std::set<std::size_t> lengths;
+    for (const Profile& p : a) {
+        EXPECT_GE(p.size(), 50u);
+        EXPECT_LE(p.size(), 400u);
+        lengths.insert(p.size());
+        for (float v : p) {
+            EXPECT_GT(v, -1100);
+            EXPECT_LT(v, 1100);
+        }
+    }
+    EXPECT_GT(lengths.size(), 20u);
+    EXPECT_THROW(ctProfiles(1, 1, 10, 5), Error);
+}
