@@ -189,3 +189,28 @@ TEST(Kb, KilledBuildLeavesThePreviousKbAndResumes) {
     EXPECT_EQ(KbStore::open(kb, false).summary().volumes, 4);
     EXPECT_FALSE(fs::exists(partial));
 }
+
+TEST(Kb, FeaturesAreStoredPerExtractor) {
+    ScratchDir tmp;
+    KbStore kb = KbStore::create(tmp / "kb.sqlite", SoiVocabulary::defaults(), RayParams{});
+    const auto cases = discoverCases(population());
+    const LabelledVolume v = loadCase(cases[1], kb.vocab(), StructureTable::defaults());
+    kb.addVolume(v.name, v.source, v.ct.geom, intensityStatsByLabel(v.ct, v.labels),
+                 extractRays(v.ct, v.labels, kb.vocab(), kb.params()));
+    const auto ids = kb.imageIds();
+    ASSERT_FALSE(ids.empty());
+    EXPECT_NE(errorOf([&] { kb.features("cnn-a"); }).find("no features for extractor 'cnn-a'"), std::string::npos);
+    std::vector<std::pair<std::int64_t, std::vector<float>>> a, b;
+    for (auto id : ids) {
+        a.push_back({id, {float(id), 1, 2}});
+        b.push_back({id, {float(-id)}});
+    }
+    kb.putFeatures({"cnn-a", 3, "test a", "{}"}, a);
+    kb.putFeatures({"cnn-b", 1, "test b", "{}"}, b);
+    EXPECT_EQ(kb.features("cnn-a").at(ids[0]), (std::vector<float>{float(ids[0]), 1, 2}));
+    EXPECT_EQ(kb.features("cnn-b").at(ids.back()), (std::vector<float>{-float(ids.back())}));
+    a[0].second = {0, 0};
+    EXPECT_NE(errorOf([&] { kb.putFeatures({"cnn-a", 3, "", "{}"}, a); }).find("has 2 values"), std::string::npos);
+    EXPECT_EQ(kb.features("cnn-a").size(), ids.size()) << "a refused write changes nothing";
+    EXPECT_EQ(kb.summary().featuresPerExtractor.at("cnn-b"), std::int64_t(ids.size()));
+}

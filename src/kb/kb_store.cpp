@@ -370,6 +370,58 @@ SliceImage KbStore::image(std::int64_t imageId) const {
     return im;
 }
 
+std::vector<std::int64_t> KbStore::imageIds() const {
+    Stmt s(impl_->db, "SELECT id FROM images ORDER BY id", impl_->where());
+    std::vector<std::int64_t> out;
+    while (s.step()) out.push_back(s.i64(0));
+    return out;
+}
+
+std::vector<ExtractorInfo> KbStore::extractors() const {
+    Stmt s(impl_->db, "SELECT id, dim, description, params FROM extractors ORDER BY id", impl_->where());
+    std::vector<ExtractorInfo> out;
+    while (s.step()) out.push_back({s.text(0), int(s.i64(1)), s.text(2), s.text(3)});
+    return out;
+}
+
+void KbStore::putFeatures(const ExtractorInfo& info, const std::vector<std::pair<std::int64_t, std::vector<float>>>& byImage) {
+    Impl& m = *impl_;
+    if (info.id.empty() || info.dim <= 0) throw Error("an extractor needs an id and a positive dimension", m.where());
+    for (const auto& [id, v] : byImage)
+        if (int(v.size()) != info.dim)
+            throw Error("feature vector of image " + std::to_string(id) + " has " + std::to_string(v.size()) +
+                            " values, the extractor " + std::to_string(info.dim),
+                        m.where());
+    m.exec("BEGIN IMMEDIATE");
+    try {
+        Stmt del(m.db, "DELETE FROM features WHERE extractor = ?", m.where());
+        del.bind(1, info.id).run();
+        Stmt ext(m.db, "INSERT OR REPLACE INTO extractors(id, dim, description, params) VALUES(?, ?, ?, ?)", m.where());
+        ext.bind(1, info.id).bind(2, std::int64_t(info.dim)).bind(3, info.description).bind(4, info.params).run();
+        Stmt put(m.db, "INSERT INTO features(extractor, image_id, vec) VALUES(?, ?, ?)", m.where());
+        for (const auto& [id, v] : byImage) put.bind(1, info.id).bind(2, id).blob(3, v.data(), v.size() * sizeof(float)).run();
+        m.exec("COMMIT");
+    } catch (...) {
+        sqlite3_exec(m.db, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+    }
+}
+
+std::map<std::int64_t, std::vector<float>> KbStore::features(const std::string& extractorId) const {
+    Stmt s(impl_->db, "SELECT image_id, vec FROM features WHERE extractor = ?", impl_->where());
+    s.bind(1, extractorId);
+    std::map<std::int64_t, std::vector<float>> out;
+    while (s.step()) out[s.i64(0)] = s.vec<float>(1);
+    if (out.empty()) {
+        std::string known;
+        for (const auto& e : extractors()) known += (known.empty() ? "" : ", ") + e.id;
+        throw Error("the KB has no features for extractor '" + extractorId + "' (it has: " + (known.empty() ? "none" : known) +
+                        "); run `cbrtf kb features`",
+                    impl_->where());
+    }
+    return out;
+}
+
 KbSummary KbStore::summary() const {
     KbSummary k;
     k.schemaVersion = kKbSchemaVersion;

@@ -38,6 +38,14 @@ struct KbSummary {
     std::uint64_t fileBytes = 0;
 };
 
+// An image feature extractor as the KB records it; `id` keys its feature vectors.
+struct ExtractorInfo {
+    std::string id;           // e.g. "mobilenet_v1_1.0_224_embedding" or "builtin-v1"
+    int dim = 0;
+    std::string description;  // one line for people
+    std::string params;       // JSON: model file hash, input size, window, ...
+};
+
 struct KbRay {
     std::int64_t id = 0, volumeId = 0;
     RayRecord ray;  // imageA/imageB hold image row ids
@@ -66,7 +74,15 @@ public:
                            const std::vector<LabelIntensityStats>& stats, const VolumeRays& rays);
     std::vector<KbRay> rays() const;
     SliceImage image(std::int64_t imageId) const;
+    std::vector<std::int64_t> imageIds() const;
     KbSummary summary() const;
+
+    std::vector<ExtractorInfo> extractors() const;
+    // Stores (replacing any earlier run of the same extractor) one vector per image, all
+    // in one transaction. Every vector must have `info.dim` values.
+    void putFeatures(const ExtractorInfo& info, const std::vector<std::pair<std::int64_t, std::vector<float>>>& byImage);
+    // image id -> vector; throws Error naming the KB when the extractor has no features.
+    std::map<std::int64_t, std::vector<float>> features(const std::string& extractorId) const;
 
 private:
     struct Impl;
