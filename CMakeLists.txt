@@ -40,6 +40,14 @@ add_library(cbrtf_lib STATIC
   src/render/png_image.cpp
   src/render/mpr.cpp
   src/kb/kb_store.cpp
+  src/profile/bounds.cpp
+  src/profile/distances.cpp
+  src/profile/dtw_kernel.cpp
+  src/profile/search.cpp
+  src/retrieval/retrieval_kb.cpp
+  src/retrieval/retrieval.cpp
+  src/retrieval/evaluation.cpp
+  src/retrieval/eval_report.cpp
   src/kb/kb_build.cpp
   src/kb/kb_info.cpp
   src/app/commands.cpp

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,8 @@
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "phantom/phantom_writer.h"
+#include "retrieval/eval_report.h"
+#include "retrieval/evaluation.h"
 
 namespace fs = std::filesystem;
 
@@ -41,6 +44,66 @@ void runDemo(const DemoOptions& o) {
        << "Knowledge database `kb.sqlite`:\n\n```\n" << formatKbInfo(s) << "```\n";
     folder.commit();
     std::cout << formatKbInfo(s) << "demo written to " << o.out.string() << "\n";
+}
+
+struct EvaluateOptions {
+    fs::path kb, out;
+    int folds = 10;
+    std::uint64_t seed = 0;
+    std::string methods = "ed,dtw,cnn,two-stage";
+    std::vector<std::string> extractors;
+    std::vector<std::size_t> topNs;
+    std::size_t votes = 1;
+    bool force = false;
+};
+
+std::vector<std::string> splitList(const std::string& csv) {
+    std::vector<std::string> out;
+    std::stringstream ss(csv);
+    for (std::string item; std::getline(ss, item, ',');)
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+void runEvaluate(const EvaluateOptions& o) {
+    std::vector<EvalMethod> methods;
+    bool needsFeatures = false;
+    for (const auto& name : splitList(o.methods)) {
+        const RetrievalMethod m = parseMethod(name);
+        needsFeatures |= m == RetrievalMethod::cnn || m == RetrievalMethod::twoStage;
+        methods.push_back({name, m, 40, 1});
+        if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes});
+    }
+    for (std::size_t n : o.topNs) methods.push_back({"two-stage (N=" + std::to_string(n) + ")", RetrievalMethod::twoStage, n, 1});
+    needsFeatures |= !o.topNs.empty();
+    if (methods.empty()) throw Error("no methods to evaluate", "--methods");
+    StagedFolder folder(o.out, o.force);
+    const KbStore kb = KbStore::open(o.kb, false);
+    EvalSuite suite{"Retrieval evaluation of " + o.kb.filename().string(), {}, kb.vocab()};
+    std::vector<std::string> extractors = o.extractors;
+    if (extractors.empty()) {
+        for (const auto& e : kb.extractors()) extractors.push_back(e.id);
+        if (extractors.empty() && needsFeatures)
+            throw Error("the KB has no image features; run `cbrtf kb features` or evaluate only ed,dtw", o.kb.string());
+        if (extractors.size() > 1) extractors.resize(1);
+    }
+    if (extractors.empty()) extractors.push_back("");
+    for (std::size_t e = 0; e < extractors.size(); ++e) {
+        // Profile-only methods do not depend on the extractor: evaluate them once.
+        std::vector<EvalMethod> run;
+        for (const auto& m : methods)
+            if (e == 0 || m.method == RetrievalMethod::cnn || m.method == RetrievalMethod::twoStage) run.push_back(m);
+        const Retriever retriever(loadRetrievalKb(kb, extractors[e]));
+        EvalOptions eo;
+        eo.folds = o.folds;
+        eo.seed = o.seed;
+        eo.methods = run;
+        suite.runs.push_back(evaluate(retriever, eo));
+    }
+    std::ofstream(folder.path() / "evaluation.md") << evalMarkdown(suite);
+    std::ofstream(folder.path() / "evaluation.json") << evalJson(suite).dump(2) << "\n";
+    folder.commit();
+    std::cout << evalMarkdown(suite);
 }
 
 }  // namespace
@@ -95,6 +158,19 @@ int runCli(int argc, char** argv) {
     demoCmd->add_option("--seed", demo.seed, "population seed")->capture_default_str();
     demoCmd->add_flag("--force", demo.force, "replace an existing output folder");
 
+    EvaluateOptions ev;
+    std::string extractorList;
+    auto* evalCmd = app.add_subcommand("evaluate", "cross-validated retrieval recall, precision and time (the paper's protocol)");
+    evalCmd->add_option("--kb", ev.kb, "KB file")->required();
+    evalCmd->add_option("--out", ev.out, "report folder (must not exist)")->required();
+    evalCmd->add_option("--folds", ev.folds, "number of folds")->capture_default_str();
+    evalCmd->add_option("--seed", ev.seed, "0: folds in KB order; else a seeded shuffle")->capture_default_str();
+    evalCmd->add_option("--methods", ev.methods, "comma-separated: ed, dtw, cnn, two-stage")->capture_default_str();
+    evalCmd->add_option("--extractors", extractorList, "comma-separated extractor ids (default: the KB's first)");
+    evalCmd->add_option("--top-n", ev.topNs, "also two-stage with these N (Table A2), e.g. 5,10,20,40,80,160")->delimiter(',');
+    evalCmd->add_option("--votes", ev.votes, "also top-k voting with k = this")->capture_default_str();
+    evalCmd->add_flag("--force", ev.force, "replace an existing report folder");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -119,6 +195,9 @@ int runCli(int argc, char** argv) {
             const KbSummary s = store.summary();
             std::cout << (json ? kbInfoJson(s).dump(2) + "\n" : formatKbInfo(s));
             if (listVolumes && !json) std::cout << formatVolumeList(store.volumes());
+        } else if (*evalCmd) {
+            ev.extractors = splitList(extractorList);
+            runEvaluate(ev);
         } else if (*demoCmd) {
             runDemo(demo);
         }

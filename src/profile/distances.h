@@ -1,0 +1,55 @@
+// Distances between intensity profiles, the method's profile "spaces": the ED baseline of
+// Kohlmann et al. and DTW with the paper's objective sqrt(sum of cell costs) / K, computed
+// exactly, plus the classic DTW variant for comparison. Pure functions; searching a
+// collection is search.h's job, lower bounds are bounds.h's.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace cbr {
+
+// `length` samples spanning the profile from its first to its last sample, linearly
+// interpolated (a single output sample is the value at the profile's midpoint).
+std::vector<float> resampleLinear(std::span<const float> profile, std::size_t length);
+
+// Euclidean distance after resampling both profiles to `commonLength` samples, 0 meaning
+// the query's own length. The default keeps the query fixed and compares every candidate
+// on the query's grid, so one query's distances to a whole KB sum the same number of terms
+// and stay comparable; pass one common length for all pairs when queries are compared too.
+double edDistance(std::span<const float> query, std::span<const float> candidate, std::size_t commonLength = 0);
+
+enum class DtwObjective {
+    // The paper's: min over warping paths of sqrt(S) / K (S the path's cost sum, K its
+    // number of cells), found exactly (see distances.cpp).
+    exact,
+    // Classic DTW: a path of least S (ties by a fixed step order), reported as sqrt(S) / K
+    // of that path. One dynamic programme instead of several, but a different path: the
+    // division by K rewards long paths, which classic DTW does not see.
+    classic,
+};
+
+struct DtwOptions {
+    DtwObjective objective = DtwObjective::exact;
+    // Sakoe-Chiba band: cells within this many candidate samples of the diagonal scaled to
+    // the two lengths (widened where a staircase path would not fit). < 0: no band. A band
+    // changes the distance; it is an approximation of the paper's, to be evaluated as such.
+    int bandRadius = -1;
+};
+
+struct DtwResult {
+    double distance = 0;
+    std::vector<std::pair<int, int>> path;  // (query sample, candidate sample) from (0,0); empty unless asked for
+};
+
+DtwResult dtw(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options = {},
+              bool withPath = false);
+
+inline double dtwDistance(std::span<const float> query, std::span<const float> candidate,
+                          const DtwOptions& options = {}) {
+    return dtw(query, candidate, options).distance;
+}
+
+}  // namespace cbr

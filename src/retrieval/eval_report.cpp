@@ -1,0 +1,100 @@
+// Markdown and JSON for evaluation results.
+#include "retrieval/eval_report.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace cbr {
+namespace {
+
+std::string fmt(const char* f, double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, f, v);
+    return b;
+}
+
+void scoreTable(std::ostringstream& md, const EvalReport& run, const SoiVocabulary& vocab, bool recall) {
+    md << "| method |";
+    for (std::size_t s = 2; s < vocab.size(); ++s) md << " " << vocab.names[s] << " |";
+    md << " All |\n|---|";
+    for (std::size_t s = 2; s < vocab.size(); ++s) md << "---|";
+    md << "---|\n";
+    for (const MethodResult& r : run.results) {
+        md << "| " << r.method.label << " |";
+        for (std::size_t s = 2; s < vocab.size(); ++s)
+            md << " " << fmt("%.3f", recall ? r.perSoi[s].recall() : r.perSoi[s].precision()) << " |";
+        md << " " << fmt("%.3f", recall ? r.all.recall() : r.all.precision()) << " |\n";
+    }
+}
+
+}  // namespace
+
+std::string evalMarkdown(const EvalSuite& suite) {
+    std::ostringstream md;
+    md << "# " << suite.title << "\n\n";
+    if (suite.runs.empty()) return md.str();
+    const EvalReport& first = suite.runs.front();
+    md << first.volumes << " volumes, " << first.folds.size() << " folds, " << first.queries
+       << " queries (every ray of each fold's volumes; those volumes are never retrieved from).\n\n"
+       << "SOI occurrences over the queries:";
+    for (std::size_t s = 2; s < suite.vocab.size(); ++s)
+        md << (s == 2 ? " " : ", ") << suite.vocab.names[s] << " " << first.occurrences[s];
+    md << ".\n\n";
+    for (const EvalReport& run : suite.runs) {
+        const std::string ex = run.extractorId.empty() ? "no image features" : run.extractorId;
+        md << "## Recall (Table 1 form), image features: " << ex << "\n\n";
+        scoreTable(md, run, suite.vocab, true);
+        md << "\n## Precision, image features: " << ex << "\n\n";
+        scoreTable(md, run, suite.vocab, false);
+        md << "\n## Time per query (Table 4 form), image features: " << ex << "\n\n"
+           << "Retrieval only: KB and query features are precomputed; the CNN forward pass of a live query's two images is "
+              "measured by the benchmark.\n\n| method | median ms | p95 ms |\n|---|---|---|\n";
+        for (const MethodResult& r : run.results)
+            md << "| " << r.method.label << " | " << fmt("%.3f", r.medianMs()) << " | " << fmt("%.3f", r.p95Ms()) << " |\n";
+        md << "\n";
+    }
+    if (suite.runs.size() > 1) {
+        md << "## Two-stage All recall per image feature extractor (Table 2 form)\n\n| extractor | method | All recall |\n|---|---|---|\n";
+        for (const EvalReport& run : suite.runs)
+            for (const MethodResult& r : run.results)
+                if (r.method.method == RetrievalMethod::twoStage)
+                    md << "| " << run.extractorId << " | " << r.method.label << " | " << fmt("%.3f", r.all.recall()) << " |\n";
+        md << "\n";
+    }
+    return md.str();
+}
+
+nlohmann::json evalJson(const EvalSuite& suite) {
+    nlohmann::json runs = nlohmann::json::array();
+    for (const EvalReport& run : suite.runs) {
+        nlohmann::json methods = nlohmann::json::array();
+        for (const MethodResult& r : run.results) {
+            nlohmann::json soi = nlohmann::json::object();
+            for (std::size_t s = 2; s < suite.vocab.size(); ++s)
+                soi[suite.vocab.names[s]] = {{"queries", r.perSoi[s].queries},
+                                             {"hits", r.perSoi[s].hits},
+                                             {"retrieved", r.perSoi[s].retrieved},
+                                             {"recall", r.perSoi[s].recall()},
+                                             {"precision", r.perSoi[s].precision()}};
+            methods.push_back({{"label", r.method.label},
+                               {"method", methodName(r.method.method)},
+                               {"top_n", r.method.topN},
+                               {"votes", r.method.votes},
+                               {"soi", soi},
+                               {"all_recall", r.all.recall()},
+                               {"all_precision", r.all.precision()},
+                               {"median_ms", r.medianMs()},
+                               {"p95_ms", r.p95Ms()}});
+        }
+        runs.push_back({{"extractor", run.extractorId},
+                        {"volumes", run.volumes},
+                        {"queries", run.queries},
+                        {"folds", run.folds},
+                        {"methods", methods}});
+    }
+    return {{"title", suite.title}, {"vocabulary", suite.vocab.names}, {"runs", runs}};
+}
+
+}  // namespace cbr

@@ -1,0 +1,125 @@
+// Cross-validated retrieval scores.
+#include "retrieval/evaluation.h"
+
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <chrono>
+#include <set>
+#include <thread>
+
+#include "core/error.h"
+#include "core/progress.h"
+
+namespace cbr {
+namespace {
+
+double quantile(std::vector<double> v, double q) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    const double pos = q * (v.size() - 1);
+    const std::size_t lo = std::size_t(pos);
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+std::vector<std::vector<std::int64_t>> makeFolds(const RetrievalKb& kb, int folds, std::uint64_t seed) {
+    std::vector<std::int64_t> order = kb.volumeIds;
+    if (int(order.size()) < folds)
+        throw Error("the KB has " + std::to_string(order.size()) + " volumes, fewer than the " + std::to_string(folds) +
+                        " folds asked for",
+                    "--folds");
+    if (folds < 2) throw Error("at least 2 folds are needed", "--folds");
+    if (seed) {  // Fisher-Yates with splitmix64: reproducible on every machine
+        std::uint64_t x = seed;
+        auto next = [&x] {
+            std::uint64_t z = (x += 0x9E3779B97F4A7C15ULL);
+            z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+            z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+            return z ^ (z >> 31);
+        };
+        for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[next() % i]);
+    }
+    std::vector<std::vector<std::int64_t>> out(folds);
+    for (std::size_t p = 0; p < order.size(); ++p) out[p % folds].push_back(order[p]);
+    return out;
+}
+
+}  // namespace
+
+double MethodResult::medianMs() const { return quantile(queryMs, 0.5); }
+double MethodResult::p95Ms() const { return quantile(queryMs, 0.95); }
+
+EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
+    const RetrievalKb& kb = retriever.kb();
+    EvalReport report;
+    report.extractorId = kb.extractorId;
+    report.volumes = kb.volumeIds.size();
+    report.folds = makeFolds(kb, o.folds, o.seed);
+    report.queries = kb.size();
+    report.occurrences.assign(kb.vocab.size(), 0);
+    for (const KbRay& r : kb.rays)
+        for (auto s : r.ray.sois) ++report.occurrences[s];
+
+    std::vector<int> foldOfRay(kb.size());
+    for (std::size_t i = 0; i < kb.size(); ++i)
+        for (std::size_t f = 0; f < report.folds.size(); ++f)
+            if (std::count(report.folds[f].begin(), report.folds[f].end(), kb.rays[i].volumeId)) foldOfRay[i] = int(f);
+
+    for (const EvalMethod& m : o.methods) {
+        MethodResult result;
+        result.method = m;
+        result.perSoi.assign(kb.vocab.size(), {});
+        result.queryMs.assign(kb.size(), 0);
+        std::vector<std::vector<std::uint8_t>> retrieved(kb.size());
+        Progress bar("evaluate " + m.label, kb.size(), o.progress);
+        std::atomic<std::size_t> next{0};
+        std::mutex barMutex;
+        std::exception_ptr failure;
+        auto work = [&] {
+            for (std::size_t q; (q = next.fetch_add(1)) < kb.size();) {
+                try {
+                    const int fold = foldOfRay[q];
+                    const Tiq tiq{kb.profiles[q], kb.rays[q].ray.axis, kb.hasFeatures() ? kb.featureA(q) : nullptr,
+                                  kb.hasFeatures() ? kb.featureB(q) : nullptr};
+                    const RetrievalOptions ro{m.method, m.topN, std::max<std::size_t>(1, m.votes), false};
+                    const auto t0 = std::chrono::steady_clock::now();
+                    const auto matches = retriever.retrieve(tiq, ro, [&](std::size_t id) { return foldOfRay[id] != fold; });
+                    result.queryMs[q] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+                    retrieved[q] = retrievedSois(kb, matches, m.votes);
+                } catch (...) {
+                    std::lock_guard lock(barMutex);
+                    if (!failure) failure = std::current_exception();
+                    return;
+                }
+                std::lock_guard lock(barMutex);
+                bar.step();
+            }
+        };
+        std::vector<std::thread> pool;
+        for (int t = 0; t < std::max(1, o.threads); ++t) pool.emplace_back(work);
+        for (auto& t : pool) t.join();
+        if (failure) std::rethrow_exception(failure);
+        bar.finish();
+        for (std::size_t q = 0; q < kb.size(); ++q) {
+            const auto& truth = kb.rays[q].ray.sois;
+            for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
+                const bool has = std::count(truth.begin(), truth.end(), s) > 0;
+                const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
+                SoiTally& t = result.perSoi[s];
+                t.queries += has;
+                t.hits += has && got;
+                t.retrieved += got;
+            }
+        }
+        for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
+            result.all.queries += result.perSoi[s].queries;
+            result.all.hits += result.perSoi[s].hits;
+            result.all.retrieved += result.perSoi[s].retrieved;
+        }
+        report.results.push_back(std::move(result));
+    }
+    return report;
+}
+
+}  // namespace cbr

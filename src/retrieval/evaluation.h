@@ -1,0 +1,58 @@
+// The paper's evaluation protocol (METHOD.md, section 4): k folds over the KB's volumes;
+// in each, the fold's volumes are the queries (every one of their rays) and the rest the
+// KB, so a query never retrieves from its own volume or its fold-mate. Per SOI recall and
+// precision, "All" as occurrence-weighted (micro) recall, and time per query.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "retrieval/retrieval.h"
+
+namespace cbr {
+
+struct EvalMethod {
+    std::string label;  // how the report names it, e.g. "two-stage (N=40)"
+    RetrievalMethod method = RetrievalMethod::twoStage;
+    std::size_t topN = 40;
+    std::size_t votes = 1;  // > 1: top-k voting
+};
+
+struct SoiTally {
+    std::uint64_t queries = 0;    // queries containing the SOI
+    std::uint64_t hits = 0;       // ... whose retrieved ray contains it too
+    std::uint64_t retrieved = 0;  // queries whose retrieved ray contains it
+    double recall() const { return queries ? double(hits) / queries : 0; }
+    double precision() const { return retrieved ? double(hits) / retrieved : 0; }
+};
+
+struct MethodResult {
+    EvalMethod method;
+    std::vector<SoiTally> perSoi;  // by label value; only SOI values are filled
+    SoiTally all;                  // micro: sums over SOIs
+    std::vector<double> queryMs;   // wall time of each query's retrieval
+    double medianMs() const;
+    double p95Ms() const;
+};
+
+struct EvalOptions {
+    int folds = 10;
+    std::uint64_t seed = 0;  // 0: folds take volumes in KB order; else a seeded shuffle
+    std::vector<EvalMethod> methods;
+    int threads = 2;
+    bool progress = true;
+};
+
+struct EvalReport {
+    std::string extractorId;
+    std::size_t volumes = 0, queries = 0;
+    std::vector<std::vector<std::int64_t>> folds;  // volume ids per fold
+    std::vector<std::uint64_t> occurrences;        // rays containing each label value
+    std::vector<MethodResult> results;
+};
+
+// Throws Error when the KB has fewer volumes than folds.
+EvalReport evaluate(const Retriever& retriever, const EvalOptions& options);
+
+}  // namespace cbr

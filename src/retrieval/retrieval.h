@@ -1,0 +1,78 @@
+// Single- and two-stage retrieval (METHOD.md, paper section 3.3) over a RetrievalKb:
+// ED and DTW on profiles, CNN on the two co-planar images, and the two-stage method (top N
+// by image distance, re-ranked by DTW). Also what follows from the retrieved rays: the
+// query's SOI set, per-sample labels by label transfer along the DTW warping path, and
+// top-k voting as an extension.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "profile/search.h"
+#include "retrieval/retrieval_kb.h"
+
+namespace cbr {
+
+enum class RetrievalMethod { ed, dtw, cnn, twoStage };
+std::string methodName(RetrievalMethod m);                       // "ed", "dtw", "cnn", "two-stage"
+RetrievalMethod parseMethod(const std::string& name);            // throws Error on an unknown name
+
+// What a query brings: its profile, the volume axis it runs closest to, and the feature
+// vectors of its two co-planar images ([0] pairs with KB image A, [1] with image B).
+struct Tiq {
+    std::span<const float> profile;
+    int axis = 0;
+    const float* featureA = nullptr;
+    const float* featureB = nullptr;
+};
+
+struct RetrievalOptions {
+    RetrievalMethod method = RetrievalMethod::twoStage;
+    std::size_t topN = 40;   // image-stage candidates kept for DTW re-ranking
+    std::size_t keep = 5;    // matches reported
+    // Image methods match only KB rays of the query's axis (images paired by normal);
+    // profile-only methods search every ray unless this is set.
+    bool profileSameAxis = false;
+};
+
+struct Match {
+    std::size_t ray = 0;  // index into RetrievalKb::rays
+    double imageDistance = -1;    // -1 where the method did not compute it
+    double profileDistance = -1;
+};
+
+// Owns the in-memory KB and the profile searches built over it once (the pruned DTW
+// search precomputes per-ray bounds). Not copyable or movable: the searches point into it.
+class Retriever {
+public:
+    explicit Retriever(RetrievalKb kb, DtwOptions dtw = {});
+    Retriever(const Retriever&) = delete;
+    Retriever& operator=(const Retriever&) = delete;
+
+    const RetrievalKb& kb() const { return kb_; }
+    const DtwOptions& dtwOptions() const { return dtwOptions_; }
+    // Best match first. `allow` keeps rays out (e.g. the query volumes during evaluation).
+    std::vector<Match> retrieve(const Tiq& q, const RetrievalOptions& o, const IdFilter& allow = {}) const;
+
+private:
+    RetrievalKb kb_;
+    DtwOptions dtwOptions_;
+    ExhaustiveSearch ed_;
+    PrunedDtwSearch dtw_;
+};
+
+// Image distance: the sum over the two images of the Euclidean distance of their features.
+double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray);
+
+// The SOIs a query is said to contain: those of the best match, or with `votes` > 1, the
+// SOIs contained by more than half of the best `votes` matches.
+std::vector<std::uint8_t> retrievedSois(const RetrievalKb& kb, const std::vector<Match>& matches, std::size_t votes = 1);
+
+// Each query sample takes the label of the retrieved ray's sample that the DTW warping
+// path maps it to (the first, where several are).
+std::vector<std::uint8_t> transferLabels(std::span<const float> query, const KbRay& match, const DtwOptions& dtw);
+
+}  // namespace cbr

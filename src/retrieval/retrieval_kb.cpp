@@ -1,0 +1,39 @@
+// Loading the KB into retrieval's in-memory form.
+#include "retrieval/retrieval_kb.h"
+
+#include <set>
+
+#include "core/error.h"
+
+namespace cbr {
+
+RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
+    RetrievalKb r;
+    r.vocab = kb.vocab();
+    r.params = kb.params();
+    r.rays = kb.rays();
+    if (r.rays.empty()) throw Error("the KB holds no rays; add volumes with `cbrtf kb add`", kb.path().string());
+    std::set<std::int64_t> volumes;
+    for (const KbRay& k : r.rays) {
+        r.profiles.add(k.ray.profile.intensity);
+        volumes.insert(k.volumeId);
+    }
+    r.volumeIds.assign(volumes.begin(), volumes.end());
+    if (extractorId.empty()) return r;
+    const auto features = kb.features(extractorId);
+    r.extractorId = extractorId;
+    r.dim = int(features.begin()->second.size());
+    r.featuresA.resize(r.rays.size() * std::size_t(r.dim));
+    r.featuresB.resize(r.rays.size() * std::size_t(r.dim));
+    for (std::size_t i = 0; i < r.rays.size(); ++i) {
+        const auto a = features.find(r.rays[i].ray.imageA), b = features.find(r.rays[i].ray.imageB);
+        if (a == features.end() || b == features.end())
+            throw Error("extractor '" + extractorId + "' has no features for some images; rerun `cbrtf kb features`",
+                        kb.path().string());
+        std::copy(a->second.begin(), a->second.end(), r.featuresA.begin() + i * r.dim);
+        std::copy(b->second.begin(), b->second.end(), r.featuresB.begin() + i * r.dim);
+    }
+    return r;
+}
+
+}  // namespace cbr

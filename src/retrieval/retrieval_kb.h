@@ -1,0 +1,37 @@
+// The KB as retrieval needs it, in memory: every ray's profile in a ProfileStore (ray
+// index = profile id), its axis, volume and SOI set, and, for one extractor, the feature
+// vectors of its two co-planar images. Loaded once; queries never touch SQLite or
+// recompute KB features.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "kb/kb_store.h"
+#include "profile/search.h"
+
+namespace cbr {
+
+struct RetrievalKb {
+    SoiVocabulary vocab;
+    RayParams params;
+    std::vector<KbRay> rays;
+    ProfileStore profiles;          // profiles[i] = rays[i].ray.profile.intensity
+    std::string extractorId;        // empty when loaded without features
+    int dim = 0;
+    std::vector<float> featuresA;   // rays.size() x dim: image A (lower normal axis)
+    std::vector<float> featuresB;   // rays.size() x dim: image B
+    std::vector<std::int64_t> volumeIds;  // distinct, ascending
+
+    std::size_t size() const { return rays.size(); }
+    const float* featureA(std::size_t ray) const { return featuresA.data() + ray * std::size_t(dim); }
+    const float* featureB(std::size_t ray) const { return featuresB.data() + ray * std::size_t(dim); }
+    bool hasFeatures() const { return dim > 0; }
+};
+
+// `extractorId` empty: profiles only (ED and DTW methods). Throws Error when the KB is
+// empty or has no features for the extractor.
+RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId);
+
+}  // namespace cbr
