@@ -13,6 +13,7 @@ add_executable(cbrtf_tests
   kb_test.cpp
   cli_test.cpp
   mpr_test.cpp
+  retrieval_test.cpp
 )
 target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main)
 target_compile_definitions(cbrtf_tests PRIVATE

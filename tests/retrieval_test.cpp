@@ -1,0 +1,138 @@
+// Retrieval and the evaluation protocol on a hand-made KB whose answers are known.
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "retrieval/eval_report.h"
+#include "retrieval/evaluation.h"
+#include "retrieval/retrieval.h"
+#include "test_support.h"
+
+using namespace cbr;
+using namespace cbr::test;
+
+namespace {
+
+const SoiVocabulary kVocab = SoiVocabulary::defaults();
+std::uint8_t soi(const char* name) { return *kVocab.find(name); }
+
+RayRecord ray(int axis, std::vector<float> profile, std::vector<std::uint8_t> sois) {
+    RayRecord r;
+    r.axis = axis;
+    r.profile.intensity = std::move(profile);
+    r.profile.labels.assign(r.profile.intensity.size(), SoiVocabulary::kOther);
+    r.profile.labels[0] = sois.empty() ? SoiVocabulary::kOther : sois[0];
+    r.sois = std::move(sois);
+    r.imageA = 0;
+    r.imageB = 1;
+    return r;
+}
+
+VolumeRays volumeRays(std::vector<RayRecord> rays) {
+    VolumeRays v;
+    for (int n : {1, 2}) {
+        SliceImage im;
+        im.width = im.height = 2;
+        im.normalAxis = n;
+        im.sliceIndex = 0;
+        im.pixels.assign(4, 0);
+        v.images.push_back(im);
+    }
+    v.rays = std::move(rays);
+    return v;
+}
+
+// Two volumes with two rays each: A1 ~ B1 (liver), A2 ~ B2 (bone; B2 also lung).
+void makeKb(const std::filesystem::path& path) {
+    KbStore kb = KbStore::create(path, kVocab, RayParams{});
+    const Geometry g = makeGeometry({4, 4, 4}, {1, 1, 1});
+    const std::vector<float> p{0, 100, 100, 100, 0}, q{-800, -800, 500, 500, -800};
+    kb.addVolume("A", "a", g, {}, volumeRays({ray(0, p, {soi("liver")}), ray(0, q, {soi("bone")})}));
+    kb.addVolume("B", "b", g, {},
+                 volumeRays({ray(0, {0, 90, 110, 100, 100, 0}, {soi("liver")}),
+                             ray(0, {-800, 480, 520, -800}, {soi("bone"), soi("lung")})}));
+}
+
+}  // namespace
+
+TEST(Retrieval, ProfileMethodsFindTheSimilarRayInTheOtherVolume) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    const Retriever r(loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), ""));
+    ASSERT_EQ(r.kb().size(), 4u);
+    for (auto method : {RetrievalMethod::ed, RetrievalMethod::dtw}) {
+        const Tiq q{r.kb().profiles[0], 0, nullptr, nullptr};
+        const auto all = r.retrieve(q, {method, 40, 4, false});
+        EXPECT_EQ(all.front().ray, 0u) << "a ray is its own nearest neighbour";
+        EXPECT_NEAR(all.front().profileDistance, 0, 1e-9);
+        const auto other = r.retrieve(q, {method, 40, 1, false}, [&](std::size_t id) { return r.kb().rays[id].volumeId != r.kb().rays[0].volumeId; });
+        ASSERT_EQ(other.size(), 1u);
+        EXPECT_EQ(other.front().ray, 2u) << methodName(method);
+    }
+    const Tiq q{r.kb().profiles[0], 0, nullptr, nullptr};
+    EXPECT_NE(errorOf([&] { r.retrieve(q, {RetrievalMethod::cnn, 40, 1, false}); }).find("image features"), std::string::npos);
+    EXPECT_NE(errorOf([&] { r.retrieve(q, {RetrievalMethod::ed, 40, 1, false}, [](std::size_t) { return false; }); })
+                  .find("no KB ray is allowed"),
+              std::string::npos);
+}
+
+TEST(Retrieval, EvaluationCountsRecallAndPrecisionPerSoi) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    const Retriever r(loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), ""));
+    EvalOptions o;
+    o.folds = 2;
+    o.progress = false;
+    o.methods = {{"ed", RetrievalMethod::ed, 40, 1}, {"dtw", RetrievalMethod::dtw, 40, 1}};
+    const EvalReport rep = evaluate(r, o);
+    ASSERT_EQ(rep.results.size(), 2u);
+    for (const MethodResult& m : rep.results) {
+        EXPECT_EQ(m.perSoi[soi("liver")].queries, 2u);
+        EXPECT_EQ(m.perSoi[soi("liver")].hits, 2u) << m.method.label;
+        EXPECT_EQ(m.perSoi[soi("bone")].hits, 2u);
+        EXPECT_EQ(m.perSoi[soi("lung")].queries, 1u);
+        EXPECT_EQ(m.perSoi[soi("lung")].hits, 0u);
+        EXPECT_EQ(m.perSoi[soi("lung")].retrieved, 1u) << "A2 retrieves B2, which holds lung";
+        EXPECT_DOUBLE_EQ(m.all.recall(), 4.0 / 5.0);
+        EXPECT_DOUBLE_EQ(m.perSoi[soi("lung")].precision(), 0.0);
+        EXPECT_EQ(m.queryMs.size(), 4u);
+    }
+    const std::string md = evalMarkdown({"t", {rep}, kVocab});
+    EXPECT_NE(md.find("| ed | 0.000 | 1.000 | 0.000 | 1.000 | 0.000 | 0.000 | 0.800 |"), std::string::npos) << md;
+}
+
+TEST(Retrieval, MicroRecallReproducesThePapersEdRow) {
+    // Table 1's ED row weighted by the paper's occurrence counts gives its All value.
+    const double recall[] = {0.453, 0.491, 0.344, 0.649, 0.552, 0.363};
+    const std::uint64_t count[] = {1058, 1824, 506, 1645, 1101, 306};
+    SoiTally all;
+    for (int s = 0; s < 6; ++s) {
+        all.queries += count[s];
+        all.hits += std::uint64_t(std::lround(recall[s] * count[s]));
+    }
+    EXPECT_NEAR(all.recall(), 0.518, 0.0015);
+}
+
+TEST(Retrieval, BadInputs) {
+    ScratchDir tmp;
+    KbStore::create(tmp / "empty.sqlite", kVocab, RayParams{});
+    EXPECT_NE(errorOf([&] { loadRetrievalKb(KbStore::open(tmp / "empty.sqlite", false), ""); }).find("holds no rays"),
+              std::string::npos);
+    makeKb(tmp / "kb.sqlite");
+    const KbStore kb = KbStore::open(tmp / "kb.sqlite", false);
+    EXPECT_NE(errorOf([&] { loadRetrievalKb(kb, "mobilenet"); }).find("no features for extractor 'mobilenet'"), std::string::npos);
+    const Retriever r(loadRetrievalKb(kb, ""));
+    EvalOptions o;
+    o.folds = 3;
+    o.methods = {{"ed", RetrievalMethod::ed, 40, 1}};
+    EXPECT_NE(errorOf([&] { evaluate(r, o); }).find("fewer than the 3 folds"), std::string::npos);
+    EXPECT_NE(errorOf([&] { parseMethod("cosine"); }).find("unknown retrieval method"), std::string::npos);
+}
+
+TEST(Retrieval, LabelTransferFollowsTheWarpingPath) {
+    KbRay match;
+    match.ray.profile.intensity = {0, 0, 500, 500, 500, 0};
+    match.ray.profile.labels = {1, 1, 3, 3, 3, 1};
+    const std::vector<float> query{0, 500, 500, 0, 0};
+    const auto labels = transferLabels(query, match, {});
+    EXPECT_EQ(labels, (std::vector<std::uint8_t>{1, 3, 3, 1, 1}));
+}
