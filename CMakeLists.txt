@@ -17,6 +17,7 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 
 add_library(cbrtf_lib STATIC
   src/volume/volume_io.cpp
@@ -38,6 +39,7 @@ add_library(cbrtf_lib STATIC
   src/rays/coplanar_images.cpp
   src/rays/oblique_ray.cpp
   src/render/png_image.cpp
+  src/report/bar_chart.cpp
   src/render/mpr.cpp
   src/kb/kb_store.cpp
   src/profile/bounds.cpp
@@ -58,8 +60,12 @@ set(ITK_PRIVATE_INCLUDES ${ITK_INCLUDE_DIRS})
 list(REMOVE_ITEM ITK_PRIVATE_INCLUDES /usr/include)
 set_source_files_properties(src/volume/volume_io.cpp src/volume/dicom_series.cpp PROPERTIES
   INCLUDE_DIRECTORIES "${ITK_PRIVATE_INCLUDES}" COMPILE_DEFINITIONS "${ITK_DEFINITIONS}")
+# Likewise OpenCV: only the feature extractors and the chart writer see its headers.
+set(OPENCV_PRIVATE_INCLUDES ${OpenCV_INCLUDE_DIRS})
+list(REMOVE_ITEM OPENCV_PRIVATE_INCLUDES /usr/include)
+set_property(SOURCE src/report/bar_chart.cpp APPEND PROPERTY INCLUDE_DIRECTORIES "${OPENCV_PRIVATE_INCLUDES}")
 target_include_directories(cbrtf_lib PUBLIC src)
-target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES})
+target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES} ${OpenCV_LIBS})
 target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG
   nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads)
 

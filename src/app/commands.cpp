@@ -15,6 +15,7 @@
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "phantom/phantom_writer.h"
+#include "report/bar_chart.h"
 #include "retrieval/eval_report.h"
 #include "retrieval/evaluation.h"
 
@@ -102,6 +103,7 @@ void runEvaluate(const EvaluateOptions& o) {
     }
     std::ofstream(folder.path() / "evaluation.md") << evalMarkdown(suite);
     std::ofstream(folder.path() / "evaluation.json") << evalJson(suite).dump(2) << "\n";
+    writeBarChart(recallChart(suite), folder.path() / "recall.png");
     folder.commit();
     std::cout << evalMarkdown(suite);
 }

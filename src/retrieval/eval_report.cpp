@@ -66,6 +66,22 @@ std::string evalMarkdown(const EvalSuite& suite) {
     return md.str();
 }
 
+BarChart recallChart(const EvalSuite& suite) {
+    BarChart c{suite.title, "recall", {}, {}, {}};
+    for (std::size_t s = 2; s < suite.vocab.size(); ++s) c.categories.push_back(suite.vocab.names[s]);
+    c.categories.push_back("All");
+    for (const EvalReport& run : suite.runs)
+        for (const MethodResult& r : run.results) {
+            const bool image = r.method.method == RetrievalMethod::cnn || r.method.method == RetrievalMethod::twoStage;
+            c.series.push_back(r.method.label + (image && suite.runs.size() > 1 ? " / " + run.extractorId : ""));
+            std::vector<double> v;
+            for (std::size_t s = 2; s < suite.vocab.size(); ++s) v.push_back(r.perSoi[s].recall());
+            v.push_back(r.all.recall());
+            c.values.push_back(v);
+        }
+    return c;
+}
+
 nlohmann::json evalJson(const EvalSuite& suite) {
     nlohmann::json runs = nlohmann::json::array();
     for (const EvalReport& run : suite.runs) {

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "report/bar_chart.h"
 #include "retrieval/evaluation.h"
 
 namespace cbr {
@@ -20,5 +21,7 @@ struct EvalSuite {
 
 std::string evalMarkdown(const EvalSuite& suite);
 nlohmann::json evalJson(const EvalSuite& suite);
+// Per-SOI and All recall, one series per (extractor, method).
+BarChart recallChart(const EvalSuite& suite);
 
 }  // namespace cbr
