@@ -16,19 +16,22 @@ using namespace cbr;
 namespace {
 
 constexpr std::size_t kKbSize = 3840;
-constexpr int kQueries = 8;
+constexpr int kQueries = 8;   // timed
+constexpr int kProbes = 40;   // for the disagreement counts
 
 struct Collection {
     ProfileStore kb;
-    std::vector<std::vector<float>> queries;  // from the same anatomies, not in the KB
+    // From the same anatomies, not in the KB.
+    std::vector<std::vector<float>> queries, probes;
 };
 
 const Collection& collection() {
     static const Collection c = [] {
-        const std::vector<std::vector<float>> all = syntheticCtProfiles(kKbSize + kQueries, 2024);
+        const std::vector<std::vector<float>> all = syntheticCtProfiles(kKbSize + kQueries + kProbes, 2024);
         Collection made;
         for (std::size_t k = 0; k < kKbSize; ++k) made.kb.add(all[k]);
-        made.queries.assign(all.begin() + kKbSize, all.end());
+        made.queries.assign(all.begin() + kKbSize, all.begin() + kKbSize + kQueries);
+        made.probes.assign(all.begin() + kKbSize + kQueries, all.end());
         return made;
     }();
     return c;
@@ -82,27 +85,32 @@ void BM_DtwPair(benchmark::State& state) {
     state.SetLabel(state.range(0) ? "classic" : "exact");
 }
 
-// Pairs whose classic distance differs from the exact one, and queries whose top-1 does.
+// Pairs whose classic distance differs from the exact one (and by how much), pairs whose
+// exact optimum is a staircase path (no diagonal step), and probes whose top-1 differs.
 void BM_ClassicDisagreement(benchmark::State& state) {
     const Collection& c = collection();
     const ProfileSpace classic{ProfileMetric::dtw, {DtwObjective::classic, -1}, 0};
     const PrunedDtwSearch exact(c.kb, {}, 2);
     const ExhaustiveSearch classicSearch(c.kb, classic, 2);
     for (auto _ : state) {
-        int pairs = 0, differ = 0, top1Differs = 0;
+        int pairs = 0, differ = 0, staircase = 0, top1Differs = 0;
         double excess = 0;
-        for (int q = 0; q < kQueries; ++q) {
-            for (std::size_t k = std::size_t(q); k < kKbSize; k += 16) {
-                const double e = dtwDistance(c.queries[q], c.kb[k]), cl = classic.distance(c.queries[q], c.kb[k]);
+        for (int p = 0; p < kProbes; ++p) {
+            const std::vector<float>& probe = c.probes[p];
+            for (std::size_t k = std::size_t(p); k < kKbSize; k += 64) {
+                const DtwResult e = dtw(probe, c.kb[k], {}, true);
+                const double cl = classic.distance(probe, c.kb[k]);
                 ++pairs;
-                differ += cl > e * (1 + 1e-9);
-                excess += cl / e - 1;
+                differ += cl > e.distance * (1 + 1e-9);
+                excess += cl / e.distance - 1;
+                staircase += e.path.size() == probe.size() + c.kb[k].size() - 1;
             }
-            top1Differs += exact.searchKnn(c.queries[q], 1)[0].id != classicSearch.searchKnn(c.queries[q], 1)[0].id;
+            top1Differs += exact.searchKnn(probe, 1)[0].id != classicSearch.searchKnn(probe, 1)[0].id;
         }
         state.counters["pairsDiffering"] = double(differ) / pairs;
         state.counters["meanExcess"] = excess / pairs;
-        state.counters["top1Differing"] = double(top1Differs) / kQueries;
+        state.counters["exactStaircase"] = double(staircase) / pairs;
+        state.counters["top1Differing"] = double(top1Differs) / kProbes;
     }
 }
 

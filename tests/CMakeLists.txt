@@ -14,6 +14,8 @@ add_executable(cbrtf_tests
   cli_test.cpp
   mpr_test.cpp
   retrieval_test.cpp
+  profile_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp
 )
 target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main)
 target_compile_definitions(cbrtf_tests PRIVATE

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "profile/bounds.h"
 #include "profile/distances.h"
+#include "profile/dtw_kernel.h"
 #include "profile/search.h"
 #include "profile/synthetic_profiles.h"
 
@@ -40,6 +41,18 @@ void enumeratePaths(const Profile& q, const Profile& c, int i, int j, double s, 
     if (i + 1 < n) enumeratePaths(q, c, i + 1, j, s, k, best, leastS);
     if (j + 1 < m) enumeratePaths(q, c, i, j + 1, s, k, best, leastS);
     if (i + 1 < n && j + 1 < m) enumeratePaths(q, c, i + 1, j + 1, s, k, best, leastS);
+}
+
+// Every monotone path: min over paths of S + lambda d (d the diagonal steps).
+double leastPenalised(const Profile& q, const Profile& c, double lambda, int i = 0, int j = 0) {
+    const int n = int(q.size()), m = int(c.size());
+    const double here = cost(q, c, i, j);
+    if (i == n - 1 && j == m - 1) return here;
+    double best = kInf;
+    if (i + 1 < n) best = std::min(best, leastPenalised(q, c, lambda, i + 1, j));
+    if (j + 1 < m) best = std::min(best, leastPenalised(q, c, lambda, i, j + 1));
+    if (i + 1 < n && j + 1 < m) best = std::min(best, lambda + leastPenalised(q, c, lambda, i + 1, j + 1));
+    return here + best;
 }
 
 // The band as distances.h defines it, written out plainly.
@@ -186,6 +199,36 @@ TEST(ProfileDtw, ExactMatchesEveryPathOnTinyProfiles) {
     }
 }
 
+TEST(ProfileDtw, PenalisedProgrammeMatchesEveryPath) {
+    std::mt19937 rng(3);
+    std::vector<std::uint8_t> moves;
+    for (int trial = 0; trial < 300; ++trial) {
+        const Profile q = randomProfile(rng, 1 + trial % 7), c = randomProfile(rng, 1 + (trial / 7) % 7);
+        const double lambda = trial % 5 == 0 ? kInf : std::uniform_real_distribution<double>(0, 5000)(rng);
+        const double least = leastPenalised(q, c, lambda);
+        CellFloors floors;
+        cellFloors(sortProfile(q), sortProfile(c), floors);
+        const dtwkernel::Grid g = dtwkernel::makeGrid(q, c, -1);
+        for (double threshold : {kInf, least * 1.01 + 1, least, least * 0.99}) {
+            const std::string what = "trial " + std::to_string(trial) + " threshold " + std::to_string(threshold);
+            const auto found = dtwkernel::penalisedMinBelow(g, lambda, threshold, floors.row, floors.col, moves);
+            const bool exceeds = dtwkernel::penalisedMinExceeds(g, lambda, threshold, floors.row, floors.col);
+            EXPECT_EQ(exceeds, !found.has_value()) << what;
+            if (threshold > least * (1 + 1e-12)) {
+                ASSERT_TRUE(found.has_value()) << what;
+                expectNearRel(found->value, least, 1e-12, what);
+                const auto path = dtwkernel::pathFromMoves(g, moves);
+                checkPath(q, c, path);
+                const int diagonals = int(q.size() + c.size() - 1 - path.size());
+                EXPECT_EQ(found->path.diagonals, diagonals) << what;
+                if (lambda < kInf) expectNearRel(found->path.cost + lambda * diagonals, least, 1e-12, what);
+            } else if (threshold < least * (1 - 1e-12)) {
+                EXPECT_FALSE(found.has_value()) << what;
+            }
+        }
+    }
+}
+
 TEST(ProfileDtw, ExactMatchesReferenceOnRandomProfiles) {
     std::mt19937 rng(2);
     for (int trial = 0; trial < 60; ++trial) {
@@ -226,7 +269,7 @@ TEST(ProfileDtw, ExactMatchesReferenceOnNearNeighbours) {
     }
 }
 
-TEST(ProfileDtw, IdenticalAndConstantProfiles) {
+TEST(ProfileDtw, IdenticalAndSingleSampleProfiles) {
     const Profile p{-100, -100, 50, 60, 700, 50, -100};
     EXPECT_EQ(dtwDistance(p, p), 0.0);
     EXPECT_EQ(dtwDistance(Profile{3}, Profile{3}), 0.0);
