@@ -82,7 +82,11 @@ void runEvaluate(const EvaluateOptions& o) {
     const KbStore kb = KbStore::open(o.kb, false);
     EvalSuite suite{"Retrieval evaluation of " + o.kb.filename().string(), {}, kb.vocab()};
     std::vector<std::string> extractors = o.extractors;
-    if (extractors.empty()) {
+    if (extractors == std::vector<std::string>{"all"}) {
+        extractors.clear();
+        for (const auto& e : kb.extractors()) extractors.push_back(e.id);
+        if (extractors.empty()) throw Error("the KB has no image features", o.kb.string());
+    } else if (extractors.empty()) {
         for (const auto& e : kb.extractors()) extractors.push_back(e.id);
         if (extractors.empty() && needsFeatures)
             throw Error("the KB has no image features; run `cbrtf kb features` or evaluate only ed,dtw", o.kb.string());
@@ -168,7 +172,7 @@ int runCli(int argc, char** argv) {
     evalCmd->add_option("--folds", ev.folds, "number of folds")->capture_default_str();
     evalCmd->add_option("--seed", ev.seed, "0: folds in KB order; else a seeded shuffle")->capture_default_str();
     evalCmd->add_option("--methods", ev.methods, "comma-separated: ed, dtw, cnn, two-stage")->capture_default_str();
-    evalCmd->add_option("--extractors", extractorList, "comma-separated extractor ids (default: the KB's first)");
+    evalCmd->add_option("--extractors", extractorList, "comma-separated extractor ids, or all (default: the KB's first)");
     evalCmd->add_option("--top-n", ev.topNs, "also two-stage with these N (Table A2), e.g. 5,10,20,40,80,160")->delimiter(',');
     evalCmd->add_option("--votes", ev.votes, "also top-k voting with k = this")->capture_default_str();
     evalCmd->add_flag("--force", ev.force, "replace an existing report folder");

@@ -86,14 +86,12 @@ std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, 
             for (const auto& [d, i] : imageStage(kb, q, keep, allow)) out.push_back({i, d, -1});
             break;
         case RetrievalMethod::twoStage: {
-            std::vector<Match> candidates;
-            for (const auto& [d, i] : imageStage(kb, q, std::max<std::size_t>(1, o.topN), allow))
-                candidates.push_back({i, d, dtwDistance(q.profile, kb.profiles[i], dtwOptions_)});
-            std::stable_sort(candidates.begin(), candidates.end(), [](const Match& a, const Match& b) {
-                return a.profileDistance < b.profileDistance || (a.profileDistance == b.profileDistance && a.ray < b.ray);
-            });
-            candidates.resize(std::min(candidates.size(), keep));
-            out = std::move(candidates);
+            // Re-rank the image stage's N by exact DTW; the pruned search restricted to them
+            // returns exactly what computing all N distances would, with fewer of them.
+            std::vector<double> imageDist(kb.size(), -1);
+            for (const auto& [d, i] : imageStage(kb, q, std::max<std::size_t>(1, o.topN), allow)) imageDist[i] = d;
+            for (const Neighbour& n : dtw_.searchKnn(q.profile, keep, [&](std::size_t id) { return imageDist[id] >= 0; }))
+                out.push_back({n.id, imageDist[n.id], n.distance});
             break;
         }
     }

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The paper's evaluation on the phantom population (issue 3): 20 phantoms (seed 1), their
+# KB with builtin and MobileNet features, and `cbrtf evaluate` over 10 folds with every
+# method and the two-stage N sweep (Table A2). Writes bench/results/evaluation/
+# (evaluation.md, evaluation.json, recall.png). Usage: bash bench/evaluation.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=./build/cbrtf
+[ -x "$bin" ] || bash scripts/setup.sh
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+"$bin" phantom --count 20 --seed 1 --quiet --out "$work/pop"
+"$bin" kb build --quiet --out "$work/kb.sqlite" "$work/pop" >/dev/null
+"$bin" kb features --kb "$work/kb.sqlite" --builtin
+"$bin" kb features --kb "$work/kb.sqlite" --model mobilenet_v1_1.0_224_embedding.onnx
+mkdir -p bench/results
+"$bin" evaluate --kb "$work/kb.sqlite" --folds 10 --methods ed,dtw,cnn,two-stage --extractors all \
+  --top-n 5,10,20,40,80,160 --votes 5 --force --out bench/results/evaluation
