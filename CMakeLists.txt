@@ -46,6 +46,12 @@ add_library(cbrtf_lib STATIC
   src/profile/distances.cpp
   src/profile/dtw_kernel.cpp
   src/profile/search.cpp
+  src/features/extractor.cpp
+  src/features/cnn_extractor.cpp
+  src/features/builtin_extractor.cpp
+  src/features/preprocess.cpp
+  src/features/model_path.cpp
+  src/features/file_hash.cpp
   src/retrieval/retrieval_kb.cpp
   src/retrieval/retrieval.cpp
   src/retrieval/evaluation.cpp
@@ -60,10 +66,14 @@ set(ITK_PRIVATE_INCLUDES ${ITK_INCLUDE_DIRS})
 list(REMOVE_ITEM ITK_PRIVATE_INCLUDES /usr/include)
 set_source_files_properties(src/volume/volume_io.cpp src/volume/dicom_series.cpp PROPERTIES
   INCLUDE_DIRECTORIES "${ITK_PRIVATE_INCLUDES}" COMPILE_DEFINITIONS "${ITK_DEFINITIONS}")
-# Likewise OpenCV: only the feature extractors and the chart writer see its headers.
-set(OPENCV_PRIVATE_INCLUDES ${OpenCV_INCLUDE_DIRS})
-list(REMOVE_ITEM OPENCV_PRIVATE_INCLUDES /usr/include)
-set_property(SOURCE src/report/bar_chart.cpp APPEND PROPERTY INCLUDE_DIRECTORIES "${OPENCV_PRIVATE_INCLUDES}")
+# Likewise OpenCV: only the feature extractors and the chart writer see its headers, as
+# system headers (under C++20 they warn about enum arithmetic).
+set(CBRTF_OPENCV_SOURCES src/features/cnn_extractor.cpp src/features/preprocess.cpp src/report/bar_chart.cpp)
+set(OPENCV_ISYSTEM "")
+foreach(dir ${OpenCV_INCLUDE_DIRS})
+  list(APPEND OPENCV_ISYSTEM "-isystem" "${dir}")
+endforeach()
+set_source_files_properties(${CBRTF_OPENCV_SOURCES} PROPERTIES COMPILE_OPTIONS "${OPENCV_ISYSTEM}")
 target_include_directories(cbrtf_lib PUBLIC src)
 target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES} ${OpenCV_LIBS})
 target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG

@@ -2,3 +2,7 @@ find_package(benchmark REQUIRED)
 
 add_executable(profile_bench profile_bench.cpp ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp)
 target_link_libraries(profile_bench PRIVATE cbrtf_lib benchmark::benchmark)
+
+add_executable(features_bench features_bench.cpp)
+target_link_libraries(features_bench PRIVATE cbrtf_lib benchmark::benchmark)
+target_compile_definitions(features_bench PRIVATE CBRTF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

@@ -1,7 +1,8 @@
 // Google Benchmark for src/features/: the image stage's per-query cost, i.e. features of
 // the two co-planar images of a query (one batch of 2, fitted to 224 x 224) with the
-// default CNN, and with the model-free builtin-v1. Aggregates over 7 repetitions; read
-// the median. The models come from CBRTF_SHARED_DIR/models (or $CBRTF_MODEL_PATH).
+// default CNN, the smallest shared CNN and the model-free builtin-v1, and the preprocessing
+// alone. Aggregates over 7 repetitions of wall time (OpenCV runs two threads); read the
+// median. The models come from CBRTF_SHARED_DIR/models (or $CBRTF_MODEL_PATH).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -67,8 +68,21 @@ void BM_QueryPairSmallestCnn(benchmark::State& state) {
 
 void BM_QueryPairBuiltin(benchmark::State& state) { runQueryPair(state, builtinExtractorSpec()); }
 
+// The preprocessing alone (window, square pixels, fit to 224), to tell it from the network.
+void BM_QueryPairFitOnly(benchmark::State& state) {
+    for (auto _ : state)
+        for (const SliceImage& s : queryPair()) benchmark::DoNotOptimize(fitSlice(s, HuWindow{}, 224));
+}
+
+void asQueryBenchmark(benchmark::internal::Benchmark* b) {
+    b->Unit(benchmark::kMillisecond)->Repetitions(7)->ReportAggregatesOnly(true)->UseRealTime();
+}
+
 }  // namespace
 
-BENCHMARK(BM_QueryPairDefaultCnn)->Unit(benchmark::kMillisecond)->Repetitions(7)->ReportAggregatesOnly(true);
-BENCHMARK(BM_QueryPairSmallestCnn)->Unit(benchmark::kMillisecond)->Repetitions(7)->ReportAggregatesOnly(true);
-BENCHMARK(BM_QueryPairBuiltin)->Unit(benchmark::kMillisecond)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_QueryPairDefaultCnn)->Apply(asQueryBenchmark);
+BENCHMARK(BM_QueryPairSmallestCnn)->Apply(asQueryBenchmark);
+BENCHMARK(BM_QueryPairBuiltin)->Apply(asQueryBenchmark);
+BENCHMARK(BM_QueryPairFitOnly)->Apply(asQueryBenchmark);
+
+BENCHMARK_MAIN();

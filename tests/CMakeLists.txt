@@ -15,9 +15,15 @@ add_executable(cbrtf_tests
   mpr_test.cpp
   retrieval_test.cpp
   profile_test.cpp
+  features_test.cpp
   ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp
 )
-target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main)
+target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main ${OpenCV_LIBS})
+set(TEST_OPENCV_ISYSTEM "")
+foreach(dir ${OpenCV_INCLUDE_DIRS})
+  list(APPEND TEST_OPENCV_ISYSTEM "-isystem" "${dir}")
+endforeach()
+set_source_files_properties(features_test.cpp PROPERTIES COMPILE_OPTIONS "${TEST_OPENCV_ISYSTEM}")
 target_compile_definitions(cbrtf_tests PRIVATE
   CBRTF_SHARED_DIR="${CBRTF_SHARED_DIR}"
   CBRTF_BINARY="$<TARGET_FILE:cbrtf>")

@@ -2,6 +2,7 @@
 // padding), model discovery, every bad input as one clear Error, the shared models'
 // published numbers (models/README.md) on its test photographs, and the properties the
 // image stage relies on for CT-like slices, for the default CNN and for builtin-v1.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -334,6 +335,18 @@ TEST(FeatureErrors, EmptyBatchAndEmptyImagesAreRefused) {
     EXPECT_NE(errorOf([&] { ex->extract({&flat}); }).find("spacing must be positive"), std::string::npos);
 }
 
+TEST(FeatureErrors, InvalidSpecsAreRefusedBeforeLoading) {
+    ExtractorSpec builtin = builtinExtractorSpec();
+    builtin.window.width = 0;
+    EXPECT_NE(errorOf([&] { makeExtractor(builtin); }).find("window width must be positive"), std::string::npos);
+    ExtractorSpec cnn = defaultExtractorSpec();
+    cnn.batchSize = 0;
+    EXPECT_NE(errorOf([&] { makeExtractor(cnn); }).find("batch size must be at least 1"), std::string::npos);
+    cnn = defaultExtractorSpec();
+    cnn.outputName.clear();
+    EXPECT_NE(errorOf([&] { makeExtractor(cnn); }).find("no output layer named"), std::string::npos);
+}
+
 TEST(FeatureErrors, CnnRefusesEmptyBatchesAndImages) {
     REQUIRE_MODELS();
     CnnExtractor ex(sharedModel("mobilenet_v1_0.25_128.onnx"));
@@ -407,7 +420,10 @@ TEST(FeatureModels, MobileNetV2ClassifiesTheReadmeImages) {
 
 TEST(FeatureModels, SmallClassifiersMatchTheReadme) {
     REQUIRE_MODELS();
-    for (const auto& [file, prob] : {std::pair{"mobilenet_v1_0.5_160.onnx", 0.613}, {"mobilenet_v1_0.25_128.onnx", 0.236}}) {
+    // P(Egyptian cat | cat.png), models/README.md.
+    const std::vector<std::pair<std::string, double>> expected = {{"mobilenet_v1_0.5_160.onnx", 0.613},
+                                                                   {"mobilenet_v1_0.25_128.onnx", 0.236}};
+    for (const auto& [file, prob] : expected) {
         ExtractorSpec spec = sharedModel(file);
         spec.outputName = "probabilities";
         spec.outputDim = 1001;
