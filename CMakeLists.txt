@@ -52,10 +52,12 @@ add_library(cbrtf_lib STATIC
   src/features/preprocess.cpp
   src/features/model_path.cpp
   src/features/file_hash.cpp
+  src/features/kb_features.cpp
   src/retrieval/retrieval_kb.cpp
   src/retrieval/retrieval.cpp
   src/retrieval/evaluation.cpp
   src/retrieval/eval_report.cpp
+  src/retrieval/query.cpp
   src/kb/kb_build.cpp
   src/kb/kb_info.cpp
   src/app/commands.cpp

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "test_support.h"
+#include "volume/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace cbr::test;
@@ -75,4 +76,45 @@ TEST(Cli, CorruptVolumeInADatasetFailsWithoutPartialKb) {
     expectOneErrorLine(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()), "phantom_001_ct.nii.gz");
     EXPECT_FALSE(fs::exists(kb)) << "a failed build must not leave a KB";
     EXPECT_FALSE(fs::exists(kb + ".partial"));
+}
+
+TEST(Cli, FeaturesAndRetrieveEndToEnd) {
+    ScratchDir tmp;
+    ASSERT_EQ(runCbrtf("phantom --count 3 --seed 6 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
+    const std::string kb = (tmp / "kb.sqlite").string();
+    ASSERT_EQ(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()).exitCode, 0);
+    const std::string ct = (tmp / "pop" / "phantom_000_ct.nii.gz").string();
+    const cbr::Geometry g = cbr::readCtVolume(ct).geom;
+    const cbr::Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] / 2.0, g.dims[2] / 2.0});
+    const std::string z = std::to_string(c.z), y = std::to_string(c.y);
+    const std::string line = " --volume " + ct + " --from -120," + y + "," + z + " --to 120," + y + "," + z;
+    // Image methods need features first.
+    expectOneErrorLine(runCbrtf("retrieve --kb " + kb + line), "kb features");
+    const RunResult f = runCbrtf("kb features --quiet --builtin --kb " + kb);
+    ASSERT_EQ(f.exitCode, 0) << f.err;
+    EXPECT_NE(f.out.find("builtin-v1-"), std::string::npos);
+    const RunResult r = runCbrtf("retrieve --json --kb " + kb + line);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.out.find("\"sample_labels\""), std::string::npos);
+    EXPECT_NE(r.out.find("\"phantom_00"), std::string::npos);
+    const RunResult d = runCbrtf("retrieve --method dtw --kb " + kb + line);
+    ASSERT_EQ(d.exitCode, 0) << d.err;
+    EXPECT_NE(d.out.find("SOIs: "), std::string::npos);
+
+    expectOneErrorLine(runCbrtf("retrieve --kb " + kb + " --volume " + ct + " --from 900,900,900 --to 950,950,950"),
+                       "misses the volume");
+    expectOneErrorLine(runCbrtf("retrieve --kb " + kb + " --volume " + ct + " --from 1,2,3 --to 1,2,3"), "zero length");
+    expectOneErrorLine(runCbrtf("retrieve --kb " + kb + " --volume " + ct + " --from 1,2 --to 1,2,3"), "--from");
+    expectOneErrorLine(runCbrtf("retrieve --method cosine --kb " + kb + line), "--method");
+    expectOneErrorLine(runCbrtf("kb features --quiet --model missing_model.onnx --kb " + kb), "missing_model.onnx");
+    std::ofstream(tmp / "bad.onnx") << "definitely not a protobuf";
+    expectOneErrorLine(runCbrtf("kb features --quiet --model " + (tmp / "bad.onnx").string() + " --kb " + kb), "bad.onnx");
+    expectOneErrorLine(runCbrtf("evaluate --kb " + kb + " --folds 10 --methods ed --out " + (tmp / "ev").string()),
+                       "fewer than the 10 folds");
+    EXPECT_FALSE(fs::exists(tmp / "ev"));
+    const RunResult ev = runCbrtf("evaluate --kb " + kb + " --folds 3 --methods ed,two-stage --out " + (tmp / "ev").string());
+    ASSERT_EQ(ev.exitCode, 0) << ev.err;
+    EXPECT_TRUE(fs::exists(tmp / "ev" / "recall.png"));
+    EXPECT_TRUE(fs::exists(tmp / "ev" / "evaluation.json"));
+    EXPECT_NE(ev.out.find("| two-stage |"), std::string::npos) << ev.out;
 }

@@ -161,10 +161,10 @@ void expectCtProperties(FeatureExtractor& ex) {
     EXPECT_LT(thick, other) << "1.5 x 3 mm pixels of the same anatomy must be closer than another anatomy";
 }
 
-RgbImage readRgb(const fs::path& png) {
+RgbPhoto readRgb(const fs::path& png) {
     const cv::Mat bgr = cv::imread(png.string(), cv::IMREAD_COLOR);
     if (bgr.empty()) throw std::runtime_error("cannot read " + png.string());
-    RgbImage out{bgr.cols, bgr.rows, {}};
+    RgbPhoto out{bgr.cols, bgr.rows, {}};
     out.pixels.reserve(static_cast<std::size_t>(bgr.cols) * bgr.rows * 3);
     for (int r = 0; r < bgr.rows; ++r)
         for (int c = 0; c < bgr.cols; ++c) {
@@ -354,7 +354,7 @@ TEST(FeatureErrors, CnnRefusesEmptyBatchesAndImages) {
     EXPECT_NE(errorOf([&] { ex.extract({}); }).find("empty batch"), std::string::npos);
     EXPECT_NE(errorOf([&] { ex.extract({&empty}); }).find("empty slice image"), std::string::npos);
     EXPECT_NE(errorOf([&] { ex.extractRgb({}); }).find("empty batch"), std::string::npos);
-    const RgbImage noPixels{4, 4, {}};
+    const RgbPhoto noPixels{4, 4, {}};
     EXPECT_NE(errorOf([&] { ex.extractRgb({&noPixels}); }).find("malformed RGB image"), std::string::npos);
 }
 
@@ -387,7 +387,7 @@ TEST(FeatureModels, EmbeddingModelReproducesTheReadmeCosines) {
     REQUIRE_MODELS();
     CnnExtractor ex(sharedModel("mobilenet_v1_1.0_224_embedding.onnx"));
     EXPECT_EQ(ex.info().dim, 1024);
-    const RgbImage cat = readRgb(modelsDir() / "cat.png"), cat2 = readRgb(modelsDir() / "cat_2.png"),
+    const RgbPhoto cat = readRgb(modelsDir() / "cat.png"), cat2 = readRgb(modelsDir() / "cat_2.png"),
                    hopper = readRgb(modelsDir() / "grace_hopper.png");
     const auto f = ex.extractRgb({&cat, &cat2, &hopper});
     EXPECT_NEAR(cosine(f[0], f[1]), 0.658, 0.01);
@@ -403,7 +403,7 @@ TEST(FeatureModels, MobileNetV2ClassifiesTheReadmeImages) {
     spec.outputDim = 1001;
     spec.l2Normalize = false;
     CnnExtractor ex(spec);
-    const RgbImage cat = readRgb(modelsDir() / "cat.png"), hopper = readRgb(modelsDir() / "grace_hopper.png");
+    const RgbPhoto cat = readRgb(modelsDir() / "cat.png"), hopper = readRgb(modelsDir() / "grace_hopper.png");
     const auto p = ex.extractRgb({&cat, &hopper});
     float top = 0;
     EXPECT_EQ(topLabel(p[0], &top), "Egyptian cat");
@@ -412,7 +412,7 @@ TEST(FeatureModels, MobileNetV2ClassifiesTheReadmeImages) {
     EXPECT_NEAR(top, 0.908, 0.01);
 
     CnnExtractor features(sharedModel("mobilenet_v2_1.0_224.onnx"));
-    const RgbImage cat2 = readRgb(modelsDir() / "cat_2.png");
+    const RgbPhoto cat2 = readRgb(modelsDir() / "cat_2.png");
     const auto f = features.extractRgb({&cat, &cat2, &hopper});
     EXPECT_NEAR(cosine(f[0], f[1]), 0.652, 0.01);
     EXPECT_NEAR(cosine(f[0], f[2]), 0.314, 0.01);
@@ -429,7 +429,7 @@ TEST(FeatureModels, SmallClassifiersMatchTheReadme) {
         spec.outputDim = 1001;
         spec.l2Normalize = false;
         CnnExtractor ex(spec);
-        const RgbImage cat = readRgb(modelsDir() / "cat.png");
+        const RgbPhoto cat = readRgb(modelsDir() / "cat.png");
         const auto p = ex.extractRgb({&cat});
         const auto labels = imagenetLabels();
         const auto egyptian = std::find(labels.begin(), labels.end(), "Egyptian cat") - labels.begin();

@@ -4,7 +4,9 @@
 
 #include <cstdio>
 #include <fstream>
+#include <cmath>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -15,7 +17,11 @@
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "phantom/phantom_writer.h"
+#include "features/extractor.h"
+#include "features/kb_features.h"
 #include "report/bar_chart.h"
+#include "retrieval/query.h"
+#include "volume/volume_io.h"
 #include "retrieval/eval_report.h"
 #include "retrieval/evaluation.h"
 
@@ -112,6 +118,126 @@ void runEvaluate(const EvaluateOptions& o) {
     std::cout << evalMarkdown(suite);
 }
 
+Vec3 parsePoint(const std::string& text, const std::string& option) {
+    Vec3 p;
+    char tail = 0;
+    if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &p.x, &p.y, &p.z, &tail) != 3 || !std::isfinite(p.x) ||
+        !std::isfinite(p.y) || !std::isfinite(p.z))
+        throw Error("expected a physical point x,y,z in mm, got '" + text + "'", option);
+    return p;
+}
+
+struct RetrieveOptions {
+    fs::path kb, volume;
+    std::string from, to, method = "two-stage", extractor;
+    std::size_t topN = 40, keep = 5, votes = 1;
+    bool extend = false, json = false;
+};
+
+// The KB's extractor with id `wanted`, or its only/first one; throws naming the KB.
+ExtractorInfo kbExtractor(const KbStore& kb, const std::string& wanted) {
+    const auto all = kb.extractors();
+    for (const auto& e : all)
+        if (wanted.empty() || e.id == wanted) return e;
+    throw Error(wanted.empty() ? "the KB has no image features; run `cbrtf kb features`"
+                               : "the KB has no features for extractor '" + wanted + "'",
+                kb.path().string());
+}
+
+std::string formatVec(Vec3 v) {
+    char b[96];
+    std::snprintf(b, sizeof b, "(%.1f, %.1f, %.1f)", v.x, v.y, v.z);
+    return b;
+}
+
+void runRetrieve(const RetrieveOptions& o) {
+    const RetrievalMethod method = parseMethod(o.method);
+    const Vec3 from = parsePoint(o.from, "--from"), to = parsePoint(o.to, "--to");
+    const KbStore kb = KbStore::open(o.kb, false);
+    const bool image = method == RetrievalMethod::cnn || method == RetrievalMethod::twoStage;
+    std::optional<ExtractorInfo> info;
+    std::unique_ptr<FeatureExtractor> extractor;
+    if (image) {
+        info = kbExtractor(kb, o.extractor);
+        extractor = extractorForKb(*info);
+    }
+    const Retriever retriever(loadRetrievalKb(kb, info ? info->id : ""));
+    const CtVolume ct = readCtVolume(o.volume);
+    QueryOptions qo;
+    qo.extendToVolume = o.extend;
+    QueryResult r;
+    try {
+        r = runQuery(retriever, extractor.get(), ct, from, to, {method, o.topN, o.keep, false}, o.votes, qo);
+    } catch (const Error& e) {
+        if (!e.where().empty()) throw;
+        throw Error(e.reason(), "--from/--to in " + o.volume.string());
+    }
+    const RetrievalKb& rk = retriever.kb();
+    std::map<std::int64_t, std::string> volumeName;
+    for (const auto& v : kb.volumes()) volumeName[v.id] = v.name;
+    // Runs of equal labels along the query, in mm from its entry point.
+    struct Run {
+        std::string label;
+        double fromMm, toMm;
+    };
+    std::vector<Run> runs;
+    const double step = r.ray.profile.stepMm;
+    for (std::size_t i = 0; i < r.sampleLabels.size(); ++i) {
+        const std::string name = rk.vocab.names.at(r.sampleLabels[i]);
+        if (runs.empty() || runs.back().label != name) runs.push_back({name, i * step, i * step});
+        runs.back().toMm = i * step;
+    }
+    if (o.json) {
+        nlohmann::json matches = nlohmann::json::array();
+        for (const Match& m : r.matches) {
+            const KbRay& k = rk.rays[m.ray];
+            std::vector<std::string> sois;
+            for (auto s : k.ray.sois) sois.push_back(rk.vocab.names[s]);
+            matches.push_back({{"ray_id", k.id}, {"volume", volumeName[k.volumeId]}, {"axis", k.ray.axis},
+                               {"image_distance", m.imageDistance}, {"profile_distance", m.profileDistance}, {"sois", sois}});
+        }
+        std::vector<std::string> sois, labels;
+        for (auto s : r.sois) sois.push_back(rk.vocab.names[s]);
+        for (auto l : r.sampleLabels) labels.push_back(rk.vocab.names[l]);
+        const nlohmann::json out = {{"method", methodName(method)},
+                                    {"extractor", info ? info->id : ""},
+                                    {"sois", sois},
+                                    {"query", {{"entry_mm", {r.ray.profile.entryMm.x, r.ray.profile.entryMm.y, r.ray.profile.entryMm.z}},
+                                               {"exit_mm", {r.ray.profile.exitMm.x, r.ray.profile.exitMm.y, r.ray.profile.exitMm.z}},
+                                               {"axis", r.ray.primaryAxis},
+                                               {"step_mm", step},
+                                               {"samples", r.ray.profile.intensity.size()}}},
+                                    {"matches", matches},
+                                    {"sample_labels", labels},
+                                    {"feature_ms", r.featureMs},
+                                    {"retrieve_ms", r.retrieveMs}};
+        std::cout << out.dump(2) << "\n";
+        return;
+    }
+    std::string soiText;
+    for (auto s : r.sois) soiText += (soiText.empty() ? "" : ", ") + rk.vocab.names[s];
+    std::cout << "SOIs: " << (soiText.empty() ? "none" : soiText) << "\n";
+    std::cout << "query: " << r.ray.profile.intensity.size() << " samples every " << step << " mm along axis "
+              << "xyz"[r.ray.primaryAxis] << ", " << formatVec(r.ray.profile.entryMm) << " to " << formatVec(r.ray.profile.exitMm)
+              << " mm\n";
+    std::cout << "matches (" << methodName(method) << (info ? ", " + info->id : "") << "):\n";
+    for (std::size_t i = 0; i < r.matches.size(); ++i) {
+        const Match& m = r.matches[i];
+        const KbRay& k = rk.rays[m.ray];
+        std::string sois;
+        for (auto s : k.ray.sois) sois += (sois.empty() ? "" : ",") + rk.vocab.names[s];
+        char line[256];
+        std::snprintf(line, sizeof line, "  %zu. %s ray %lld (axis %c)  image %s  profile %s  [%s]\n", i + 1,
+                      volumeName[k.volumeId].c_str(), (long long)k.id, "xyz"[k.ray.axis],
+                      m.imageDistance < 0 ? "-" : std::to_string(m.imageDistance).c_str(),
+                      m.profileDistance < 0 ? "-" : std::to_string(m.profileDistance).c_str(), sois.c_str());
+        std::cout << line;
+    }
+    std::cout << "labels along the query:";
+    for (const Run& run : runs) std::cout << " " << run.label << " " << run.fromMm << "-" << run.toMm << " mm;";
+    std::cout << "\ntime: features " << r.featureMs << " ms, retrieval " << r.retrieveMs << " ms\n";
+}
+
 }  // namespace
 
 int runCli(int argc, char** argv) {
@@ -157,6 +283,30 @@ int runCli(int argc, char** argv) {
     bool listVolumes = false;
     kbInfo->add_flag("--volumes", listVolumes, "also list the volumes");
 
+    std::string featureModel;
+    bool featureBuiltin = false;
+    std::size_t featureBatch = 16;
+    auto* kbFeatures = kb->add_subcommand("features", "compute and store the KB's image features for one extractor");
+    kbFeatures->add_option("--kb", kbPath, "KB file")->required();
+    auto* modelOpt = kbFeatures->add_option("--model", featureModel, "ONNX model file or name (searched in $CBRTF_MODEL_PATH, ../shared/models)");
+    kbFeatures->add_flag("--builtin", featureBuiltin, "the model-free builtin-v1 extractor")->excludes(modelOpt);
+    kbFeatures->add_option("--batch", featureBatch, "images per forward pass")->capture_default_str()->check(CLI::Range(1, 256));
+    kbFeatures->add_flag("--quiet", quiet, "no progress output");
+
+    RetrieveOptions rt;
+    auto* retrieveCmd = app.add_subcommand("retrieve", "retrieve the KB rays most similar to a line drawn through a volume");
+    retrieveCmd->add_option("--kb", rt.kb, "KB file")->required();
+    retrieveCmd->add_option("--volume", rt.volume, "the CT (any readable format or a DICOM folder)")->required();
+    retrieveCmd->add_option("--from", rt.from, "first point x,y,z (mm, LPS)")->required();
+    retrieveCmd->add_option("--to", rt.to, "second point x,y,z (mm, LPS)")->required();
+    retrieveCmd->add_option("--method", rt.method, "ed, dtw, cnn or two-stage")->capture_default_str();
+    retrieveCmd->add_option("--extractor", rt.extractor, "the KB's extractor id (default: its first)");
+    retrieveCmd->add_option("--top-n", rt.topN, "image-stage candidates for two-stage")->capture_default_str()->check(CLI::Range(1, 100000));
+    retrieveCmd->add_option("--keep", rt.keep, "matches to print")->capture_default_str()->check(CLI::Range(1, 1000));
+    retrieveCmd->add_option("--votes", rt.votes, "SOIs by majority over the best k matches")->capture_default_str()->check(CLI::Range(1, 1000));
+    retrieveCmd->add_flag("--extend", rt.extend, "use the whole line through the volume, not just the segment");
+    retrieveCmd->add_flag("--json", rt.json, "print JSON");
+
     DemoOptions demo;
     auto* demoCmd = app.add_subcommand("demo", "generate phantoms, build the KB and report");
     demoCmd->add_option("--out", demo.out, "output folder")->capture_default_str();
@@ -201,6 +351,16 @@ int runCli(int argc, char** argv) {
             const KbSummary s = store.summary();
             std::cout << (json ? kbInfoJson(s).dump(2) + "\n" : formatKbInfo(s));
             if (listVolumes && !json) std::cout << formatVolumeList(store.volumes());
+        } else if (*kbFeatures) {
+            if (!featureBuiltin && featureModel.empty()) featureModel = defaultExtractorSpec().model;
+            ExtractorSpec spec = featureBuiltin ? builtinExtractorSpec() : presetSpec(featureModel);
+            spec.batchSize = int(featureBatch);
+            auto extractor = makeExtractor(spec);
+            KbStore store = KbStore::open(kbPath, true);
+            const std::size_t n = computeKbFeatures(store, *extractor, featureBatch, !quiet);
+            std::cout << "stored " << n << " feature vectors for " << extractor->info().id << "\n";
+        } else if (*retrieveCmd) {
+            runRetrieve(rt);
         } else if (*evalCmd) {
             ev.extractors = splitList(extractorList);
             runEvaluate(ev);

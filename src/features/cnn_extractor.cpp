@@ -202,11 +202,11 @@ std::vector<std::vector<float>> CnnExtractor::extract(const std::vector<const Sl
     return impl_->features(images);
 }
 
-std::vector<std::vector<float>> CnnExtractor::extractRgb(const std::vector<const RgbImage*>& batch) {
+std::vector<std::vector<float>> CnnExtractor::extractRgb(const std::vector<const RgbPhoto*>& batch) {
     if (batch.empty()) throw Error("empty batch: no images to extract features from");
     std::vector<cv::Mat> images;
     for (std::size_t k = 0; k < batch.size(); ++k) {
-        const RgbImage* im = batch[k];
+        const RgbPhoto* im = batch[k];
         const bool good = im && im->width > 0 && im->height > 0 &&
                           im->pixels.size() == static_cast<std::size_t>(im->width) * im->height * 3;
         if (!good) throw Error("empty or malformed RGB image", "image " + std::to_string(k) + " of the batch");

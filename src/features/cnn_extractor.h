@@ -13,7 +13,7 @@ namespace cbr {
 
 // An 8-bit photograph, RGB interleaved, row-major: for checking a network against the
 // numbers published for natural test images.
-struct RgbImage {
+struct RgbPhoto {
     int width = 0, height = 0;
     std::vector<std::uint8_t> pixels;
 };
@@ -29,7 +29,7 @@ public:
     std::vector<std::vector<float>> extract(const std::vector<const SliceImage*>& batch) override;
     // The same network, output and normalisation on photographs, each resized whole to
     // S x S (bilinear, aspect not kept): the preprocessing of the models README's checks.
-    std::vector<std::vector<float>> extractRgb(const std::vector<const RgbImage*>& batch);
+    std::vector<std::vector<float>> extractRgb(const std::vector<const RgbPhoto*>& batch);
 
 private:
     struct Impl;

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
+
 #include "core/error.h"
 #include "features/builtin_extractor.h"
 #include "features/cnn_extractor.h"
@@ -97,6 +99,35 @@ ExtractorSpec builtinExtractorSpec() {
 
 std::string extractorId(const std::string& stem, const std::string& params) {
     return stem + "-" + sha256(params).substr(0, 8);
+}
+
+ExtractorSpec specFromParams(const std::string& paramsJson) {
+    try {
+        const nlohmann::json j = nlohmann::json::parse(paramsJson);
+        ExtractorSpec s = j.at("kind") == "builtin" ? builtinExtractorSpec() : ExtractorSpec{};
+        s.window = {j.at("window").at("level").get<float>(), j.at("window").at("width").get<float>()};
+        if (s.kind == ExtractorKind::Builtin) return s;
+        s.model = j.at("model").get<std::string>();
+        s.inputName = j.at("input").get<std::string>();
+        s.outputName = j.at("output").get<std::string>();
+        s.outputDim = j.at("dim").get<int>();
+        s.inputSize = j.at("input_size").get<int>();
+        s.mean = j.at("mean").get<std::array<float, 3>>();
+        s.scale = j.at("scale").get<std::array<float, 3>>();
+        s.swapRB = j.at("swap_rb").get<bool>();
+        s.l2Normalize = j.at("l2_normalize").get<bool>();
+        return s;
+    } catch (const nlohmann::json::exception& e) {
+        throw Error(std::string("the KB's extractor parameters are unreadable: ") + e.what());
+    }
+}
+
+std::unique_ptr<FeatureExtractor> extractorForKb(const ExtractorInfo& info) {
+    auto extractor = makeExtractor(specFromParams(info.params));
+    if (extractor->info().id != info.id)
+        throw Error("the model found now (" + extractor->info().id + ") is not the one the KB's features were computed with (" +
+                    info.id + ")");
+    return extractor;
 }
 
 std::unique_ptr<FeatureExtractor> makeExtractor(const ExtractorSpec& spec) {

@@ -72,6 +72,13 @@ ExtractorSpec builtinExtractorSpec();  // the model-free builtin-v1
 // other preprocessing, get different ids and so coexist in one KB.
 std::string extractorId(const std::string& stem, const std::string& params);
 
+// The spec that recreates the extractor a KB's features came from (ExtractorInfo::params),
+// so queries are embedded exactly as the KB was. The model is looked up by file name.
+ExtractorSpec specFromParams(const std::string& paramsJson);
+// makeExtractor(specFromParams(info.params)), checked to give the same id: throws Error when
+// the model file found now is not the one the KB's features were computed with.
+std::unique_ptr<FeatureExtractor> extractorForKb(const ExtractorInfo& info);
+
 // Loads and checks the model (readable ONNX, input and output names, output a vector of the
 // expected length); throws Error naming the model file otherwise.
 std::unique_ptr<FeatureExtractor> makeExtractor(const ExtractorSpec& spec);

@@ -1,0 +1,25 @@
+// One query end to end: the triplet input query (ray and co-planar images) from two
+// physical points, its image features, retrieval, the SOI set and per-sample labels.
+#pragma once
+
+#include <optional>
+
+#include "features/extractor.h"
+#include "rays/oblique_ray.h"
+#include "retrieval/retrieval.h"
+
+namespace cbr {
+
+struct QueryResult {
+    QueryRay ray;
+    std::vector<Match> matches;
+    std::vector<std::uint8_t> sois;
+    std::vector<std::uint8_t> sampleLabels;  // label transfer along the best match's warping path
+    double featureMs = 0, retrieveMs = 0;
+};
+
+// `extractor` is needed (and must be the KB's) for the image methods; null otherwise.
+QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, const CtVolume& ct, Vec3 fromMm, Vec3 toMm,
+                     const RetrievalOptions& options, std::size_t votes = 1, const QueryOptions& ray = {});
+
+}  // namespace cbr
