@@ -18,6 +18,9 @@ using nlohmann::json;
 namespace cbr {
 namespace {
 
+// Readers (another `kb info`, a server) may hold the file briefly while a build commits.
+constexpr int kBusyTimeoutMs = 10000;
+
 const char* kSchema = R"SQL(
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE volumes(
@@ -219,6 +222,7 @@ KbStore KbStore::create(const fs::path& path, const SoiVocabulary& vocab, const 
     impl->params = params;
     if (sqlite3_open_v2(path.c_str(), &impl->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
         throw Error("cannot create KB file", path.string());
+    sqlite3_busy_timeout(impl->db, kBusyTimeoutMs);
     impl->exec("PRAGMA foreign_keys = ON");
     impl->exec("BEGIN");
     impl->exec(kSchema);
@@ -239,6 +243,7 @@ KbStore KbStore::open(const fs::path& path, bool writable) {
     const int flags = writable ? SQLITE_OPEN_READWRITE : SQLITE_OPEN_READONLY;
     if (sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr) != SQLITE_OK)
         throw Error("cannot open KB file", path.string());
+    sqlite3_busy_timeout(impl->db, kBusyTimeoutMs);
     {
         Stmt s(impl->db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'meta'", impl->where());
         s.step();
