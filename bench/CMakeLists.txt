@@ -6,3 +6,6 @@ target_link_libraries(profile_bench PRIVATE cbrtf_lib benchmark::benchmark)
 add_executable(features_bench features_bench.cpp)
 target_link_libraries(features_bench PRIVATE cbrtf_lib benchmark::benchmark)
 target_compile_definitions(features_bench PRIVATE CBRTF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+
+add_executable(query_bench query_bench.cpp)
+target_link_libraries(query_bench PRIVATE cbrtf_lib benchmark::benchmark)

@@ -176,3 +176,19 @@ TEST(ObliqueRay, ObliqueLabelsFollowTheVolume) {
     for (std::size_t s = 0; s < q.profile.labels.size(); ++s)
         EXPECT_EQ(q.profile.labels[s] == 5, q.profile.intensity[s] >= 9.5) << s;
 }
+
+TEST(ObliqueRay, AirAtBothEndsIsTrimmedLikeKbRays) {
+    const Geometry g = makeGeometry({40, 10, 10}, {1, 1, 1});
+    CtVolume ct(g, -1000);
+    for (int k = 0; k < 10; ++k)
+        for (int j = 0; j < 10; ++j)
+            for (int i = 10; i < 30; ++i) ct.at(i, j, k) = 50;
+    const QueryRay q = obliqueQuery(ct, nullptr, {0, 5, 5}, {39, 5, 5});
+    EXPECT_EQ(q.profile.intensity.size(), 20u);
+    EXPECT_NEAR(q.profile.entryMm.x, 10, 1e-9);
+    EXPECT_NEAR(q.profile.exitMm.x, 29, 1e-9);
+    QueryOptions keep;
+    keep.trimAir = false;
+    EXPECT_EQ(obliqueQuery(ct, nullptr, {0, 5, 5}, {39, 5, 5}, keep).profile.intensity.size(), 40u);
+    EXPECT_NE(errorOf([&] { obliqueQuery(ct, nullptr, {0, 5, 5}, {8, 5, 5}); }).find("crosses only air"), std::string::npos);
+}

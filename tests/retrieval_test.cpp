@@ -136,3 +136,20 @@ TEST(Retrieval, LabelTransferFollowsTheWarpingPath) {
     const auto labels = transferLabels(query, match, {});
     EXPECT_EQ(labels, (std::vector<std::uint8_t>{1, 3, 3, 1, 1}));
 }
+
+TEST(Retrieval, ExternalQueriesUseTheWholeKb) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    const KbStore kb = KbStore::open(tmp / "kb.sqlite", false);
+    const Retriever r(loadRetrievalKb(kb, ""));
+    const RetrievalKb queries = loadRetrievalKb(kb, "");
+    EvalOptions o;
+    o.progress = false;
+    o.queries = &queries;
+    o.methods = {{"dtw", RetrievalMethod::dtw, 40, 1}};
+    const EvalReport rep = evaluate(r, o);
+    EXPECT_TRUE(rep.externalQueries);
+    EXPECT_TRUE(rep.folds.empty());
+    EXPECT_DOUBLE_EQ(rep.results[0].all.recall(), 1.0) << "with no folds, each query finds itself";
+    EXPECT_DOUBLE_EQ(rep.results[0].all.precision(), 1.0);
+}

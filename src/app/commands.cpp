@@ -61,6 +61,7 @@ struct EvaluateOptions {
     std::vector<std::string> extractors;
     std::vector<std::size_t> topNs;
     std::size_t votes = 1;
+    fs::path queries;
     bool force = false;
 };
 
@@ -86,7 +87,9 @@ void runEvaluate(const EvaluateOptions& o) {
     if (methods.empty()) throw Error("no methods to evaluate", "--methods");
     StagedFolder folder(o.out, o.force);
     const KbStore kb = KbStore::open(o.kb, false);
-    EvalSuite suite{"Retrieval evaluation of " + o.kb.filename().string(), {}, kb.vocab()};
+    const std::string title = o.queries.empty() ? "Retrieval evaluation of " + o.kb.filename().string()
+                                                : "Queries from " + o.queries.filename().string() + " against " + o.kb.filename().string();
+    EvalSuite suite{title, {}, kb.vocab()};
     std::vector<std::string> extractors = o.extractors;
     if (extractors == std::vector<std::string>{"all"}) {
         extractors.clear();
@@ -105,7 +108,10 @@ void runEvaluate(const EvaluateOptions& o) {
         for (const auto& m : methods)
             if (e == 0 || m.method == RetrievalMethod::cnn || m.method == RetrievalMethod::twoStage) run.push_back(m);
         const Retriever retriever(loadRetrievalKb(kb, extractors[e]));
+        std::optional<RetrievalKb> queries;
+        if (!o.queries.empty()) queries = loadRetrievalKb(KbStore::open(o.queries, false), extractors[e]);
         EvalOptions eo;
+        eo.queries = queries ? &*queries : nullptr;
         eo.folds = o.folds;
         eo.seed = o.seed;
         eo.methods = run;
@@ -161,7 +167,7 @@ void runRetrieve(const RetrieveOptions& o) {
         info = kbExtractor(kb, o.extractor);
         extractor = extractorForKb(*info);
     }
-    const Retriever retriever(loadRetrievalKb(kb, info ? info->id : ""));
+    const Retriever retriever(loadRetrievalKb(kb, info ? info->id : ""), {}, 2);
     const CtVolume ct = readCtVolume(o.volume);
     QueryOptions qo;
     qo.extendToVolume = o.extend;
@@ -325,6 +331,7 @@ int runCli(int argc, char** argv) {
     evalCmd->add_option("--extractors", extractorList, "comma-separated extractor ids, or all (default: the KB's first)");
     evalCmd->add_option("--top-n", ev.topNs, "also two-stage with these N (Table A2), e.g. 5,10,20,40,80,160")->delimiter(',');
     evalCmd->add_option("--votes", ev.votes, "also top-k voting with k = this")->capture_default_str();
+    evalCmd->add_option("--queries", ev.queries, "query with every ray of this KB instead of folds (e.g. real CTs against phantoms)");
     evalCmd->add_flag("--force", ev.force, "replace an existing report folder");
 
     try {

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "rays/coplanar_images.h"
 #include "rays/profile_sampling.h"
+#include "volume/label_map.h"
 
 namespace cbr {
 namespace {
@@ -30,6 +31,13 @@ bool clipToBox(const Geometry& g, Vec3 p0, Vec3 p1, double& t0, double& t1) {
     return t0 <= t1;
 }
 
+// The query has no labels: air is what lies below kAirThresholdHu.
+void trimAirEnds(RayProfile& p, int minRun) {
+    std::vector<bool> inside(p.intensity.size());
+    for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = p.intensity[i] >= kAirThresholdHu;
+    if (!trimToRuns(p, inside, minRun)) throw Error("the query ray crosses only air");
+}
+
 }  // namespace
 
 QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm, Vec3 toMm, const QueryOptions& options) {
@@ -46,6 +54,7 @@ QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm
         throw Error("the query ray has " + std::to_string(q.profile.intensity.size()) + " samples inside the volume; at least " +
                     std::to_string(options.minSamples) + " are needed");
 
+    if (options.trimAir) trimAirEnds(q.profile, options.minSamples);
     const Vec3 dir = normalized(d);
     q.primaryAxis = 0;
     for (int ax = 1; ax < 3; ++ax)
@@ -57,6 +66,7 @@ QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm
     const Vec3 e = std::abs(dot(e0, dir)) <= std::abs(dot(e1, dir)) ? e0 : e1;
     const Vec3 n1 = normalized(e - dot(e, dir) * dir);
     const Vec3 n2 = normalized(cross(dir, n1));
+    if (!options.withImages) return q;
     const Vec3 mid = 0.5 * (q.profile.entryMm + q.profile.exitMm);
     const bool n1First = std::abs(dot(n1, e0)) >= std::abs(dot(n2, e0));
     q.images[0] = resamplePlane(ct, mid, n1First ? n1 : n2, b0);

@@ -20,10 +20,14 @@ struct QueryOptions {
     double stepMm = 1.0;
     bool extendToVolume = false;  // use the whole line through the volume, not just the segment
     int minSamples = 3;
+    // Drop air before the first and after the last run of `minSamples` samples at or above
+    // kAirThresholdHu, as KB rays are trimmed to the body.
+    bool trimAir = true;
+    bool withImages = true;       // the co-planar planes (only the image methods need them)
 };
 
-// Throws Error when the line misses the volume, has zero length, or yields fewer than
-// `minSamples` samples inside it.
+// Throws Error when the line misses the volume, has zero length, yields fewer than
+// `minSamples` samples inside it, or crosses only air.
 QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm, Vec3 toMm,
                       const QueryOptions& options = {});
 

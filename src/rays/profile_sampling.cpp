@@ -68,24 +68,29 @@ long firstRunStart(It begin, It end, int minRun, Pred pred) {
 
 }  // namespace
 
-bool trimToBody(RayProfile& p, int minRun) {
-    auto body = [](std::uint8_t l) { return l != SoiVocabulary::kBackground; };
-    const long first = firstRunStart(p.labels.begin(), p.labels.end(), minRun, body);
+bool trimToRuns(RayProfile& p, const std::vector<bool>& inside, int minRun) {
+    auto in = [](bool b) { return b; };
+    const long first = firstRunStart(inside.begin(), inside.end(), minRun, in);
     if (first < 0) return false;
-    const long fromEnd = firstRunStart(p.labels.rbegin(), p.labels.rend(), minRun, body);
-    const long last = long(p.labels.size()) - 1 - fromEnd;
+    const long last = long(inside.size()) - 1 - firstRunStart(inside.rbegin(), inside.rend(), minRun, in);
     const Vec3 dir = normalized(p.exitMm - p.entryMm);
     const Vec3 entry = p.entryMm;
     p.entryMm = entry + (first * p.stepMm) * dir;
     p.exitMm = entry + (last * p.stepMm) * dir;
     const Vec3 dv = p.exitVoxel - p.entryVoxel;
-    const double n = std::max(1.0, double(p.labels.size() - 1));
+    const double n = std::max(1.0, double(inside.size() - 1));
     const Vec3 v0 = p.entryVoxel;
     p.entryVoxel = v0 + (first / n) * dv;
     p.exitVoxel = v0 + (last / n) * dv;
     p.intensity = std::vector<float>(p.intensity.begin() + first, p.intensity.begin() + last + 1);
-    p.labels = std::vector<std::uint8_t>(p.labels.begin() + first, p.labels.begin() + last + 1);
+    if (!p.labels.empty()) p.labels = std::vector<std::uint8_t>(p.labels.begin() + first, p.labels.begin() + last + 1);
     return true;
+}
+
+bool trimToBody(RayProfile& p, int minRun) {
+    std::vector<bool> inside(p.labels.size());
+    for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = p.labels[i] != SoiVocabulary::kBackground;
+    return trimToRuns(p, inside, minRun);
 }
 
 std::vector<std::uint8_t> soisAlong(const std::vector<std::uint8_t>& labels, const SoiVocabulary& vocab, int minRun) {

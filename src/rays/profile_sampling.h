@@ -18,8 +18,10 @@ std::uint8_t sampleNearest(const LabelVolume& v, Vec3 ijk);  // outside: backgro
 // step). `labels` may be null.
 RayProfile sampleSegment(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm, Vec3 toMm, double stepMm);
 
-// Keeps the samples from the first to the last run of `minRun` non-background labels;
-// returns false (and leaves `p` alone) if there is no such run.
+// Keeps the samples from the first to the last run of `minRun` samples marked `inside`
+// (labels too, when present); returns false (and leaves `p` alone) if there is no such run.
+bool trimToRuns(RayProfile& p, const std::vector<bool>& inside, int minRun);
+// trimToRuns on non-background labels: a KB ray trimmed to the body.
 bool trimToBody(RayProfile& p, int minRun);
 
 // Label values that are SOIs and occur in a run of at least `minRun` samples, ascending.

@@ -36,9 +36,13 @@ std::string evalMarkdown(const EvalSuite& suite) {
     md << "# " << suite.title << "\n\n";
     if (suite.runs.empty()) return md.str();
     const EvalReport& first = suite.runs.front();
-    md << first.volumes << " volumes, " << first.folds.size() << " folds, " << first.queries
-       << " queries (every ray of each fold's volumes; those volumes are never retrieved from).\n\n"
-       << "SOI occurrences over the queries:";
+    if (first.externalQueries)
+        md << first.queries << " queries (every ray of the query KB) against all rays of the " << first.volumes
+           << " KB volumes.\n\n";
+    else
+        md << first.volumes << " volumes, " << first.folds.size() << " folds, " << first.queries
+           << " queries (every ray of each fold's volumes; those volumes are never retrieved from).\n\n";
+    md << "SOI occurrences over the queries:";
     for (std::size_t s = 2; s < suite.vocab.size(); ++s)
         md << (s == 2 ? " " : ", ") << suite.vocab.names[s] << " " << first.occurrences[s];
     md << ".\n\n";

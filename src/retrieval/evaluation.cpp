@@ -52,16 +52,22 @@ double MethodResult::p95Ms() const { return quantile(queryMs, 0.95); }
 
 EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
     const RetrievalKb& kb = retriever.kb();
+    const RetrievalKb& qk = o.queries ? *o.queries : kb;
+    if (o.queries && qk.vocab != kb.vocab) throw Error("the query KB has another SOI vocabulary");
+    if (o.queries && kb.hasFeatures() && qk.extractorId != kb.extractorId)
+        throw Error("the query KB's features are not those of extractor '" + kb.extractorId + "'");
     EvalReport report;
     report.extractorId = kb.extractorId;
     report.volumes = kb.volumeIds.size();
-    report.folds = makeFolds(kb, o.folds, o.seed);
-    report.queries = kb.size();
+    report.externalQueries = o.queries != nullptr;
+    if (!o.queries) report.folds = makeFolds(kb, o.folds, o.seed);
+    report.queries = qk.size();
     report.occurrences.assign(kb.vocab.size(), 0);
-    for (const KbRay& r : kb.rays)
+    for (const KbRay& r : qk.rays)
         for (auto s : r.ray.sois) ++report.occurrences[s];
 
-    std::vector<int> foldOfRay(kb.size());
+    // Fold of each KB ray; with external queries every KB ray is allowed (fold -1).
+    std::vector<int> foldOfRay(kb.size(), -1);
     for (std::size_t i = 0; i < kb.size(); ++i)
         for (std::size_t f = 0; f < report.folds.size(); ++f)
             if (std::count(report.folds[f].begin(), report.folds[f].end(), kb.rays[i].volumeId)) foldOfRay[i] = int(f);
@@ -70,18 +76,18 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
         MethodResult result;
         result.method = m;
         result.perSoi.assign(kb.vocab.size(), {});
-        result.queryMs.assign(kb.size(), 0);
-        std::vector<std::vector<std::uint8_t>> retrieved(kb.size());
-        Progress bar("evaluate " + m.label, kb.size(), o.progress);
+        result.queryMs.assign(qk.size(), 0);
+        std::vector<std::vector<std::uint8_t>> retrieved(qk.size());
+        Progress bar("evaluate " + m.label, qk.size(), o.progress);
         std::atomic<std::size_t> next{0};
         std::mutex barMutex;
         std::exception_ptr failure;
         auto work = [&] {
-            for (std::size_t q; (q = next.fetch_add(1)) < kb.size();) {
+            for (std::size_t q; (q = next.fetch_add(1)) < qk.size();) {
                 try {
-                    const int fold = foldOfRay[q];
-                    const Tiq tiq{kb.profiles[q], kb.rays[q].ray.axis, kb.hasFeatures() ? kb.featureA(q) : nullptr,
-                                  kb.hasFeatures() ? kb.featureB(q) : nullptr};
+                    const int fold = o.queries ? -2 : foldOfRay[q];
+                    const Tiq tiq{qk.profiles[q], qk.rays[q].ray.axis, qk.hasFeatures() ? qk.featureA(q) : nullptr,
+                                  qk.hasFeatures() ? qk.featureB(q) : nullptr};
                     const RetrievalOptions ro{m.method, m.topN, std::max<std::size_t>(1, m.votes), false};
                     const auto t0 = std::chrono::steady_clock::now();
                     const auto matches = retriever.retrieve(tiq, ro, [&](std::size_t id) { return foldOfRay[id] != fold; });
@@ -101,8 +107,8 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
         for (auto& t : pool) t.join();
         if (failure) std::rethrow_exception(failure);
         bar.finish();
-        for (std::size_t q = 0; q < kb.size(); ++q) {
-            const auto& truth = kb.rays[q].ray.sois;
+        for (std::size_t q = 0; q < qk.size(); ++q) {
+            const auto& truth = qk.rays[q].ray.sois;
             for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
                 const bool has = std::count(truth.begin(), truth.end(), s) > 0;
                 const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;

@@ -42,17 +42,23 @@ struct EvalOptions {
     std::vector<EvalMethod> methods;
     int threads = 2;
     bool progress = true;
+    // When set, every ray of this KB is a query against the whole retriever KB (no folds):
+    // for querying one population (real CTs) against another (phantoms). Its features must
+    // come from the retriever's extractor.
+    const RetrievalKb* queries = nullptr;
 };
 
 struct EvalReport {
     std::string extractorId;
     std::size_t volumes = 0, queries = 0;
-    std::vector<std::vector<std::int64_t>> folds;  // volume ids per fold
+    std::vector<std::vector<std::int64_t>> folds;  // volume ids per fold; empty for external queries
+    bool externalQueries = false;
     std::vector<std::uint64_t> occurrences;        // rays containing each label value
     std::vector<MethodResult> results;
 };
 
-// Throws Error when the KB has fewer volumes than folds.
+// Throws Error when the KB has fewer volumes than folds, or external queries lack the
+// retriever's features.
 EvalReport evaluate(const Retriever& retriever, const EvalOptions& options);
 
 }  // namespace cbr

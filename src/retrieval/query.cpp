@@ -13,9 +13,10 @@ QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, co
     QueryResult r;
     QueryOptions ro = rayOptions;
     ro.stepMm = retriever.kb().params.stepMm;
+    const bool image = options.method == RetrievalMethod::cnn || options.method == RetrievalMethod::twoStage;
+    ro.withImages = image;
     r.ray = obliqueQuery(ct, nullptr, fromMm, toMm, ro);
     std::vector<std::vector<float>> features;
-    const bool image = options.method == RetrievalMethod::cnn || options.method == RetrievalMethod::twoStage;
     if (image) {
         if (!extractor) throw Error("this method needs the KB's image feature extractor");
         const auto t0 = Clock::now();

@@ -66,8 +66,11 @@ double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray) {
     return euclidean(q.featureA, kb.featureA(ray), kb.dim) + euclidean(q.featureB, kb.featureB(ray), kb.dim);
 }
 
-Retriever::Retriever(RetrievalKb kb, DtwOptions dtw)
-    : kb_(std::move(kb)), dtwOptions_(dtw), ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}), dtw_(kb_.profiles, dtw) {}
+Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, int threads)
+    : kb_(std::move(kb)),
+      dtwOptions_(dtw),
+      ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads),
+      dtw_(kb_.profiles, dtw, threads) {}
 
 std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, const IdFilter& allow) const {
     const RetrievalKb& kb = kb_;

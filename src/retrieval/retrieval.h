@@ -48,7 +48,9 @@ struct Match {
 // search precomputes per-ray bounds). Not copyable or movable: the searches point into it.
 class Retriever {
 public:
-    explicit Retriever(RetrievalKb kb, DtwOptions dtw = {});
+    // `threads` > 1 parallelises each profile search (for single queries; evaluation runs
+    // queries in parallel instead).
+    explicit Retriever(RetrievalKb kb, DtwOptions dtw = {}, int threads = 1);
     Retriever(const Retriever&) = delete;
     Retriever& operator=(const Retriever&) = delete;
 

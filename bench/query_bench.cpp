@@ -1,0 +1,90 @@
+// Google Benchmark for whole queries (issue 3's speed targets) on a real KB: the
+// two-stage query including the CNN forward pass of its two images, DTW-only and ED-only
+// queries, and in the same process the unpruned exhaustive DTW scan as the baseline the
+// pruned search is measured against. The KB (with features) and an unseen query volume
+// come from $CBRTF_BENCH_KB and $CBRTF_BENCH_VOLUME; bench/query_speed.sh makes both.
+// Queries cycle over 24 lines through the volume's centre; read the medians.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <memory>
+
+#include "features/extractor.h"
+#include "retrieval/query.h"
+#include "volume/volume_io.h"
+
+using namespace cbr;
+
+namespace {
+
+struct Fixture {
+    std::unique_ptr<KbStore> store;
+    std::unique_ptr<Retriever> retriever;
+    std::unique_ptr<FeatureExtractor> extractor;
+    CtVolume ct;
+    std::vector<std::pair<Vec3, Vec3>> lines;
+};
+
+Fixture* fixture() {
+    static Fixture* f = [] {
+        const char* kb = std::getenv("CBRTF_BENCH_KB");
+        const char* volume = std::getenv("CBRTF_BENCH_VOLUME");
+        if (!kb || !volume) return static_cast<Fixture*>(nullptr);
+        auto* x = new Fixture;
+        x->store = std::make_unique<KbStore>(KbStore::open(kb, false));
+        const ExtractorInfo info = x->store->extractors().at(0);
+        x->extractor = extractorForKb(info);
+        x->retriever = std::make_unique<Retriever>(loadRetrievalKb(*x->store, info.id), DtwOptions{}, 2);
+        x->ct = readCtVolume(volume);
+        const Geometry& g = x->ct.geom;
+        const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] / 2.0, g.dims[2] / 2.0});
+        for (int i = 0; i < 24; ++i) {  // in-plane lines at several angles and heights
+            const double a = i * 3.14159265358979 / 24, dz = ((i % 5) - 2) * 0.15 * g.dims[2] * g.spacing.z;
+            const Vec3 d{120 * std::cos(a), 90 * std::sin(a), 0};
+            x->lines.push_back({c - d + Vec3{0, 0, dz}, c + d + Vec3{0, 0, dz}});
+        }
+        return x;
+    }();
+    return f;
+}
+
+void runQueries(benchmark::State& state, RetrievalMethod method) {
+    Fixture* f = fixture();
+    if (!f) {
+        state.SkipWithError("set CBRTF_BENCH_KB and CBRTF_BENCH_VOLUME (bench/query_speed.sh does)");
+        return;
+    }
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const auto& [a, b] = f->lines[i++ % f->lines.size()];
+        benchmark::DoNotOptimize(runQuery(*f->retriever, f->extractor.get(), f->ct, a, b, {method, 40, 5, false}));
+    }
+    state.SetLabel(std::to_string(f->retriever->kb().size()) + " KB rays");
+}
+
+void BM_TwoStageQueryWithCnn(benchmark::State& s) { runQueries(s, RetrievalMethod::twoStage); }
+void BM_DtwQuery(benchmark::State& s) { runQueries(s, RetrievalMethod::dtw); }
+void BM_EdQuery(benchmark::State& s) { runQueries(s, RetrievalMethod::ed); }
+
+void BM_ExhaustiveDtwBaseline(benchmark::State& state) {
+    Fixture* f = fixture();
+    if (!f) {
+        state.SkipWithError("set CBRTF_BENCH_KB and CBRTF_BENCH_VOLUME");
+        return;
+    }
+    const ExhaustiveSearch exhaustive(f->retriever->kb().profiles, ProfileSpace{ProfileMetric::dtw, {}, 0}, 2);
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const auto& [a, b] = f->lines[i++ % f->lines.size()];
+        const QueryRay q = obliqueQuery(f->ct, nullptr, a, b);
+        benchmark::DoNotOptimize(exhaustive.searchKnn(q.profile.intensity, 5));
+    }
+}
+
+}  // namespace
+
+BENCHMARK(BM_TwoStageQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_DtwQuery)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_EdQuery)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ExhaustiveDtwBaseline)->Unit(benchmark::kMillisecond)->Iterations(4)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK_MAIN();
