@@ -61,6 +61,7 @@ add_library(cbrtf_lib STATIC
   src/kb/kb_build.cpp
   src/kb/kb_info.cpp
   src/app/commands.cpp
+  src/app/demo.cpp
 )
 # ITK headers stay inside the two files that wrap it, so the rest builds fast.
 # (/usr/include as a plain -I would break the compiler's #include_next.)

@@ -118,3 +118,16 @@ TEST(Cli, FeaturesAndRetrieveEndToEnd) {
     EXPECT_TRUE(fs::exists(tmp / "ev" / "evaluation.json"));
     EXPECT_NE(ev.out.find("| two-stage |"), std::string::npos) << ev.out;
 }
+
+TEST(Cli, DemoBuildsTheKbAndQueriesAnUnseenPatient) {
+    ScratchDir tmp;
+    const RunResult r = runCbrtf("demo --count 3 --out " + (tmp / "demo").string());
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_TRUE(fs::exists(tmp / "demo" / "kb.sqlite"));
+    EXPECT_TRUE(fs::exists(tmp / "demo" / "query.png"));
+    std::ifstream in(tmp / "demo" / "README.md");
+    const std::string md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(md.find("- SOIs retrieved: "), std::string::npos) << md;
+    EXPECT_NE(md.find("| 1 | phantom_00"), std::string::npos) << md;
+    expectOneErrorLine(runCbrtf("demo --count 3 --out " + (tmp / "demo").string()), "--force");
+}

@@ -59,3 +59,12 @@ TEST(Mpr, OverlayColoursSoisAndPngIsWritten) {
     f.read(magic, 8);
     EXPECT_EQ(std::string(magic + 1, 3), "PNG");
 }
+
+TEST(Mpr, PixelOfAPhysicalPointMatchesTheImage) {
+    const Geometry g = makeGeometry({20, 20, 20}, {1, 1, 2});
+    CtVolume ct(g, -1000);
+    ct.at(16, 3, 17) = 1000;
+    const RgbImage axial = mprSlice(ct, nullptr, 2, 17, {0, 400}, 0.5);
+    const auto [px, py] = mprPixel(g, 2, 0.5, g.indexToPhysical({16, 3, 17}));
+    EXPECT_EQ(axial.pixel(int(std::lround(px)), int(std::lround(py)))[0], 255);
+}

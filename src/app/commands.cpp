@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "app/demo.h"
 #include "core/error.h"
 #include "core/paths.h"
 #include "kb/kb_build.h"
@@ -29,29 +30,6 @@ namespace fs = std::filesystem;
 
 namespace cbr {
 namespace {
-
-struct DemoOptions {
-    fs::path out = "cbrtf-demo";
-    int count = 20;
-    std::uint64_t seed = 1;
-    bool force = false;
-};
-
-void runDemo(const DemoOptions& o) {
-    StagedFolder folder(o.out, o.force);
-    const fs::path phantoms = folder.path() / "phantoms";
-    std::fprintf(stderr, "demo: generating %d phantom patients (seed %llu)\n", o.count, (unsigned long long)o.seed);
-    writePhantomPopulation(phantoms, {o.count, o.seed, PhantomLayout::Nifti, false, true});
-    const fs::path kbPath = folder.path() / "kb.sqlite";
-    std::fprintf(stderr, "demo: building the knowledge database\n");
-    buildKb({phantoms}, kbPath, {});
-    const KbSummary s = KbStore::open(kbPath, false).summary();
-    std::ofstream md(folder.path() / "README.md");
-    md << "# cbrtf demo\n\nPhantom population: `phantoms/` (see `phantoms/population.md`).\n\n"
-       << "Knowledge database `kb.sqlite`:\n\n```\n" << formatKbInfo(s) << "```\n";
-    folder.commit();
-    std::cout << formatKbInfo(s) << "demo written to " << o.out.string() << "\n";
-}
 
 struct EvaluateOptions {
     fs::path kb, out;

@@ -26,7 +26,33 @@ void displayFrame(int w, Vec3& right, Vec3& down) {
     }
 }
 
+// How a slice of `normalAxis` is laid out on screen: which volume axis runs along screen x
+// and y, and whether each is flipped.
+struct MprFrame {
+    int ax, ay;
+    bool flipX, flipY;
+};
+
+MprFrame mprFrame(const Geometry& g, int normalAxis) {
+    Vec3 right, down;
+    displayFrame(nearestWorldAxis(g.axisDirection(normalAxis)), right, down);
+    const int a0 = normalAxis == 0 ? 1 : 0, a1 = normalAxis == 2 ? 1 : 2;
+    const bool swap = std::abs(dot(g.axisDirection(a1), right)) > std::abs(dot(g.axisDirection(a0), right));
+    MprFrame f{swap ? a1 : a0, swap ? a0 : a1, false, false};
+    f.flipX = dot(g.axisDirection(f.ax), right) < 0;
+    f.flipY = dot(g.axisDirection(f.ay), down) < 0;
+    return f;
+}
+
 }  // namespace
+
+std::pair<double, double> mprPixel(const Geometry& g, int normalAxis, double mmPerPixel, Vec3 physical) {
+    const MprFrame f = mprFrame(g, normalAxis);
+    const Vec3 idx = g.physicalToIndex(physical);
+    const double ix = f.flipX ? g.dims[f.ax] - 1 - idx[f.ax] : idx[f.ax];
+    const double iy = f.flipY ? g.dims[f.ay] - 1 - idx[f.ay] : idx[f.ay];
+    return {ix * g.spacing[f.ax] / mmPerPixel, iy * g.spacing[f.ay] / mmPerPixel};
+}
 
 std::array<std::uint8_t, 3> soiColour(std::uint8_t label) {
     static constexpr std::array<std::array<std::uint8_t, 3>, 8> kSet1{{{228, 26, 28}, {55, 126, 184}, {77, 175, 74},
@@ -38,13 +64,9 @@ std::array<std::uint8_t, 3> soiColour(std::uint8_t label) {
 RgbImage mprSlice(const CtVolume& ct, const LabelVolume* labels, int normalAxis, int sliceIndex, Window window,
                   double mmPerPixel, double overlayAlpha) {
     const Geometry& g = ct.geom;
-    Vec3 right, down;
-    displayFrame(nearestWorldAxis(g.axisDirection(normalAxis)), right, down);
-    const int a0 = normalAxis == 0 ? 1 : 0, a1 = normalAxis == 2 ? 1 : 2;
-    // Which in-plane volume axis runs along screen x, and in which sense.
-    const bool swap = std::abs(dot(g.axisDirection(a1), right)) > std::abs(dot(g.axisDirection(a0), right));
-    const int ax = swap ? a1 : a0, ay = swap ? a0 : a1;
-    const bool flipX = dot(g.axisDirection(ax), right) < 0, flipY = dot(g.axisDirection(ay), down) < 0;
+    const MprFrame f = mprFrame(g, normalAxis);
+    const int ax = f.ax, ay = f.ay;
+    const bool flipX = f.flipX, flipY = f.flipY;
     const double wmm = (g.dims[ax] - 1) * g.spacing[ax], hmm = (g.dims[ay] - 1) * g.spacing[ay];
     RgbImage img(int(std::lround(wmm / mmPerPixel)) + 1, int(std::lround(hmm / mmPerPixel)) + 1);
     const double lo = window.level - window.width / 2;

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <utility>
 
 #include "render/png_image.h"
 #include "volume/soi.h"
@@ -23,6 +24,10 @@ std::array<std::uint8_t, 3> soiColour(std::uint8_t label);
 // sagittal with superior up. Pixels are resampled (nearest) to `mmPerPixel`.
 RgbImage mprSlice(const CtVolume& ct, const LabelVolume* labels, int normalAxis, int sliceIndex, Window window,
                   double mmPerPixel, double overlayAlpha = 0.45);
+
+// Where a physical point lands in mprSlice(ct, ..., normalAxis, ..., mmPerPixel): its
+// projection onto the slice, in pixel coordinates of that image.
+std::pair<double, double> mprPixel(const Geometry& g, int normalAxis, double mmPerPixel, Vec3 physical);
 
 // The three central slices side by side, each scaled to `height` pixels.
 RgbImage mprStrip(const CtVolume& ct, const LabelVolume* labels, Window window, int height = 256);
