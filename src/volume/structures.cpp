@@ -37,7 +37,7 @@ StructureTable StructureTable::defaults() {
         {"inferior_vena_cava", "other"}, {"portal_vein_and_splenic_vein", "other"}, {"pulmonary_vein", "other"},
         {"iliac_vena_*", "other"}, {"brachiocephalic_vein_*", "other"}, {"superior_vena_cava", "other"},
         {"atrial_appendage_left", "other"}, {"thyroid_gland", "other"}, {"gluteus_*", "other"},
-        {"autochthon_*", "other"}, {"iliopsoas_*", "other"}, {"spleen_*", "other"},
+        {"autochthon_*", "other"}, {"iliopsoas_*", "other"},
         // the phantom's soft tissues
         {"bowel", "other"}, {"fat", "other"}, {"muscle", "other"}, {"disc", "other"}, {"spinalcanal", "other"},
         {"psoas", "other"}, {"softtissue", "other"}, {"other", "other"},
