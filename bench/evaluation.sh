@@ -2,7 +2,8 @@
 # The paper's evaluation on the phantom population (issue 3): 20 phantoms (seed 1), their
 # KB with builtin and MobileNet features, and `cbrtf evaluate` over 10 folds with every
 # method and the two-stage N sweep (Table A2). Writes bench/results/evaluation/
-# (evaluation.md, evaluation.json, recall.png). Usage: bash bench/evaluation.sh
+# (evaluation.md, evaluation.json, recall.png), and the DTW band variant to
+# bench/results/evaluation_band10/. Usage: bash bench/evaluation.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=./build/cbrtf
@@ -16,3 +17,6 @@ trap 'rm -rf "$work"' EXIT
 mkdir -p bench/results
 "$bin" evaluate --kb "$work/kb.sqlite" --folds 10 --methods ed,dtw,cnn,two-stage --extractors all \
   --top-n 5,10,20,40,80,160 --votes 5 --force --out bench/results/evaluation
+# The Sakoe-Chiba band is an approximation of the paper's DTW: evaluated on its own.
+"$bin" evaluate --kb "$work/kb.sqlite" --folds 10 --methods dtw,two-stage --band 10 \
+  --extractors mobilenet_v1_1.0_224_embedding-10c184df --force --out bench/results/evaluation_band10

@@ -40,6 +40,7 @@ struct EvaluateOptions {
     std::vector<std::size_t> topNs;
     std::size_t votes = 1;
     fs::path queries;
+    int band = -1;
     bool force = false;
 };
 
@@ -54,8 +55,14 @@ std::vector<std::string> splitList(const std::string& csv) {
 void runEvaluate(const EvaluateOptions& o) {
     std::vector<EvalMethod> methods;
     bool needsFeatures = false;
+    const std::string bandNote = o.band >= 0 ? " (DTW band " + std::to_string(o.band) + ")" : "";
     for (const auto& name : splitList(o.methods)) {
         const RetrievalMethod m = parseMethod(name);
+        if (m == RetrievalMethod::dtw || m == RetrievalMethod::twoStage) {
+            methods.push_back({name + bandNote, m, 40, 1});
+            if (o.votes > 1) methods.push_back({name + bandNote + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes});
+            continue;
+        }
         needsFeatures |= m == RetrievalMethod::cnn || m == RetrievalMethod::twoStage;
         methods.push_back({name, m, 40, 1});
         if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes});
@@ -85,7 +92,9 @@ void runEvaluate(const EvaluateOptions& o) {
         std::vector<EvalMethod> run;
         for (const auto& m : methods)
             if (e == 0 || m.method == RetrievalMethod::cnn || m.method == RetrievalMethod::twoStage) run.push_back(m);
-        const Retriever retriever(loadRetrievalKb(kb, extractors[e]));
+        DtwOptions dtw;
+        dtw.bandRadius = o.band;
+        const Retriever retriever(loadRetrievalKb(kb, extractors[e]), dtw);
         std::optional<RetrievalKb> queries;
         if (!o.queries.empty()) queries = loadRetrievalKb(KbStore::open(o.queries, false), extractors[e]);
         EvalOptions eo;
@@ -309,6 +318,7 @@ int runCli(int argc, char** argv) {
     evalCmd->add_option("--extractors", extractorList, "comma-separated extractor ids, or all (default: the KB's first)");
     evalCmd->add_option("--top-n", ev.topNs, "also two-stage with these N (Table A2), e.g. 5,10,20,40,80,160")->delimiter(',');
     evalCmd->add_option("--votes", ev.votes, "also top-k voting with k = this")->capture_default_str();
+    evalCmd->add_option("--band", ev.band, "Sakoe-Chiba band radius for DTW (an approximation; default: none)")->check(CLI::Range(0, 100000));
     evalCmd->add_option("--queries", ev.queries, "query with every ray of this KB instead of folds (e.g. real CTs against phantoms)");
     evalCmd->add_flag("--force", ev.force, "replace an existing report folder");
 
