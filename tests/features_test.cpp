@@ -114,28 +114,22 @@ double cosine(const std::vector<float>& a, const std::vector<float>& b) {
     return ab / (length(a) * length(b));
 }
 
-// Columns (or rows) of a fitted image that hold any non-air pixel.
-int contentColumns(const GreyImage& g, std::uint8_t air) {
+// Columns (or, with `rows`, rows) of a fitted image that hold any non-air pixel.
+int contentLines(const GreyImage& g, std::uint8_t air, bool rows) {
+    const int lines = rows ? g.height : g.width, along = rows ? g.width : g.height;
     int n = 0;
-    for (int c = 0; c < g.width; ++c)
-        for (int r = 0; r < g.height; ++r)
+    for (int a = 0; a < lines; ++a)
+        for (int b = 0; b < along; ++b) {
+            const int r = rows ? a : b, c = rows ? b : a;
             if (g.pixels[static_cast<std::size_t>(r) * g.width + c] != air) {
                 ++n;
                 break;
             }
+        }
     return n;
 }
-
-int contentRows(const GreyImage& g, std::uint8_t air) {
-    int n = 0;
-    for (int r = 0; r < g.height; ++r)
-        for (int c = 0; c < g.width; ++c)
-            if (g.pixels[static_cast<std::size_t>(r) * g.width + c] != air) {
-                ++n;
-                break;
-            }
-    return n;
-}
+int contentColumns(const GreyImage& g, std::uint8_t air) { return contentLines(g, air, false); }
+int contentRows(const GreyImage& g, std::uint8_t air) { return contentLines(g, air, true); }
 
 // The properties the image stage needs from any extractor, on CT-like slices.
 void expectCtProperties(FeatureExtractor& ex) {

@@ -155,6 +155,11 @@ std::vector<float> decompressPixels(const std::vector<unsigned char>& z, std::si
     return {hu.begin(), hu.end()};
 }
 
+// A row of (id, name, source, geometry, soi_stats).
+KbVolumeRecord volumeRecord(const Stmt& s) {
+    return {s.i64(0), s.text(1), s.text(2), jsonGeometry(json::parse(s.text(3))), jsonStats(json::parse(s.text(4)))};
+}
+
 std::vector<std::string> splitNames(const std::string& csv) {
     std::vector<std::string> out;
     std::size_t start = 0;
@@ -267,16 +272,16 @@ KbStore KbStore::open(const fs::path& path, bool writable) {
 }
 
 std::optional<KbVolumeRecord> KbStore::findVolume(const std::string& name) const {
-    for (auto& v : volumes())
-        if (v.name == name) return v;
-    return std::nullopt;
+    Stmt s(impl_->db, "SELECT id, name, source, geometry, soi_stats FROM volumes WHERE name = ?", impl_->where());
+    s.bind(1, name);
+    if (!s.step()) return std::nullopt;
+    return volumeRecord(s);
 }
 
 std::vector<KbVolumeRecord> KbStore::volumes() const {
     Stmt s(impl_->db, "SELECT id, name, source, geometry, soi_stats FROM volumes ORDER BY id", impl_->where());
     std::vector<KbVolumeRecord> out;
-    while (s.step())
-        out.push_back({s.i64(0), s.text(1), s.text(2), jsonGeometry(json::parse(s.text(3))), jsonStats(json::parse(s.text(4)))});
+    while (s.step()) out.push_back(volumeRecord(s));
     return out;
 }
 

@@ -14,25 +14,22 @@
 namespace cbr {
 namespace {
 
-struct FaceBox {
-    int lo[2], hi[2];
+struct BodyBox {
+    int lo[3], hi[3];
     bool empty = true;
 };
 
-// Bounding box, on the face perpendicular to `axis`, of voxels that are not background.
-FaceBox bodyBox(const LabelVolume& labels, int ua, int va) {
-    FaceBox box{{labels.geom.dims[ua], labels.geom.dims[va]}, {-1, -1}};
+// Bounding box of the voxels that are not background. Its extent on the two axes of a face
+// is the bounding box of the body's projection on that face, so one pass serves all three.
+BodyBox bodyBox(const LabelVolume& labels) {
     const auto& d = labels.geom.dims;
+    BodyBox box{{d[0], d[1], d[2]}, {-1, -1, -1}};
     for (int k = 0; k < d[2]; ++k)
         for (int j = 0; j < d[1]; ++j)
             for (int i = 0; i < d[0]; ++i) {
                 if (labels.at(i, j, k) == SoiVocabulary::kBackground) continue;
                 const int idx[3] = {i, j, k};
-                for (int s = 0; s < 2; ++s) {
-                    const int x = idx[s == 0 ? ua : va];
-                    box.lo[s] = std::min(box.lo[s], x);
-                    box.hi[s] = std::max(box.hi[s], x);
-                }
+                for (int a = 0; a < 3; ++a) box.lo[a] = std::min(box.lo[a], idx[a]), box.hi[a] = std::max(box.hi[a], idx[a]);
                 box.empty = false;
             }
     return box;
@@ -69,10 +66,13 @@ VolumeRays extractRays(const CtVolume& ct, const LabelVolume& labels, const SoiV
         if (added) out.images.push_back(axisSlice(ct, normal, slice));
         return it->second;
     };
+    const BodyBox body = bodyBox(labels);
+    if (body.empty) throw Error("the volume holds no labelled body (every voxel is background)");
     for (int axis = 0; axis < 3; ++axis) {
         const int ua = axis == 0 ? 1 : 0, va = axis == 2 ? 1 : 2;
-        const FaceBox box = bodyBox(labels, ua, va);
-        if (box.empty) throw Error("the volume holds no labelled body (every voxel is background)");
+        const struct {
+            int lo[2], hi[2];
+        } box{{body.lo[ua], body.lo[va]}, {body.hi[ua], body.hi[va]}};
         std::vector<RayRecord> found;
         const int maxN = std::max(box.hi[0] - box.lo[0], box.hi[1] - box.lo[1]) + 1;
         for (int n = 8;; ++n) {
