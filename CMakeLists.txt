@@ -42,6 +42,11 @@ add_library(cbrtf_lib STATIC
   src/report/bar_chart.cpp
   src/render/mpr.cpp
   src/kb/kb_store.cpp
+  src/tf/transfer_function.cpp
+  src/tf/tents.cpp
+  src/tf/tf_json.cpp
+  src/tf/targets.cpp
+  src/tf/tf_exchange.cpp
   src/profile/bounds.cpp
   src/profile/distances.cpp
   src/profile/dtw_kernel.cpp

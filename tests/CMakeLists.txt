@@ -16,6 +16,8 @@ add_executable(cbrtf_tests
   retrieval_test.cpp
   profile_test.cpp
   features_test.cpp
+  tf_test.cpp
+  tf_exchange_test.cpp
   ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp
 )
 target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main ${OpenCV_LIBS})

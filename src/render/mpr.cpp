@@ -54,13 +54,6 @@ std::pair<double, double> mprPixel(const Geometry& g, int normalAxis, double mmP
     return {ix * g.spacing[f.ax] / mmPerPixel, iy * g.spacing[f.ay] / mmPerPixel};
 }
 
-std::array<std::uint8_t, 3> soiColour(std::uint8_t label) {
-    static constexpr std::array<std::array<std::uint8_t, 3>, 8> kSet1{{{228, 26, 28}, {55, 126, 184}, {77, 175, 74},
-                                                                        {152, 78, 163}, {255, 127, 0}, {255, 255, 51},
-                                                                        {166, 86, 40}, {247, 129, 191}}};
-    return kSet1[(label - 2u) % kSet1.size()];
-}
-
 RgbImage mprSlice(const CtVolume& ct, const LabelVolume* labels, int normalAxis, int sliceIndex, Window window,
                   double mmPerPixel, double overlayAlpha) {
     const Geometry& g = ct.geom;

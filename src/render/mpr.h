@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "render/png_image.h"
+#include "tf/soi_colours.h"
 #include "volume/soi.h"
 #include "volume/volume.h"
 
@@ -17,8 +18,6 @@ struct Window {
     double level = 40, width = 400;  // soft-tissue window
 };
 
-// ColorBrewer Set1, one colour per SOI (label value 2 onwards), cycling.
-std::array<std::uint8_t, 3> soiColour(std::uint8_t label);
 
 // Radiological display: axial with patient right on the left and anterior up; coronal and
 // sagittal with superior up. Pixels are resampled (nearest) to `mmPerPixel`.

@@ -1,0 +1,442 @@
+// Slicer .vp / .vp.json and ParaView colour-map JSON: the union curve out, one imported
+// component in.
+#include "tf/tf_exchange.h"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "tf/tf_json.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+namespace cbr {
+
+namespace {
+
+// Slicer's CT presets: shading on, diffuse 0.9, ambient 0.1, specular 0.2, power 10.
+constexpr double kDiffuse = 0.9, kAmbient = 0.1, kSpecular = 0.2, kSpecularPower = 10;
+
+double clean(double v) { return v == 0 ? 0.0 : v; }
+
+std::string num(double v) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, clean(v));
+    return std::string(buf, r.ptr);
+}
+
+bool endsWith(const std::string& s, const std::string& suffix) {
+    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string lower(std::string s) {
+    for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+// The two curves a single-curve format holds: opacity in TfPoint::opacity, colour in
+// TfPoint::colour.
+struct Curves {
+    std::vector<TfPoint> opacity, colour;
+};
+
+Curves curvesOf(const TransferFunction& tf) {
+    Curves c;
+    for (const TfCurvePoint& p : unionCurve(tf)) {
+        c.opacity.push_back({p.hu, p.value.opacity, {}});
+        c.colour.push_back({p.hu, 0, p.value.colour});
+    }
+    return c;
+}
+
+void sortAsSlicerDoes(std::vector<TfPoint>& pts) {
+    std::stable_sort(pts.begin(), pts.end(), [](const TfPoint& a, const TfPoint& b) { return a.hu < b.hu; });
+    for (std::size_t i = 1; i < pts.size(); ++i)
+        if (!(pts[i].hu > pts[i - 1].hu)) pts[i].hu = std::nextafter(pts[i - 1].hu, std::numeric_limits<double>::infinity());
+}
+
+// VTK's reading of a curve: linear inside, the end values outside.
+TfValue clampedAt(const TfComponent& curve, double hu) {
+    if (hu <= curve.points.front().hu) return {curve.points.front().opacity, curve.points.front().colour};
+    if (hu >= curve.points.back().hu) return {curve.points.back().opacity, curve.points.back().colour};
+    return *evaluateComponent(curve, hu);
+}
+
+TransferFunction fromCurves(Curves c, const std::string& name, const std::string& where) {
+    if (c.opacity.empty()) throw Error("the file has no scalar opacity points", where);
+    if (c.colour.empty()) throw Error("the file has no colour points", where);
+    for (const auto* list : {&c.opacity, &c.colour})
+        for (const TfPoint& p : *list)
+            if (!std::isfinite(p.hu) || !std::isfinite(p.opacity) || !std::isfinite(p.colour[0]) ||
+                !std::isfinite(p.colour[1]) || !std::isfinite(p.colour[2]))
+                throw Error("the file holds a non-finite value", where);
+    sortAsSlicerDoes(c.opacity);
+    sortAsSlicerDoes(c.colour);
+    TfComponent opacity, colour;
+    opacity.points = std::move(c.opacity);
+    colour.points = std::move(c.colour);
+    std::vector<double> xs;
+    for (const TfPoint& p : opacity.points) xs.push_back(p.hu);
+    for (const TfPoint& p : colour.points) xs.push_back(p.hu);
+    std::sort(xs.begin(), xs.end());
+    xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+
+    TfComponent out;
+    out.name = "imported";
+    out.source = "import";
+    for (const double x : xs) out.points.push_back({x, clampedAt(opacity, x).opacity, clampedAt(colour, x).colour});
+    if (out.points.size() < 2) throw Error("the file's curves hold a single HU; a TF needs a range", where);
+    const auto peak = std::max_element(out.points.begin(), out.points.end(),
+                                       [](const TfPoint& a, const TfPoint& b) { return a.opacity < b.opacity; });
+    out.apex = std::size_t(peak - out.points.begin());
+    out.colour = peak->colour;
+    TransferFunction tf;
+    tf.name = name;
+    tf.components.push_back(std::move(out));
+    validateTransferFunction(tf, where);
+    return tf;
+}
+
+// ---- Slicer .vp (vtkVolumeProperty as text, one property a line) ----
+
+std::vector<std::string> splitLines(const std::string& text) {
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line)) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        lines.push_back(line);
+    }
+    return lines;
+}
+
+std::vector<double> numbersOf(const std::string& line, const std::string& what, const std::string& where) {
+    std::vector<double> v;
+    const char* p = line.data();
+    const char* end = p + line.size();
+    while (true) {
+        while (p < end && (*p == ' ' || *p == '\t')) ++p;
+        if (p == end) break;
+        double x = 0;
+        const auto r = std::from_chars(p, end, x);
+        if (r.ec != std::errc() || (r.ptr < end && *r.ptr != ' ' && *r.ptr != '\t'))
+            throw Error(what + ": not a list of numbers", where);
+        v.push_back(x);
+        p = r.ptr;
+    }
+    return v;
+}
+
+double scalarLine(const std::vector<std::string>& lines, std::size_t i, const std::string& what, const std::string& where) {
+    const std::string label = "line " + std::to_string(i + 1) + " (" + what + ")";
+    const auto v = numbersOf(lines[i], label, where);
+    if (v.size() != 1 || !std::isfinite(v[0])) throw Error(label + " must hold one number", where);
+    return v[0];
+}
+
+// "count v1 v2 ...": count values in groups of `group`.
+std::vector<double> functionLine(const std::vector<std::string>& lines, std::size_t i, const std::string& what,
+                                 std::size_t group, const std::string& where) {
+    const std::string label = "line " + std::to_string(i + 1) + " (" + what + ")";
+    auto v = numbersOf(lines[i], label, where);
+    if (v.empty()) throw Error(label + " is empty", where);
+    const double count = v.front();
+    v.erase(v.begin());
+    if (!(count >= 0) || count != std::floor(count) || double(v.size()) != count)
+        throw Error(label + ": the count " + num(count) + " does not match the " + std::to_string(v.size()) +
+                        " values that follow",
+                    where);
+    if (v.size() % group != 0)
+        throw Error(label + ": " + std::to_string(v.size()) + " values are not groups of " + std::to_string(group), where);
+    return v;
+}
+
+std::string functionText(const std::vector<double>& values) {
+    std::string s = std::to_string(values.size());
+    for (const double v : values) {
+        s += ' ';
+        s += num(v);
+    }
+    return s;
+}
+
+// ---- JSON helpers ----
+
+json parseJson(const std::string& text, const std::string& where) {
+    try {
+        return json::parse(text);
+    } catch (const json::exception& e) {
+        throw Error(std::string("not valid JSON: ") + e.what(), where);
+    }
+}
+
+const json& member(const json& obj, const std::string& key, const std::string& path, const std::string& where) {
+    if (!obj.is_object()) throw Error(path + " must be an object", where);
+    if (!obj.contains(key)) throw Error(path + " has no \"" + key + "\"", where);
+    return obj[key];
+}
+
+double numberAt(const json& v, const std::string& path, const std::string& where) {
+    if (!v.is_number()) throw Error(path + " must be a number", where);
+    return v.get<double>();
+}
+
+const json& arrayAt(const json& v, const std::string& path, const std::string& where) {
+    if (!v.is_array()) throw Error(path + " must be an array", where);
+    return v;
+}
+
+ordered_json vpPoint(double x) { return ordered_json{{"x", clean(x)}}; }
+
+ordered_json slicerFunction(const char* type, const std::vector<ordered_json>& points) {
+    ordered_json f;
+    f["type"] = type;
+    f["points"] = points;
+    return f;
+}
+
+std::vector<TfPoint> slicerPoints(const json& function, bool colour, const std::string& path, const std::string& where) {
+    const json& points = arrayAt(member(function, "points", path, where), path + ".points", where);
+    std::vector<TfPoint> out;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::string pp = path + ".points[" + std::to_string(i) + "]";
+        TfPoint p;
+        p.hu = numberAt(member(points[i], "x", pp, where), pp + ".x", where);
+        if (colour) {
+            const json& c = arrayAt(member(points[i], "color", pp, where), pp + ".color", where);
+            if (c.size() != 3) throw Error(pp + ".color must hold 3 numbers", where);
+            for (int k = 0; k < 3; ++k) p.colour[k] = numberAt(c[k], pp + ".color", where);
+        } else {
+            p.opacity = numberAt(member(points[i], "y", pp, where), pp + ".y", where);
+        }
+        for (const char* key : {"midpoint", "sharpness"})
+            if (points[i].contains(key)) numberAt(points[i][key], pp + "." + key, where);
+        out.push_back(p);
+    }
+    return out;
+}
+
+std::vector<double> flatNumbers(const json& obj, const std::string& key, std::size_t group, const std::string& path,
+                                const std::string& where) {
+    const json& a = arrayAt(member(obj, key, path, where), path + "." + key, where);
+    std::vector<double> v;
+    for (std::size_t i = 0; i < a.size(); ++i)
+        v.push_back(numberAt(a[i], path + "." + key + "[" + std::to_string(i) + "]", where));
+    if (v.size() % group != 0)
+        throw Error(path + "." + key + " holds " + std::to_string(v.size()) + " numbers, not groups of " +
+                        std::to_string(group),
+                    where);
+    return v;
+}
+
+std::string stemWithout(const fs::path& path, TfFormat f) {
+    const std::string name = path.filename().string();
+    const auto exts = f == TfFormat::slicerVpJson ? std::vector<std::string>{".vp.json", ".json"}
+                                                  : std::vector<std::string>{".vp", ".txt"};
+    for (const std::string& ext : exts)
+        if (endsWith(lower(name), ext)) return name.substr(0, name.size() - ext.size());
+    return name;
+}
+
+}  // namespace
+
+std::string tfFormatName(TfFormat f) {
+    switch (f) {
+        case TfFormat::cbrtf: return "cbrtf";
+        case TfFormat::slicerVp: return "slicer-vp";
+        case TfFormat::slicerVpJson: return "slicer-vp-json";
+        case TfFormat::paraview: return "paraview";
+    }
+    return "cbrtf";
+}
+
+TfFormat parseTfFormat(const std::string& name) {
+    for (const TfFormat f : {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::paraview})
+        if (tfFormatName(f) == name) return f;
+    throw Error("unknown TF format '" + name + "' (cbrtf, slicer-vp, slicer-vp-json, paraview)");
+}
+
+TfFormat tfFormatForPath(const fs::path& path) {
+    const std::string name = lower(path.filename().string());
+    if (endsWith(name, ".vp") || endsWith(name, ".txt")) return TfFormat::slicerVp;
+    if (endsWith(name, ".vp.json")) return TfFormat::slicerVpJson;
+    return TfFormat::cbrtf;
+}
+
+TfFormat detectTfFormat(const fs::path& path, const std::string& text) {
+    if (const TfFormat byName = tfFormatForPath(path); byName != TfFormat::cbrtf) return byName;
+    const json j = json::parse(text, nullptr, false);
+    if (j.is_array() || (j.is_object() && j.contains("RGBPoints"))) return TfFormat::paraview;
+    if (j.is_object() && j.contains("volumeProperties")) return TfFormat::slicerVpJson;
+    return TfFormat::cbrtf;
+}
+
+std::string toSlicerVp(const TransferFunction& tf) {
+    const Curves c = curvesOf(tf);
+    std::vector<double> opacity, colour;
+    for (const TfPoint& p : c.opacity) opacity.insert(opacity.end(), {p.hu, p.opacity});
+    for (const TfPoint& p : c.colour) colour.insert(colour.end(), {p.hu, p.colour[0], p.colour[1], p.colour[2]});
+    std::string s;
+    s += "1\n";  // linear interpolation
+    s += "1\n";  // shading
+    s += num(kDiffuse) + "\n" + num(kAmbient) + "\n" + num(kSpecular) + "\n" + num(kSpecularPower) + "\n";
+    s += functionText(opacity) + "\n";
+    s += functionText({0, 1, 255, 1}) + "\n";  // gradient opacity: constant 1
+    s += functionText(colour) + "\n";
+    return s;
+}
+
+TransferFunction fromSlicerVp(const std::string& text, const std::string& where) {
+    const std::vector<std::string> lines = splitLines(text);
+    if (lines.size() < 9)
+        throw Error("a volume property file has 9 lines, this one " + std::to_string(lines.size()), where);
+    for (std::size_t i = 9; i < lines.size(); ++i)
+        if (lines[i].find_first_not_of(" \t") != std::string::npos)
+            throw Error("unexpected content after line 9 (line " + std::to_string(i + 1) + ")", where);
+    const char* scalars[] = {"interpolation type", "shading", "diffuse", "ambient", "specular", "specular power"};
+    for (std::size_t i = 0; i < 6; ++i) scalarLine(lines, i, scalars[i], where);
+    Curves c;
+    const auto opacity = functionLine(lines, 6, "scalar opacity", 2, where);
+    functionLine(lines, 7, "gradient opacity", 2, where);
+    const auto colour = functionLine(lines, 8, "colour transfer function", 4, where);
+    for (std::size_t i = 0; i < opacity.size(); i += 2) c.opacity.push_back({opacity[i], opacity[i + 1], {}});
+    for (std::size_t i = 0; i < colour.size(); i += 4)
+        c.colour.push_back({colour[i], 0, {colour[i + 1], colour[i + 2], colour[i + 3]}});
+    return fromCurves(std::move(c), "", where);
+}
+
+std::string toSlicerVpJson(const TransferFunction& tf) {
+    const Curves c = curvesOf(tf);
+    std::vector<ordered_json> rgb, opacity, gradient;
+    for (const TfPoint& p : c.colour) {
+        ordered_json q = vpPoint(p.hu);
+        q["color"] = {clean(p.colour[0]), clean(p.colour[1]), clean(p.colour[2])};
+        q["midpoint"] = 0.5;
+        q["sharpness"] = 0.0;
+        rgb.push_back(std::move(q));
+    }
+    for (const TfPoint& p : c.opacity) {
+        ordered_json q = vpPoint(p.hu);
+        q["y"] = clean(p.opacity);
+        q["midpoint"] = 0.5;
+        q["sharpness"] = 0.0;
+        opacity.push_back(std::move(q));
+    }
+    for (const double x : {0.0, 255.0}) gradient.push_back({{"x", x}, {"y", 1.0}, {"midpoint", 0.5}, {"sharpness", 0.0}});
+
+    ordered_json component;
+    component["componentWeight"] = 1.0;
+    component["shade"] = true;
+    component["lighting"] = {{"diffuse", kDiffuse}, {"ambient", kAmbient}, {"specular", kSpecular},
+                             {"specularPower", kSpecularPower}};
+    component["disableGradientOpacity"] = false;
+    component["scalarOpacityUnitDistance"] = 1.0;  // the lookup table's opacity is per mm
+    component["rgbTransferFunction"] = slicerFunction("colorTransferFunction", rgb);
+    component["scalarOpacity"] = slicerFunction("piecewiseLinearFunction", opacity);
+    component["gradientOpacity"] = slicerFunction("piecewiseLinearFunction", gradient);
+
+    ordered_json property;
+    property["effectiveRange"] = {clean(c.opacity.front().hu), clean(c.opacity.back().hu)};
+    property["isoSurfaceValues"] = ordered_json::array();
+    property["independentComponents"] = true;
+    property["interpolationType"] = "linear";
+    property["useClippedVoxelIntensity"] = false;
+    property["scatteringAnisotropy"] = 0.0;
+    property["components"] = ordered_json::array({component});
+
+    ordered_json j;
+    j["@schema"] = kSlicerVolumePropertySchema;
+    j["volumeProperties"] = ordered_json::array({property});
+    return formatJson(j);
+}
+
+TransferFunction fromSlicerVpJson(const std::string& text, const std::string& where) {
+    const json j = parseJson(text, where);
+    if (!j.is_object()) throw Error("a Slicer volume property file must hold a JSON object", where);
+    const json& properties = arrayAt(member(j, "volumeProperties", "the file", where), "\"volumeProperties\"", where);
+    if (properties.empty()) throw Error("\"volumeProperties\" is empty", where);
+    const json& components =
+        arrayAt(member(properties[0], "components", "volumeProperties[0]", where), "volumeProperties[0].components", where);
+    if (components.empty()) throw Error("volumeProperties[0].components is empty", where);
+    const std::string path = "volumeProperties[0].components[0]";
+    const json& component = components[0];
+    Curves c;
+    c.opacity = slicerPoints(member(component, "scalarOpacity", path, where), false, path + ".scalarOpacity", where);
+    c.colour =
+        slicerPoints(member(component, "rgbTransferFunction", path, where), true, path + ".rgbTransferFunction", where);
+    return fromCurves(std::move(c), "", where);
+}
+
+std::string toParaViewJson(const TransferFunction& tf) {
+    const Curves c = curvesOf(tf);
+    ordered_json points = ordered_json::array(), rgb = ordered_json::array();
+    for (const TfPoint& p : c.opacity)
+        for (const double v : {clean(p.hu), clean(p.opacity), 0.5, 0.0}) points.push_back(v);
+    for (const TfPoint& p : c.colour)
+        for (const double v : {clean(p.hu), clean(p.colour[0]), clean(p.colour[1]), clean(p.colour[2])}) rgb.push_back(v);
+    ordered_json preset;
+    preset["ColorSpace"] = "RGB";
+    preset["Name"] = tf.name.empty() ? "cbrtf" : tf.name;
+    preset["Points"] = std::move(points);
+    preset["RGBPoints"] = std::move(rgb);
+    return formatJson(ordered_json::array({preset}));
+}
+
+TransferFunction fromParaViewJson(const std::string& text, const std::string& where) {
+    const json j = parseJson(text, where);
+    if (j.is_array() && j.empty()) throw Error("the preset list is empty", where);
+    const json& preset = j.is_array() ? j[0] : j;
+    const std::string path = j.is_array() ? "preset[0]" : "the preset";
+    if (!preset.is_object()) throw Error(path + " must be an object", where);
+    std::string name;
+    if (preset.contains("Name")) {
+        if (!preset["Name"].is_string()) throw Error(path + ".Name must be a string", where);
+        name = preset["Name"].get<std::string>();
+    }
+    if (preset.contains("ColorSpace") && !preset["ColorSpace"].is_string())
+        throw Error(path + ".ColorSpace must be a string", where);
+    if (!preset.contains("Points")) throw Error(path + " has no opacity \"Points\" (a colour-only preset)", where);
+    const auto opacity = flatNumbers(preset, "Points", 4, path, where);
+    const auto colour = flatNumbers(preset, "RGBPoints", 4, path, where);
+    Curves c;
+    for (std::size_t i = 0; i < opacity.size(); i += 4) c.opacity.push_back({opacity[i], opacity[i + 1], {}});
+    for (std::size_t i = 0; i < colour.size(); i += 4)
+        c.colour.push_back({colour[i], 0, {colour[i + 1], colour[i + 2], colour[i + 3]}});
+    return fromCurves(std::move(c), name, where);
+}
+
+void exportTransferFunction(const TransferFunction& tf, const fs::path& path, TfFormat format, bool force) {
+    std::string text;
+    switch (format) {
+        case TfFormat::cbrtf: text = formatTransferFunctionJson(tf); break;
+        case TfFormat::slicerVp: text = toSlicerVp(tf); break;
+        case TfFormat::slicerVpJson: text = toSlicerVpJson(tf); break;
+        case TfFormat::paraview: text = toParaViewJson(tf); break;
+    }
+    writeTextFileAtomically(path, text, force);
+}
+
+TransferFunction importTransferFunction(const fs::path& path, std::optional<TfFormat> format) {
+    const std::string text = readTextFile(path);
+    const std::string where = path.string();
+    const TfFormat f = format ? *format : detectTfFormat(path, text);
+    TransferFunction tf;
+    switch (f) {
+        case TfFormat::cbrtf: return parseTransferFunctionJson(text, where);
+        case TfFormat::slicerVp: tf = fromSlicerVp(text, where); break;
+        case TfFormat::slicerVpJson: tf = fromSlicerVpJson(text, where); break;
+        case TfFormat::paraview: return fromParaViewJson(text, where);
+    }
+    tf.name = stemWithout(path, f);
+    return tf;
+}
+
+}  // namespace cbr

@@ -1,0 +1,223 @@
+// The cbrtf TF JSON file, and the text-file helpers shared with the exchange formats.
+#include "tf/tf_json.h"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/paths.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+namespace cbr {
+
+namespace {
+
+double clean(double v) { return v == 0 ? 0.0 : v; }  // no "-0.0" in files
+
+ordered_json rgbJson(const Rgb& c) { return ordered_json::array({clean(c[0]), clean(c[1]), clean(c[2])}); }
+
+// Field access that names the offending path in its error.
+const json& field(const json& obj, const std::string& key, const std::string& path, const std::string& where) {
+    if (!obj.contains(key)) throw Error(path + " has no \"" + key + "\"", where);
+    return obj[key];
+}
+
+double number(const json& v, const std::string& path, const std::string& where) {
+    if (!v.is_number()) throw Error(path + " must be a number", where);
+    return v.get<double>();
+}
+
+Rgb rgb(const json& v, const std::string& path, const std::string& where) {
+    if (!v.is_array() || v.size() != 3) throw Error(path + " must be an array of 3 numbers", where);
+    return {number(v[0], path + "[0]", where), number(v[1], path + "[1]", where), number(v[2], path + "[2]", where)};
+}
+
+std::string text(const json& v, const std::string& path, const std::string& where) {
+    if (!v.is_string()) throw Error(path + " must be a string", where);
+    return v.get<std::string>();
+}
+
+TfComponent componentFromJson(const json& j, const std::string& path, const std::string& where) {
+    if (!j.is_object()) throw Error(path + " must be an object", where);
+    TfComponent c;
+    c.name = text(field(j, "name", path, where), path + ".name", where);
+    c.colour = rgb(field(j, "colour", path, where), path + ".colour", where);
+    if (j.contains("source")) c.source = text(j["source"], path + ".source", where);
+    const json& points = field(j, "points", path, where);
+    if (!points.is_array()) throw Error(path + ".points must be an array", where);
+    std::vector<bool> coloured;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::string pp = path + ".points[" + std::to_string(i) + "]";
+        const json& p = points[i];
+        if (!p.is_object()) throw Error(pp + " must be an object", where);
+        TfPoint q;
+        q.hu = number(field(p, "hu", pp, where), pp + ".hu", where);
+        q.opacity = number(field(p, "opacity", pp, where), pp + ".opacity", where);
+        coloured.push_back(p.contains("colour"));
+        if (coloured.back()) q.colour = rgb(p["colour"], pp + ".colour", where);
+        c.points.push_back(q);
+    }
+    const auto peak = std::max_element(c.points.begin(), c.points.end(),
+                                       [](const TfPoint& a, const TfPoint& b) { return a.opacity < b.opacity; });
+    c.apex = peak == c.points.end() ? 0 : std::size_t(peak - c.points.begin());
+    for (std::size_t i = 0; i < c.points.size(); ++i) {
+        if (coloured[i]) continue;
+        const double f = peak->opacity > 0 ? c.points[i].opacity / peak->opacity : 0;
+        c.points[i].colour = {c.colour[0] * f, c.colour[1] * f, c.colour[2] * f};
+    }
+    if (j.contains("apex")) {
+        const json& a = j["apex"];
+        if (!a.is_number_integer() || a.get<long long>() < 0) throw Error(path + ".apex must be a point index", where);
+        c.apex = std::size_t(a.get<long long>());
+    }
+    return c;
+}
+
+bool primitive(const ordered_json& j) { return !j.is_structured(); }
+
+bool leaf(const ordered_json& j) {
+    return primitive(j) || (j.is_array() && j.size() <= 4 && std::all_of(j.begin(), j.end(), primitive));
+}
+
+std::string oneLine(const ordered_json& j) {
+    if (primitive(j)) return j.dump();
+    std::string s = j.is_array() ? "[" : "{";
+    bool first = true;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        if (!first) s += ", ";
+        first = false;
+        if (j.is_object()) s += ordered_json(it.key()).dump() + ": ";
+        s += oneLine(*it);
+    }
+    return s + (j.is_array() ? "]" : "}");
+}
+
+void pretty(const ordered_json& j, int indent, std::string& out) {
+    const bool allPrimitive = std::all_of(j.begin(), j.end(), primitive);
+    const bool allLeaves = std::all_of(j.begin(), j.end(), leaf);
+    if (primitive(j) || j.empty() || (allLeaves && !(j.is_array() && allPrimitive && j.size() > 16))) {
+        out += oneLine(j);
+        return;
+    }
+    const std::string pad(std::size_t(indent + 2), ' ');
+    out += j.is_array() ? "[\n" : "{\n";
+    std::size_t i = 0;
+    for (auto it = j.begin(); it != j.end(); ++it, ++i) {
+        const bool wrapped = j.is_array() && allPrimitive;
+        if (!wrapped || i % 4 == 0) out += pad;
+        if (j.is_object()) out += ordered_json(it.key()).dump() + ": ";
+        pretty(*it, indent + 2, out);
+        if (i + 1 < j.size()) out += wrapped && i % 4 != 3 ? ", " : ",\n";
+    }
+    out += '\n';
+    out.append(std::size_t(indent), ' ');
+    out += j.is_array() ? ']' : '}';
+}
+
+}  // namespace
+
+ordered_json transferFunctionToJson(const TransferFunction& tf) {
+    ordered_json j;
+    j["format"] = kTfFormat;
+    j["version"] = kTfFormatVersion;
+    if (!tf.name.empty()) j["name"] = tf.name;
+    ordered_json components = ordered_json::array();
+    for (const TfComponent& c : tf.components) {
+        ordered_json cj;
+        cj["name"] = c.name;
+        cj["colour"] = rgbJson(c.colour);
+        if (!c.source.empty()) cj["source"] = c.source;
+        cj["apex"] = c.apex;
+        ordered_json points = ordered_json::array();
+        for (const TfPoint& p : c.points)
+            points.push_back({{"hu", clean(p.hu)}, {"opacity", clean(p.opacity)}, {"colour", rgbJson(p.colour)}});
+        cj["points"] = std::move(points);
+        components.push_back(std::move(cj));
+    }
+    j["components"] = std::move(components);
+    return j;
+}
+
+TransferFunction transferFunctionFromJson(const json& j, const std::string& where) {
+    if (!j.is_object()) throw Error("a TF file must hold a JSON object", where);
+    const json& format = field(j, "format", "the TF", where);
+    if (!format.is_string() || format.get<std::string>() != kTfFormat)
+        throw Error(std::string("\"format\" must be \"") + kTfFormat + "\"", where);
+    const json& version = field(j, "version", "the TF", where);
+    if (!version.is_number_integer()) throw Error("\"version\" must be an integer", where);
+    if (version.get<long long>() != kTfFormatVersion)
+        throw Error("TF format version " + std::to_string(version.get<long long>()) + " is not supported (this is " +
+                        std::to_string(kTfFormatVersion) + ")",
+                    where);
+    TransferFunction tf;
+    if (j.contains("name")) tf.name = text(j["name"], "\"name\"", where);
+    const json& components = field(j, "components", "the TF", where);
+    if (!components.is_array()) throw Error("\"components\" must be an array", where);
+    for (std::size_t i = 0; i < components.size(); ++i)
+        tf.components.push_back(componentFromJson(components[i], "components[" + std::to_string(i) + "]", where));
+    validateTransferFunction(tf, where);
+    return tf;
+}
+
+std::string formatTransferFunctionJson(const TransferFunction& tf) {
+    validateTransferFunction(tf);
+    return formatJson(transferFunctionToJson(tf));
+}
+
+TransferFunction parseTransferFunctionJson(const std::string& text, const std::string& where) {
+    json j;
+    try {
+        j = json::parse(text);
+    } catch (const json::exception& e) {
+        throw Error(std::string("not valid JSON: ") + e.what(), where);
+    }
+    return transferFunctionFromJson(j, where);
+}
+
+void writeTransferFunctionJson(const TransferFunction& tf, const fs::path& path, bool force) {
+    writeTextFileAtomically(path, formatTransferFunctionJson(tf), force);
+}
+
+TransferFunction readTransferFunctionJson(const fs::path& path) {
+    return parseTransferFunctionJson(readTextFile(path), path.string());
+}
+
+std::string formatJson(const ordered_json& j) {
+    std::string out;
+    pretty(j, 0, out);
+    return out + "\n";
+}
+
+std::string readTextFile(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) throw Error("file not found", path.string());
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error("cannot read the file", path.string());
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+void writeTextFileAtomically(const fs::path& path, const std::string& text, bool force) {
+    requireNewOutput(path, force);
+    const fs::path tmp = temporarySibling(path);
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out << text;
+        out.close();
+        if (!out) {
+            std::error_code ec;
+            fs::remove(tmp, ec);
+            throw Error("cannot write the file", path.string());
+        }
+    }
+    commitTemporary(tmp, path);
+}
+
+}  // namespace cbr

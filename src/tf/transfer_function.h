@@ -1,0 +1,100 @@
+// The transfer-function model (METHOD.md, "TF generation"): a 1D intensity TF in HU as a
+// list of components, one per SOI, each a piecewise-linear run of control points (a tent
+// by default). It owns the union rule, validation, the lookup table the renderer and the
+// optimiser read, and the union as one curve for the exchange formats. No file I/O here.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tf/transfer_lut.h"
+
+namespace cbr {
+
+using Rgb = std::array<double, 3>;  // each channel in [0,1]
+
+inline constexpr double kInitialApexOpacity = 0.3;  // sigma_m before optimisation
+
+// A control point carries its own colour, so imported TFs with any colour curve fit; a
+// tent's feet are black and its apex has the component colour.
+struct TfPoint {
+    double hu = 0, opacity = 0;
+    Rgb colour{0, 0, 0};
+    friend bool operator==(const TfPoint&, const TfPoint&) = default;
+};
+
+// One SOI's part of the TF: defined on [points.front().hu, points.back().hu] (its range),
+// linear between points, absent outside.
+struct TfComponent {
+    std::string name;              // the SOI name, unique within the TF
+    Rgb colour{1, 1, 1};           // the apex (display) colour
+    std::vector<TfPoint> points;   // strictly increasing HU, at least 2
+    std::size_t apex = 1;          // the point whose opacity the optimiser moves
+    std::string source;            // where the intensities came from: "query", "kb", "import" or ""
+    friend bool operator==(const TfComponent&, const TfComponent&) = default;
+};
+
+struct TransferFunction {
+    std::string name;  // optional; carried into formats that name a TF (ParaView)
+    std::vector<TfComponent> components;
+    friend bool operator==(const TransferFunction&, const TransferFunction&) = default;
+};
+
+// soiColour() (tf/soi_colours.h) scaled to [0,1].
+Rgb soiApexColour(std::uint8_t label);
+
+// The tent {(low, 0, black), (mean, apexOpacity, colour), (high, 0, black)}; needs
+// low < mean < high.
+TfComponent tentComponent(const std::string& name, const Rgb& colour, double low, double mean, double high,
+                          double apexOpacity = kInitialApexOpacity);
+
+// Throws Error(reason naming the component, where) for: no components, an empty or
+// duplicate name, fewer than 2 points, HU not strictly increasing, non-finite values,
+// opacities or colours outside [0,1], an apex index outside the points.
+void validateTransferFunction(const TransferFunction& tf, const std::string& where = {});
+
+// One component's opacity and colour at `hu`, or nothing outside its range.
+struct TfValue {
+    double opacity = 0;
+    Rgb colour{0, 0, 0};
+    friend bool operator==(const TfValue&, const TfValue&) = default;
+};
+std::optional<TfValue> evaluateComponent(const TfComponent& c, double hu);
+
+// The union at `hu`: the owner is the component whose range holds `hu` with the largest
+// opacity there; on equal opacity the one listed first wins. Opacity is the owner's (the
+// maximum over components), colour the owner's; outside every range: -1, black, 0.
+struct TfSample {
+    int component = -1;
+    TfValue value;
+};
+TfSample evaluate(const TransferFunction& tf, double hu);
+
+// The table the renderer samples: entry i at huMin + i (huMax - huMin) / (entries - 1),
+// with the owning component per entry. Validates `tf` first.
+TransferLut toLut(const TransferFunction& tf, float huMin = -1024, float huMax = 3071, std::size_t entries = 4096);
+
+// The optimiser's parameters: one apex opacity per component, in component order.
+std::vector<double> apexOpacities(const TransferFunction& tf);
+// Sets each component's apex opacity (and nothing else); throws Error on a count mismatch
+// or a value outside [0,1].
+void setApexOpacities(TransferFunction& tf, const std::vector<double>& opacities);
+
+// The union as one piecewise-linear curve (opacity and colour at strictly increasing HU)
+// that reproduces evaluate() at every double: points at every control point and at every
+// crossing of two components; where the union jumps (a change of owner at a crossing, a
+// range end with non-zero opacity) the curve holds the one-sided limit at the adjacent
+// double, so linear interpolation of the curve equals the union everywhere (up to one ulp
+// of HU). It is zero (black, transparent) before its first and after its last point.
+struct TfCurvePoint {
+    double hu = 0;
+    TfValue value;
+    friend bool operator==(const TfCurvePoint&, const TfCurvePoint&) = default;
+};
+std::vector<TfCurvePoint> unionCurve(const TransferFunction& tf);
+
+}  // namespace cbr

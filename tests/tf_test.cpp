@@ -1,0 +1,461 @@
+// The TF model (union rule, lookup table, validation, apex opacities), tents from labelled
+// samples with the KB fallback, the cbrtf TF JSON file, and visibility targets.
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "render/mpr.h"
+#include "test_support.h"
+#include "tf/targets.h"
+#include "tf/tents.h"
+#include "tf/tf_json.h"
+#include "tf/transfer_function.h"
+
+namespace fs = std::filesystem;
+using namespace cbr;
+using namespace cbr::test;
+
+namespace {
+
+const Rgb kRed{1, 0, 0}, kBlue{0, 0, 1}, kGreen{0, 1, 0};
+
+TransferFunction twoTents() {  // overlapping on [100, 200], crossing at 150
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("a", kRed, 0, 100, 200));
+    tf.components.push_back(tentComponent("b", kBlue, 100, 200, 300));
+    return tf;
+}
+
+// The default table has one entry per HU from -1024.
+std::size_t entryOf(double hu) { return std::size_t(hu + 1024); }
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+void writeFile(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+}  // namespace
+
+// ---- model ----
+
+TEST(TfModel, ApexColoursAreTheSlicePalette) {
+    for (int label = 0; label < 20; ++label) {
+        const Rgb c = soiApexColour(std::uint8_t(label));
+        const auto s = soiColour(std::uint8_t(label));
+        for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(c[k] * 255, double(s[k])) << "label " << label;
+    }
+}
+
+TEST(TfModel, TentHasBlackFeetAndTheApexColour) {
+    const TfComponent t = tentComponent("bone", kGreen, 200, 700, 1500);
+    ASSERT_EQ(t.points.size(), 3u);
+    EXPECT_EQ(t.points[0], (TfPoint{200, 0, {0, 0, 0}}));
+    EXPECT_EQ(t.points[1], (TfPoint{700, kInitialApexOpacity, kGreen}));
+    EXPECT_EQ(t.points[2], (TfPoint{1500, 0, {0, 0, 0}}));
+    EXPECT_EQ(t.apex, 1u);
+    EXPECT_NE(errorOf([] { tentComponent("x", kGreen, 10, 10, 20); }), "");
+}
+
+TEST(TfModel, LutAtTentPointsAndInBetween) {
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("liver", {0.8, 0.4, 0.2}, 0, 100, 300));
+    const TransferLut lut = toLut(tf);
+    ASSERT_EQ(lut.rgba.size(), 4096u);
+    ASSERT_EQ(lut.component.size(), 4096u);
+    EXPECT_FLOAT_EQ(lut.huMin, -1024);
+    EXPECT_FLOAT_EQ(lut.huMax, 3071);
+    auto rgba = [&](double hu) { return lut.rgba[entryOf(hu)]; };
+    EXPECT_EQ(rgba(0), (std::array<float, 4>{0, 0, 0, 0}));
+    EXPECT_EQ(lut.component[entryOf(0)], 0) << "a foot is inside the tent's range";
+    EXPECT_EQ(rgba(100), (std::array<float, 4>{0.8f, 0.4f, 0.2f, 0.3f}));
+    EXPECT_EQ(lut.component[entryOf(100)], 0);
+    EXPECT_NEAR(rgba(50)[3], 0.15, 1e-7);
+    EXPECT_NEAR(rgba(50)[0], 0.4, 1e-7) << "colour ramps from black at the foot";
+    EXPECT_NEAR(rgba(200)[3], 0.15, 1e-7);
+    EXPECT_NEAR(rgba(200)[1], 0.2, 1e-7);
+    EXPECT_EQ(rgba(300)[3], 0);
+    EXPECT_EQ(lut.component[entryOf(300)], 0);
+    EXPECT_EQ(lut.component[entryOf(-1)], -1);
+    EXPECT_EQ(lut.component[entryOf(301)], -1);
+    EXPECT_EQ(rgba(301), (std::array<float, 4>{0, 0, 0, 0}));
+    EXPECT_NEAR(lut.at(50.5f)[3], 0.1515, 1e-6) << "the table interpolates between entries";
+}
+
+TEST(TfModel, OverlappingTentsTakeTheMaximumAndItsOwner) {
+    const TransferLut lut = toLut(twoTents());
+    auto at = [&](double hu) { return lut.rgba[entryOf(hu)]; };
+    auto owner = [&](double hu) { return lut.component[entryOf(hu)]; };
+    EXPECT_EQ(owner(120), 0);
+    EXPECT_NEAR(at(120)[3], 0.3 * 0.8, 1e-7) << "a: 0.24 beats b: 0.06";
+    EXPECT_NEAR(at(120)[0], 0.8, 1e-7);
+    EXPECT_EQ(at(120)[2], 0) << "the colour is the owner's alone";
+    EXPECT_EQ(owner(149), 0);
+    EXPECT_EQ(owner(151), 1);
+    EXPECT_NEAR(at(151)[3], 0.3 * 0.51, 1e-7);
+    EXPECT_NEAR(at(151)[2], 0.51, 1e-7);
+    EXPECT_EQ(owner(150), 0) << "equal opacity at the crossing: the first component listed";
+    EXPECT_NEAR(at(150)[0], 0.5, 1e-7);
+    EXPECT_EQ(owner(100), 0) << "b's foot inside a";
+    EXPECT_EQ(owner(200), 1) << "a's foot inside b";
+
+    TransferFunction swapped = twoTents();
+    std::swap(swapped.components[0], swapped.components[1]);
+    const TransferLut s = toLut(swapped);
+    EXPECT_EQ(s.component[entryOf(150)], 0) << "ties follow the listing order";
+    EXPECT_NEAR(s.rgba[entryOf(150)][2], 0.5, 1e-7);
+
+    TransferFunction feet;  // two tents touching at a shared foot
+    feet.components.push_back(tentComponent("a", kRed, 0, 50, 100));
+    feet.components.push_back(tentComponent("b", kBlue, 100, 150, 200));
+    const TransferLut f = toLut(feet);
+    EXPECT_EQ(f.component[entryOf(100)], 0);
+    EXPECT_EQ(f.rgba[entryOf(100)][3], 0);
+
+    TransferFunction nested;  // a small tent under a big one never owns
+    nested.components.push_back(tentComponent("small", kRed, 40, 50, 60, 0.1));
+    nested.components.push_back(tentComponent("big", kBlue, 0, 50, 100, 0.9));
+    const TransferLut n = toLut(nested);
+    for (int hu = 0; hu <= 100; ++hu) EXPECT_EQ(n.component[entryOf(hu)], 1) << hu;
+}
+
+TEST(TfModel, LutRangeAndSize) {
+    const TransferLut lut = toLut(twoTents(), 0, 300, 301);
+    ASSERT_EQ(lut.rgba.size(), 301u);
+    EXPECT_NEAR(lut.rgba[120][3], 0.24, 1e-7);
+    EXPECT_NE(errorOf([] { toLut(twoTents(), 0, 300, 1); }), "");
+    EXPECT_NE(errorOf([] { toLut(twoTents(), 300, 0); }), "");
+}
+
+TEST(TfModel, ValidationNamesTheComponentAndTheReason) {
+    auto reason = [](auto change) {
+        TransferFunction tf = twoTents();
+        change(tf);
+        return errorOf([&] { validateTransferFunction(tf, "my.tf.json"); });
+    };
+    EXPECT_EQ(reason([](TransferFunction&) {}), "");
+    const std::string none = reason([](TransferFunction& tf) { tf.components.clear(); });
+    EXPECT_TRUE(contains(none, "no components")) << none;
+    const std::string order = reason([](TransferFunction& tf) { tf.components[1].points[2].hu = 150; });
+    EXPECT_TRUE(contains(order, "component 'b'") && contains(order, "increase")) << order;
+    const std::string opacity = reason([](TransferFunction& tf) { tf.components[0].points[1].opacity = 1.5; });
+    EXPECT_TRUE(contains(opacity, "component 'a'") && contains(opacity, "outside [0,1]")) << opacity;
+    const std::string negative = reason([](TransferFunction& tf) { tf.components[0].points[1].opacity = -0.1; });
+    EXPECT_TRUE(contains(negative, "outside [0,1]")) << negative;
+    const std::string nan = reason([](TransferFunction& tf) { tf.components[1].points[0].hu = std::nan(""); });
+    EXPECT_TRUE(contains(nan, "component 'b'") && contains(nan, "non-finite")) << nan;
+    const std::string colour = reason([](TransferFunction& tf) { tf.components[0].colour = {1.2, 0, 0}; });
+    EXPECT_TRUE(contains(colour, "component 'a'") && contains(colour, "colour")) << colour;
+    const std::string pointColour = reason([](TransferFunction& tf) { tf.components[1].points[1].colour[2] = -0.5; });
+    EXPECT_TRUE(contains(pointColour, "component 'b'") && contains(pointColour, "colour")) << pointColour;
+    const std::string dup = reason([](TransferFunction& tf) { tf.components[1].name = "a"; });
+    EXPECT_TRUE(contains(dup, "more than once")) << dup;
+    const std::string unnamed = reason([](TransferFunction& tf) { tf.components[1].name.clear(); });
+    EXPECT_TRUE(contains(unnamed, "component #2")) << unnamed;
+    const std::string few = reason([](TransferFunction& tf) { tf.components[0].points.resize(1); });
+    EXPECT_TRUE(contains(few, "at least 2")) << few;
+    const std::string apex = reason([](TransferFunction& tf) { tf.components[0].apex = 3; });
+    EXPECT_TRUE(contains(apex, "apex")) << apex;
+    EXPECT_TRUE(contains(order, "(my.tf.json)")) << "the place is carried";
+}
+
+TEST(TfModel, SetApexOpacitiesChangesOnlyTheApexes) {
+    TransferFunction tf = twoTents();
+    const TransferFunction before = tf;
+    EXPECT_EQ(apexOpacities(tf), (std::vector<double>{0.3, 0.3}));
+    setApexOpacities(tf, {0.7, 0.05});
+    EXPECT_EQ(apexOpacities(tf), (std::vector<double>{0.7, 0.05}));
+    for (std::size_t m = 0; m < 2; ++m)
+        for (std::size_t j = 0; j < 3; ++j) {
+            TfPoint expected = before.components[m].points[j];
+            if (j == 1) expected.opacity = m == 0 ? 0.7 : 0.05;
+            EXPECT_EQ(tf.components[m].points[j], expected);
+        }
+    setApexOpacities(tf, {0.0, 0.2});
+    setApexOpacities(tf, {0.4, 0.2});
+    EXPECT_EQ(tf.components[0].points[1].opacity, 0.4) << "an apex at 0 stays the apex";
+    EXPECT_NE(errorOf([&] { setApexOpacities(tf, {0.5}); }), "");
+    EXPECT_NE(errorOf([&] { setApexOpacities(tf, {0.5, 1.2}); }), "");
+    EXPECT_NE(errorOf([&] { setApexOpacities(tf, {std::nan(""), 0.1}); }), "");
+}
+
+TEST(TfModel, UnionCurveReproducesTheUnionEverywhere) {
+    TransferFunction tf = twoTents();
+    setApexOpacities(tf, {0.6, 0.25});
+    tf.components.push_back(tentComponent("c", kGreen, 170, 260, 400, 0.5));
+    TfComponent ramp;  // non-zero at both ends: the union jumps there
+    ramp.name = "ramp";
+    ramp.points = {{500, 0.2, {0.5, 0.5, 0.5}}, {600, 0.4, {1, 1, 0}}};
+    tf.components.push_back(ramp);
+    const auto curve = unionCurve(tf);
+    TfComponent asOne;
+    asOne.name = "curve";
+    for (const auto& p : curve) asOne.points.push_back({p.hu, p.value.opacity, p.value.colour});
+    EXPECT_EQ(curve.front().value, TfValue{}) << "transparent black at the ends";
+    EXPECT_EQ(curve.back().value, TfValue{});
+    for (std::size_t i = 1; i < curve.size(); ++i) ASSERT_LT(curve[i - 1].hu, curve[i].hu);
+    for (double hu = -10; hu <= 620; hu += 0.125) {
+        const TfValue u = evaluate(tf, hu).value;
+        const TfValue c = evaluateComponent(asOne, hu).value_or(TfValue{});
+        ASSERT_NEAR(u.opacity, c.opacity, 1e-9) << hu;
+        for (int k = 0; k < 3; ++k) ASSERT_NEAR(u.colour[k], c.colour[k], 1e-9) << hu;
+    }
+}
+
+// ---- tents ----
+
+namespace {
+
+// A query profile with hand-computable statistics (vocabulary defaults: artery 2, bone 3,
+// kidney 4, liver 5, lung 6, spleen 7).
+struct Profile {
+    std::vector<float> hu;
+    std::vector<std::uint8_t> labels;
+    void add(std::uint8_t label, std::initializer_list<float> values) {
+        for (const float v : values) {
+            hu.push_back(v);
+            labels.push_back(label);
+        }
+    }
+};
+
+Profile knownProfile() {
+    Profile p;
+    p.add(0, {-1000, -1000});
+    p.add(5, {40, 42, 44, 46, 48, 50});
+    p.add(1, {10, 20});
+    p.add(5, {52, 54, 56, 58, 60, 400});  // liver, with one stray sample
+    p.add(3, {700, 800, 900, 1000, 1100});  // bone: exactly the minimum count
+    p.add(6, {-900, -880, -860, -840});     // lung: one sample short
+    p.add(2, {300, 300, 300, 300, 300, 300});  // artery: all at one intensity
+    return p;
+}
+
+const std::vector<SoiIntensityStats> kKb{{6, 1000, -950, -850, -700}, {5, 1000, 20, 60, 100}};
+
+}  // namespace
+
+TEST(TfTents, PercentilesInterpolateBetweenOrderStatistics) {
+    EXPECT_DOUBLE_EQ(percentile({3, 1, 2}, 50), 2);
+    EXPECT_DOUBLE_EQ(percentile({0, 10}, 2), 0.2);
+    EXPECT_DOUBLE_EQ(percentile({0, 10}, 100), 10);
+    EXPECT_DOUBLE_EQ(percentile({7}, 98), 7);
+}
+
+TEST(TfTents, FromTheQuerysLabelledSamples) {
+    const Profile p = knownProfile();
+    const auto tents = tentsFromLabelledSamples(p.hu, p.labels, {5, 3}, SoiVocabulary::defaults(), kKb);
+    ASSERT_EQ(tents.size(), 2u);
+    const Tent& liver = tents[0];
+    EXPECT_EQ(liver.name, "liver");
+    EXPECT_EQ(liver.source, TentSource::query) << "12 samples: the query's own, despite KB stats";
+    EXPECT_EQ(liver.samples, 12u);
+    // Sorted: 40..60 step 2 (11 values), 400. p2: rank 0.22 -> 40.44; p98: rank 10.78 ->
+    // 60 + 0.78 * 340 = 325.2; mean of the samples in [40.44, 325.2]: 42..60 -> 51.
+    EXPECT_NEAR(liver.low, 40.44, 1e-9);
+    EXPECT_NEAR(liver.high, 325.2, 1e-9);
+    EXPECT_NEAR(liver.mean, 51, 1e-9);
+    const Tent& bone = tents[1];
+    EXPECT_EQ(bone.source, TentSource::query) << "5 samples is enough";
+    // p2: rank 0.08 -> 708; p98: rank 3.92 -> 1092; mean of 800, 900, 1000.
+    EXPECT_NEAR(bone.low, 708, 1e-9);
+    EXPECT_NEAR(bone.high, 1092, 1e-9);
+    EXPECT_NEAR(bone.mean, 900, 1e-9);
+}
+
+TEST(TfTents, FewSamplesFallBackToTheKb) {
+    const Profile p = knownProfile();
+    const auto tents = tentsFromLabelledSamples(p.hu, p.labels, {6}, SoiVocabulary::defaults(), kKb);
+    ASSERT_EQ(tents.size(), 1u);
+    EXPECT_EQ(tents[0].source, TentSource::kb);
+    EXPECT_EQ(tents[0].samples, 4u);
+    EXPECT_DOUBLE_EQ(tents[0].low, -950);
+    EXPECT_DOUBLE_EQ(tents[0].mean, -850);
+    EXPECT_DOUBLE_EQ(tents[0].high, -700);
+    TentOptions fewer;
+    fewer.minSamples = 4;
+    EXPECT_EQ(tentsFromLabelledSamples(p.hu, p.labels, {6}, SoiVocabulary::defaults(), kKb, fewer)[0].source,
+              TentSource::query);
+}
+
+TEST(TfTents, WithoutKbStatisticsTheQuerySamplesServe) {
+    Profile p;
+    p.add(7, {50, 60});  // spleen: 2 samples, no KB statistics
+    const auto t = tentsFromLabelledSamples(p.hu, p.labels, {7}, SoiVocabulary::defaults(), kKb)[0];
+    EXPECT_EQ(t.source, TentSource::query);
+    EXPECT_NEAR(t.mean, 55, 1e-9);
+    EXPECT_NEAR(t.low, 45, 1e-9) << "widened to the minimum half-width around the apex";
+    EXPECT_NEAR(t.high, 65, 1e-9);
+    const std::string e = errorOf([&] { tentsFromLabelledSamples(p.hu, p.labels, {4}, SoiVocabulary::defaults(), kKb); });
+    EXPECT_TRUE(contains(e, "kidney")) << e;
+}
+
+TEST(TfTents, DegenerateTentsAreWidened) {
+    const Profile p = knownProfile();
+    const Tent t = tentsFromLabelledSamples(p.hu, p.labels, {2}, SoiVocabulary::defaults(), kKb)[0];
+    EXPECT_EQ(t.source, TentSource::query);
+    EXPECT_DOUBLE_EQ(t.mean, 300);
+    EXPECT_DOUBLE_EQ(t.low, 290);
+    EXPECT_DOUBLE_EQ(t.high, 310);
+    const std::vector<SoiIntensityStats> flat{{6, 10, -800, -800, -800}};
+    const Tent k = tentsFromLabelledSamples(p.hu, p.labels, {6}, SoiVocabulary::defaults(), flat)[0];
+    EXPECT_EQ(k.source, TentSource::kb);
+    EXPECT_DOUBLE_EQ(k.low, -810);
+    EXPECT_DOUBLE_EQ(k.high, -790);
+}
+
+TEST(TfTents, BadInputIsAnError) {
+    const Profile p = knownProfile();
+    const auto vocab = SoiVocabulary::defaults();
+    const std::vector<float> shorter(p.hu.begin(), p.hu.end() - 1);
+    EXPECT_NE(errorOf([&] { tentsFromLabelledSamples(shorter, p.labels, {5}, vocab, kKb); }), "");
+    EXPECT_NE(errorOf([&] { tentsFromLabelledSamples(p.hu, p.labels, {1}, vocab, kKb); }), "") << "'other' is no SOI";
+    EXPECT_NE(errorOf([&] { tentsFromLabelledSamples(p.hu, p.labels, {9}, vocab, kKb); }), "");
+    EXPECT_NE(errorOf([&] { tentsFromLabelledSamples(p.hu, p.labels, {5, 5}, vocab, kKb); }), "");
+}
+
+TEST(TfTents, KbStatisticsAreVoxelWeighted) {
+    KbVolumeRecord v1, v2;
+    v1.stats = {{5, 100, 50, 5, 0, 200, 10, 50, 90}, {3, 0, 999, 0, 0, 0, 999, 999, 999}};
+    v2.stats = {{3, 50, 800, 1, 0, 0, 300, 800, 1300}, {5, 300, 70, 5, 0, 200, 30, 70, 110}};
+    const auto agg = aggregateKbStats({v1, v2});
+    ASSERT_EQ(agg.size(), 2u) << "labels in increasing order; empty entries skipped";
+    EXPECT_EQ(agg[0].label, 3);
+    EXPECT_EQ(agg[0].voxels, 50u);
+    EXPECT_DOUBLE_EQ(agg[0].mean, 800);
+    EXPECT_EQ(agg[1].label, 5);
+    EXPECT_EQ(agg[1].voxels, 400u);
+    EXPECT_DOUBLE_EQ(agg[1].mean, 65);
+    EXPECT_DOUBLE_EQ(agg[1].p02, 25);
+    EXPECT_DOUBLE_EQ(agg[1].p98, 105);
+}
+
+TEST(TfTents, TentTransferFunctionUsesTheSlicePalette) {
+    const Profile p = knownProfile();
+    const auto tents = tentsFromLabelledSamples(p.hu, p.labels, {3, 5, 6}, SoiVocabulary::defaults(), kKb);
+    const TransferFunction tf = tentTransferFunction(tents);
+    ASSERT_EQ(tf.components.size(), 3u);
+    EXPECT_EQ(tf.components[0].name, "bone");
+    EXPECT_EQ(tf.components[0].colour, soiApexColour(3));
+    EXPECT_EQ(tf.components[0].points[1].colour, soiApexColour(3));
+    EXPECT_EQ(tf.components[0].points[1].opacity, 0.3);
+    EXPECT_EQ(tf.components[0].source, "query");
+    EXPECT_EQ(tf.components[2].source, "kb");
+    EXPECT_NO_THROW(validateTransferFunction(tf));
+}
+
+// ---- JSON ----
+
+TEST(TfJson, RoundTripIsExact) {
+    ScratchDir dir;
+    const Profile p = knownProfile();
+    TransferFunction tf =
+        tentTransferFunction(tentsFromLabelledSamples(p.hu, p.labels, {3, 5, 6}, SoiVocabulary::defaults(), kKb));
+    tf.name = "query 7";
+    setApexOpacities(tf, {0.123456789012345, 1.0 / 3, 0.9});
+    const fs::path file = dir / "tf.json";
+    writeTransferFunctionJson(tf, file, false);
+    EXPECT_EQ(readTransferFunctionJson(file), tf);
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1) << "no temporary left";
+    const std::string refused = errorOf([&] { writeTransferFunctionJson(tf, file, false); });
+    EXPECT_TRUE(contains(refused, "already exists")) << refused;
+    tf.name = "replaced";
+    writeTransferFunctionJson(tf, file, true);
+    EXPECT_EQ(readTransferFunctionJson(file).name, "replaced");
+    const std::string text = readTextFile(file);
+    EXPECT_TRUE(contains(text, "\"format\": \"cbrtf-transfer-function\"")) << text;
+    EXPECT_TRUE(contains(text, "\"version\": 1")) << text;
+}
+
+TEST(TfJson, PointColoursDefaultToTheTentRamp) {
+    const std::string text = R"({"format": "cbrtf-transfer-function", "version": 1, "components": [
+        {"name": "bone", "colour": [1, 0.5, 0],
+         "points": [{"hu": 200, "opacity": 0}, {"hu": 700, "opacity": 0.4}, {"hu": 900, "opacity": 0.2},
+                    {"hu": 1500, "opacity": 0}]}]})";
+    const TransferFunction tf = parseTransferFunctionJson(text, "inline");
+    const TfComponent& c = tf.components.at(0);
+    EXPECT_EQ(c.apex, 1u) << "the first point of largest opacity";
+    EXPECT_EQ(c.points[0].colour, (Rgb{0, 0, 0}));
+    EXPECT_EQ(c.points[1].colour, (Rgb{1, 0.5, 0}));
+    EXPECT_EQ(c.points[2].colour, (Rgb{0.5, 0.25, 0}));
+    EXPECT_EQ(c.source, "");
+}
+
+TEST(TfJson, BadFilesAreOneLineErrorsNamingTheFile) {
+    ScratchDir dir;
+    const std::string good = formatTransferFunctionJson(twoTents());
+    auto errorFor = [&](const std::string& name, const std::string& text) {
+        const fs::path f = dir / name;
+        writeFile(f, text);
+        const std::string e = errorOf([&] { readTransferFunctionJson(f); });
+        EXPECT_TRUE(contains(e, f.string())) << e;
+        EXPECT_FALSE(contains(e, "\n")) << e;
+        return e;
+    };
+    auto edit = [&](const std::string& from, const std::string& to) {
+        std::string s = good;
+        const auto at = s.find(from);
+        EXPECT_NE(at, std::string::npos) << from;
+        return s.replace(at, from.size(), to);
+    };
+    writeFile(dir / "ok.json", good);
+    EXPECT_EQ(readTransferFunctionJson(dir / "ok.json"), twoTents()) << "the edits below start from a good file";
+    EXPECT_TRUE(contains(errorFor("malformed.json", "{\"format\": "), "not valid JSON"));
+    EXPECT_TRUE(contains(errorFor("array.json", "[1, 2]"), "JSON object"));
+    EXPECT_TRUE(contains(errorFor("noformat.json", edit("\"format\"", "\"fmt\"")), "\"format\""));
+    EXPECT_TRUE(contains(errorFor("version.json", edit("\"version\": 1", "\"version\": 2")), "version 2"));
+    EXPECT_TRUE(contains(errorFor("nocomponents.json", edit("\"components\"", "\"parts\"")), "components"));
+    const std::string empty = R"({"format": "cbrtf-transfer-function", "version": 1, "components": []})";
+    EXPECT_TRUE(contains(errorFor("empty.json", empty), "no components"));
+    EXPECT_TRUE(contains(errorFor("type.json", edit("\"opacity\": 0.3", "\"opacity\": \"high\"")),
+                         "components[0].points[1].opacity must be a number"));
+    EXPECT_TRUE(contains(errorFor("nohu.json", edit("\"hu\": 100", "\"h\": 100")), "has no \"hu\""));
+    EXPECT_TRUE(contains(errorFor("colour.json", edit("\"colour\": [1.0, 0.0, 0.0]", "\"colour\": [1.0, 0.0]")), "3 numbers"));
+    EXPECT_TRUE(contains(errorFor("name.json", edit("\"name\": \"a\"", "\"name\": 7")), "must be a string"));
+    const std::string order = errorFor("order.json", edit("\"hu\": 300", "\"hu\": 150"));
+    EXPECT_TRUE(contains(order, "component 'b'") && contains(order, "increase")) << order;
+    const std::string opacity = errorFor("opacity.json", edit("\"opacity\": 0.3", "\"opacity\": 1.5"));
+    EXPECT_TRUE(contains(opacity, "component 'a'") && contains(opacity, "outside [0,1]")) << opacity;
+    EXPECT_TRUE(contains(errorFor("apex.json", edit("\"apex\": 1", "\"apex\": -1")), "apex"));
+    const std::string missing = errorOf([&] { readTransferFunctionJson(dir / "absent.json"); });
+    EXPECT_TRUE(contains(missing, "not found") && contains(missing, "absent.json")) << missing;
+}
+
+// ---- targets ----
+
+TEST(TfTargets, UniformByDefault) {
+    TransferFunction tf = twoTents();
+    tf.components.push_back(tentComponent("c", kGreen, 400, 500, 600));
+    EXPECT_EQ(uniformTargets(tf), (std::vector<double>(3, 1.0 / 3)));
+    EXPECT_EQ(parseTargets("", tf), uniformTargets(tf));
+    EXPECT_EQ(parseTargets("  ", tf), uniformTargets(tf));
+}
+
+TEST(TfTargets, NamedTargetsAndZeroForTheRest) {
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("bone", kRed, 200, 700, 1500));
+    tf.components.push_back(tentComponent("liver", kBlue, 20, 60, 100));
+    tf.components.push_back(tentComponent("lung", kGreen, -950, -850, -700));
+    EXPECT_EQ(parseTargets("bone=0.7,lung=0.3", tf), (std::vector<double>{0.7, 0, 0.3}));
+    EXPECT_EQ(parseTargets(" lung = 0.3 , bone=0.7 ", tf), (std::vector<double>{0.7, 0, 0.3}));
+    EXPECT_EQ(parseTargets("liver=1", tf), (std::vector<double>{0, 1, 0}));
+    EXPECT_NO_THROW(parseTargets("bone=0.7,lung=0.3000009", tf)) << "within the 1e-6 tolerance";
+    auto reason = [&](const std::string& spec) {
+        const std::string e = errorOf([&] { parseTargets(spec, tf); });
+        EXPECT_TRUE(contains(e, "(--targets)")) << e;
+        return e;
+    };
+    EXPECT_TRUE(contains(reason("bone=0.7,lnug=0.3"), "unknown SOI 'lnug'"));
+    EXPECT_TRUE(contains(reason("bone0.7,lung=0.3"), "name=value"));
+    EXPECT_TRUE(contains(reason("bone=abc,lung=0.3"), "not a number"));
+    EXPECT_TRUE(contains(reason("bone=0.7x,lung=0.3"), "not a number"));
+    EXPECT_TRUE(contains(reason("bone=,lung=1"), "not a number"));
+    EXPECT_TRUE(contains(reason("=0.7,lung=0.3"), "no SOI name"));
+    EXPECT_TRUE(contains(reason("bone=1.3,lung=-0.3"), "negative"));
+    EXPECT_TRUE(contains(reason("bone=0.6,lung=0.3"), "sum to"));
+    EXPECT_TRUE(contains(reason("bone=0.7,lung=0.300002"), "sum to"));
+    EXPECT_TRUE(contains(reason("bone=0.5,bone=0.5"), "more than one"));
+    EXPECT_TRUE(contains(reason("bone=0.7,lung=0.3,"), "empty"));
+    EXPECT_TRUE(contains(reason("bone=inf,lung=0"), "not a number"));
+    EXPECT_TRUE(contains(errorOf([&] { parseTargets("bone=2", tf, "targets"); }), "(targets)"));
+}
