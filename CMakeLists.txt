@@ -41,6 +41,10 @@ add_library(cbrtf_lib STATIC
   src/render/png_image.cpp
   src/report/bar_chart.cpp
   src/render/mpr.cpp
+  src/render/camera.cpp
+  src/render/ray_march.cpp
+  src/render/raycaster.cpp
+  src/render/visibility.cpp
   src/kb/kb_store.cpp
   src/tf/transfer_function.cpp
   src/tf/tents.cpp

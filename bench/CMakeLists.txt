@@ -9,3 +9,9 @@ target_compile_definitions(features_bench PRIVATE CBRTF_SHARED_DIR="${PROJECT_SO
 
 add_executable(query_bench query_bench.cpp)
 target_link_libraries(query_bench PRIVATE cbrtf_lib benchmark::benchmark)
+
+add_executable(render_bench render_bench.cpp render_fixture.cpp)
+target_link_libraries(render_bench PRIVATE cbrtf_lib benchmark::benchmark)
+
+add_executable(render_frame render_frame.cpp render_fixture.cpp)
+target_link_libraries(render_frame PRIVATE cbrtf_lib)

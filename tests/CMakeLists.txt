@@ -13,6 +13,8 @@ add_executable(cbrtf_tests
   kb_test.cpp
   cli_test.cpp
   mpr_test.cpp
+  render_test.cpp
+  visibility_test.cpp
   retrieval_test.cpp
   profile_test.cpp
   features_test.cpp

@@ -1,0 +1,111 @@
+// Google Benchmark for the CPU renderer and the visibility pass (issue 4's speed targets):
+// a 512 x 512 DVR of a 512 x 512 x 200 CT-like volume (phantom patient 0 of seed 1,
+// resampled; see render_fixture.h) with and without shading, with the brick map built in
+// the call or once beforehand, and the optimiser's pattern on a 256^3 volume seen at
+// 256 x 256: one compileView, then evaluations with changing apex opacities. All threads
+// of the machine, wall-clock time; run with --benchmark_repetitions and read the medians.
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "render/raycaster.h"
+#include "render/visibility.h"
+#include "render_fixture.h"
+
+using namespace cbr;
+using namespace cbr::bench;
+
+namespace {
+
+const CtVolume& bigVolume() {
+    static const CtVolume v = benchVolume({512, 512, 200});
+    return v;
+}
+const BrickMap& bigBricks() {
+    static const BrickMap b = buildBrickMap(bigVolume());
+    return b;
+}
+const CtVolume& cubeVolume() {
+    static const CtVolume v = benchVolume({256, 256, 256});
+    return v;
+}
+
+void dvr(benchmark::State& state, bool shading, bool cachedBricks) {
+    const CtVolume& ct = bigVolume();
+    const TransferLut lut = tentLut(benchTents());
+    const Camera cam = makeCamera(ct.geom, benchCameraSpec(ct.geom, 512));
+    RenderOptions o;
+    o.shading = shading;
+    const BrickMap& bricks = bigBricks();
+    for (auto _ : state) {
+        RgbImage im = cachedBricks ? renderDvr(ct, bricks, lut, cam, o) : renderDvr(ct, lut, cam, o);
+        benchmark::DoNotOptimize(im.rgb.data());
+    }
+    state.SetLabel("step " + std::to_string(sampleStepMm(ct.geom, 0)).substr(0, 5) + " mm");
+}
+
+void BM_DvrUnshaded(benchmark::State& s) { dvr(s, false, false); }
+void BM_DvrShaded(benchmark::State& s) { dvr(s, true, false); }
+void BM_DvrUnshadedCachedBricks(benchmark::State& s) { dvr(s, false, true); }
+void BM_DvrShadedCachedBricks(benchmark::State& s) { dvr(s, true, true); }
+
+void BM_BrickMap(benchmark::State& state) {
+    const CtVolume& ct = bigVolume();
+    for (auto _ : state) benchmark::DoNotOptimize(buildBrickMap(ct).lo.data());
+}
+
+Camera cubeCamera() { return makeCamera(cubeVolume().geom, benchCameraSpec(cubeVolume().geom, 256)); }
+
+void BM_VisibilityCompile(benchmark::State& state) {
+    const TransferLut lut = tentLut(benchTents());
+    const Camera cam = cubeCamera();
+    std::size_t kept = 0;
+    for (auto _ : state) kept = compileView(cubeVolume(), lut, cam).samples.size();
+    state.SetLabel(std::to_string(kept) + " kept samples");
+}
+
+// Apex scales the way a simplex search would vary them: every call a different LUT.
+std::vector<TransferLut> optimiserLuts(int n) {
+    std::vector<TransferLut> luts;
+    for (int i = 0; i < n; ++i) {
+        auto tents = benchTents();
+        for (std::size_t m = 0; m < tents.size(); ++m) tents[m].apex *= 0.2f + 1.6f * float((i * 7 + m * 3) % 17) / 16;
+        luts.push_back(tentLut(tents));
+    }
+    return luts;
+}
+
+void BM_VisibilityEvaluate(benchmark::State& state) {
+    const CompiledView view = compileView(cubeVolume(), tentLut(benchTents()), cubeCamera());
+    const std::vector<TransferLut> luts = optimiserLuts(16);
+    std::size_t i = 0;
+    for (auto _ : state) benchmark::DoNotOptimize(evaluate(view, luts[i++ % luts.size()]).shares.data());
+}
+
+void BM_VisibilityCompilePlus200Evaluations(benchmark::State& state) {
+    const std::vector<TransferLut> luts = optimiserLuts(200);
+    const Camera cam = cubeCamera();
+    for (auto _ : state) {
+        const CompiledView view = compileView(cubeVolume(), luts[0], cam);
+        for (const auto& lut : luts) benchmark::DoNotOptimize(evaluate(view, lut).shares.data());
+    }
+}
+
+void BM_VisibilityOneShot(benchmark::State& state) {
+    const TransferLut lut = tentLut(benchTents());
+    const Camera cam = cubeCamera();
+    for (auto _ : state) benchmark::DoNotOptimize(visibility(cubeVolume(), lut, cam).shares.data());
+}
+
+}  // namespace
+
+BENCHMARK(BM_DvrUnshaded)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DvrShaded)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DvrUnshadedCachedBricks)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DvrShadedCachedBricks)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BrickMap)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VisibilityCompile)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VisibilityEvaluate)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VisibilityCompilePlus200Evaluations)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VisibilityOneShot)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_MAIN();

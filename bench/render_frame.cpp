@@ -1,0 +1,135 @@
+// One frame for the cbrtf-vs-VTK comparison (bench/render_vs_vtk.sh).
+//   render_frame write DIR [STEP]  the bench volume as DIR/volume.mhd + volume.raw (float32),
+//                                  the LUT as DIR/tf.txt (hu r g b a per bin) and the view and
+//                                  sample step (mm; default: the renderer's) as DIR/camera.txt,
+//                                  for bench/vtk_render.py
+//   render_frame render DIR RUNS   reads DIR/volume.mhd and the step of DIR/camera.txt, renders
+//                                  the frame unshaded RUNS times after a warm-up, writes
+//                                  DIR/cbrtf.png and prints the median wall-clock milliseconds
+//                                  with and without a prebuilt brick map, and the median CPU
+//                                  time of all threads with it
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "render/raycaster.h"
+#include "render_fixture.h"
+#include "volume/volume_io.h"
+
+using namespace cbr;
+using namespace cbr::bench;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kSize = 512;
+
+void writeFrameInputs(const fs::path& dir, double stepMm) {
+    fs::create_directories(dir);
+    const CtVolume ct = benchVolume({512, 512, 200});
+    const Geometry& g = ct.geom;
+    {
+        std::ofstream raw(dir / "volume.raw", std::ios::binary);
+        raw.write(reinterpret_cast<const char*>(ct.voxels.data()), std::streamsize(ct.voxels.size() * sizeof(float)));
+        std::ofstream mhd(dir / "volume.mhd");
+        mhd.precision(10);
+        mhd << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+               "CompressedData = False\nTransformMatrix = 1 0 0 0 1 0 0 0 1\n"
+            << "Offset = " << g.origin.x << " " << g.origin.y << " " << g.origin.z << "\n"
+            << "ElementSpacing = " << g.spacing.x << " " << g.spacing.y << " " << g.spacing.z << "\n"
+            << "DimSize = " << g.dims[0] << " " << g.dims[1] << " " << g.dims[2] << "\n"
+            << "ElementType = MET_FLOAT\nElementDataFile = volume.raw\n";
+    }
+    const TransferLut lut = tentLut(benchTents());
+    std::ofstream tf(dir / "tf.txt");
+    for (std::size_t b = 0; b < lut.rgba.size(); ++b) {
+        const auto& e = lut.rgba[b];
+        tf << lut.huMin + float(b) * lut.binWidth() << " " << e[0] << " " << e[1] << " " << e[2] << " " << e[3] << "\n";
+    }
+    tf << "# opacity per " << lut.referenceStepMm << " mm\n";
+    const Camera c = makeCamera(g, benchCameraSpec(g, kSize));
+    std::ofstream cam(dir / "camera.txt");
+    cam.precision(10);
+    cam << "width " << c.width << "\nheight " << c.height << "\nstep " << sampleStepMm(g, stepMm) << "\n"
+        << "position " << c.eye.x << " " << c.eye.y << " " << c.eye.z << "\n"
+        << "focal " << c.target.x << " " << c.target.y << " " << c.target.z << "\n"
+        << "viewup " << c.up.x << " " << c.up.y << " " << c.up.z << "\n"
+        << "parallel_scale " << 0.5 * c.height * c.pixelSize << "\n";
+}
+
+double medianMs(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+double processCpuMs() { return 1000.0 * double(std::clock()) / CLOCKS_PER_SEC; }
+
+// Wall-clock milliseconds of f(), and in `cpuMs` the CPU time all threads spent on it, which
+// other jobs on a shared machine disturb less.
+template <class F>
+double timeMs(F&& f, double& cpuMs) {
+    const double c0 = processCpuMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    cpuMs = processCpuMs() - c0;
+    return wall;
+}
+
+double stepOf(const fs::path& cameraFile) {
+    std::ifstream in(cameraFile);
+    for (std::string key; in >> key;) {
+        double value;
+        in >> value;
+        if (key == "step") return value;
+        in.ignore(1 << 20, '\n');
+    }
+    throw std::runtime_error("no step in " + cameraFile.string());
+}
+
+void renderFrame(const fs::path& dir, int runs) {
+    const CtVolume ct = readCtVolume(dir / "volume.mhd");
+    const TransferLut lut = tentLut(benchTents());
+    const Camera cam = makeCamera(ct.geom, benchCameraSpec(ct.geom, kSize));
+    RenderOptions o;
+    o.shading = false;
+    o.stepMm = stepOf(dir / "camera.txt");
+    RgbImage im = renderDvr(ct, lut, cam, o);  // warm-up
+    std::vector<double> full, cached, cachedCpu;
+    double cpu = 0;
+    for (int r = 0; r < runs; ++r) full.push_back(timeMs([&] { im = renderDvr(ct, lut, cam, o); }, cpu));
+    const BrickMap bricks = buildBrickMap(ct);
+    for (int r = 0; r < runs; ++r) {
+        cached.push_back(timeMs([&] { im = renderDvr(ct, bricks, lut, cam, o); }, cpu));
+        cachedCpu.push_back(cpu);
+    }
+    writePng(im, dir / "cbrtf.png");
+    std::printf("full_ms %.2f\ncached_ms %.2f\ncached_cpu_ms %.2f\nstep_mm %.4f\nruns %d\n", medianMs(full),
+                medianMs(cached), medianMs(cachedCpu), o.stepMm, runs);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const std::string mode = argc > 2 ? argv[1] : "";
+    try {
+        if (mode == "write" && (argc == 3 || argc == 4)) {
+            writeFrameInputs(argv[2], argc == 4 ? std::stod(argv[3]) : 0);
+            return 0;
+        }
+        if (mode == "render" && argc == 4) {
+            renderFrame(argv[2], std::max(1, std::stoi(argv[3])));
+            return 0;
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "render_frame: error: %s\n", e.what());
+        return 1;
+    }
+    std::fprintf(stderr, "usage: render_frame write DIR [STEP_MM] | render_frame render DIR RUNS\n");
+    return 2;
+}

@@ -1,0 +1,96 @@
+#!/usr/bin/env bash
+# cbrtf's CPU ray caster against VTK's (vtkFixedPointVolumeRayCastMapper) on one frame: a
+# 512 x 512 unshaded anterior view of the 512 x 512 x 200 bench volume (phantom patient 0 of
+# seed 1, resampled; bench/render_fixture.h) with the abdominal tent TF, at the renderer's
+# default sample step and at 1 mm. Both sides time RUNS renders inside their own process
+# after a warm-up (file loading excluded) and report medians. Writes
+# bench/results/render_vs_vtk/{README.md,cbrtf.png,vtk.png} (images at the default step).
+# VTK is a bench-only dependency (Debian's python3-vtk9, installed here if missing, as root).
+# Usage: bash bench/render_vs_vtk.sh   (BUILD=folder of a -DCBRTF_BENCH=ON build, RUNS=n)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${BUILD:-build}
+RUNS=${RUNS:-9}
+out=bench/results/render_vs_vtk
+
+if ! /usr/bin/python3 -c "import vtk" 2>/dev/null || { [ -z "${DISPLAY:-}" ] && ! command -v xvfb-run >/dev/null; }; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-vtk9 xvfb xauth
+fi
+if [ ! -x "$BUILD/bench/render_frame" ] || [ ! -x "$BUILD/bench/render_bench" ]; then
+  cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCBRTF_BENCH=ON >/dev/null
+  cmake --build "$BUILD" -j "$(nproc)" --target render_frame render_bench
+fi
+# VTK draws its ray-cast image through OpenGL, so it needs a display; xvfb-run gives one.
+vtk_python() { if [ -n "${DISPLAY:-}" ]; then /usr/bin/python3 "$@"; else xvfb-run -a /usr/bin/python3 "$@"; fi; }
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+value() { awk -v k="$1" '$1 == k { print $2 }' "$2"; }
+
+rows=""
+for step in default 1; do
+  if [ "$step" = default ]; then "$BUILD/bench/render_frame" write "$work"; else "$BUILD/bench/render_frame" write "$work" "$step"; fi
+  "$BUILD/bench/render_frame" render "$work" "$RUNS" >"$work/cbrtf.txt"
+  vtk_python bench/vtk_render.py "$work" "$RUNS" >"$work/vtk.txt"
+  full=$(value full_ms "$work/cbrtf.txt"); cached=$(value cached_ms "$work/cbrtf.txt")
+  vtkms=$(value vtk_ms "$work/vtk.txt"); mm=$(value step_mm "$work/cbrtf.txt")
+  cpu=$(value cached_cpu_ms "$work/cbrtf.txt"); vtkcpu=$(value vtk_cpu_ms "$work/vtk.txt")
+  ratioCpu=$(awk -v v="$vtkcpu" -v c="$cpu" 'BEGIN { printf "%.2f", v / c }')
+  ratio=$(awk -v v="$vtkms" -v c="$cached" 'BEGIN { printf "%.2f", v / c }')
+  ratioFull=$(awk -v v="$vtkms" -v c="$full" 'BEGIN { printf "%.2f", v / c }')
+  rows+="| $mm | $full | $cached | $vtkms | $ratioFull | $ratio | $cpu | $vtkcpu | $ratioCpu | $(value mean_abs_diff "$work/vtk.txt") | $(value max_abs_diff "$work/vtk.txt") |"$'\n'
+  if [ "$step" = default ]; then
+    mkdir -p "$out"
+    cp "$work/cbrtf.png" "$work/vtk.png" "$out/"
+  fi
+done
+
+# The Google Benchmark figures of the same build (bench/render_bench.cpp), medians of 5.
+bench=$("$BUILD/bench/render_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true 2>/dev/null |
+  awk '/_median/ { name = $1; sub("/real_time_median", "", name); label = "";
+                   for (i = 7; i <= NF; ++i) label = label " " $i;
+                   printf "| %s | %s %s | %s %s |%s |\n", name, $2, $3, $4, $5, label }')
+
+cat >"$out/README.md" <<EOF
+# cbrtf vs VTK: one DVR frame on the CPU
+
+Written by \`bench/render_vs_vtk.sh\` on $(date -u +%Y-%m-%d), $(nproc) cores
+($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), load average at the end
+$(cut -d' ' -f1-3 /proc/loadavg).
+
+Frame: 512 x 512 pixels, orthographic anterior view of a 512 x 512 x 200 float CT volume
+(phantom patient 0 of population seed 1 resampled to 0.79 x 0.79 x 1.92 mm), the abdominal
+tent TF of \`bench/render_fixture.cpp\` (lung, liver, contrast, bone; opacity per 1 mm),
+no shading, trilinear interpolation, black background. VTK: \`vtkFixedPointVolumeRayCastMapper\`
+with the same sample distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance
+adjustment off, 2 threads, offscreen (Xvfb). cbrtf: \`renderDvr\`, default options otherwise
+(early termination at 0.99, empty-space skipping, all cores). Medians of $RUNS renders
+measured inside each process after one warm-up render; file loading is not timed. "cached"
+reuses the volume's brick map (built once per volume, as VTK keeps its min/max volume
+between frames); "full" builds it in every call.
+
+Wall-clock medians, then the CPU time of all threads per frame (cbrtf cached vs VTK), which
+other jobs on the machine disturb less than the wall clock:
+
+| step (mm) | cbrtf full (ms) | cbrtf cached (ms) | VTK (ms) | VTK / cbrtf full | VTK / cbrtf cached | cbrtf CPU (ms) | VTK CPU (ms) | CPU ratio | mean abs diff (0..255) | max abs diff |
+|---|---|---|---|---|---|---|---|---|---|---|
+${rows}
+The default step is half the smallest voxel spacing. Differences between the two images
+(\`cbrtf.png\`, \`vtk.png\`, default step) come from VTK's 15-bit fixed-point arithmetic and
+its own sample placement; they are largest at the body outline.
+The machine is shared: other jobs ran at the same time, so absolute times vary between runs;
+both renderers ran back to back under the same conditions.
+
+## bench/render_bench (same build, same run)
+DVR: the frame above (512 x 512, 512 x 512 x 200, default step), unshaded and shaded, with
+the brick map built in the call or beforehand. Visibility: the same phantom resampled to
+256^3, anterior view at 256 x 256, one compileView, one evaluate, and one compileView plus
+200 evaluations with changing apex opacities (the optimiser's pattern). Wall-clock time,
+and the CPU time of the benchmark's own thread (one of the workers).
+
+| benchmark | wall (median) | main-thread CPU (median) | note |
+|---|---|---|---|
+${bench}
+EOF
+cat "$out/README.md"

@@ -1,0 +1,547 @@
+// The camera, picking, the min/max bricks and the DVR ray caster: view orientation in LPS,
+// validation of every argument, silhouettes and colours of small synthetic volumes, and the
+// speed features (empty-space skipping, early termination, threads) against the plain march.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "render/camera.h"
+#include "render/ray_march.h"
+#include "render/raycaster.h"
+#include "test_support.h"
+
+using namespace cbr;
+using namespace cbr::test;
+
+namespace {
+
+// 1 HU per bin over -1024..3071; opacity `alpha` and colour `rgb` on [lo, hi], clear elsewhere.
+TransferLut boxLut(float lo, float hi, float alpha, std::array<float, 3> rgb) {
+    TransferLut lut;
+    lut.rgba.assign(4096, {0, 0, 0, 0});
+    lut.component.assign(4096, -1);
+    for (int b = 0; b < 4096; ++b) {
+        const float hu = lut.huMin + float(b);
+        if (hu >= lo && hu <= hi) lut.rgba[b] = {rgb[0], rgb[1], rgb[2], alpha}, lut.component[b] = 0;
+    }
+    return lut;
+}
+
+// Air with an axis-aligned box of `hu` over index range [lo, hi) on every axis.
+CtVolume boxVolume(const Geometry& g, std::array<int, 3> lo, std::array<int, 3> hi, float hu) {
+    CtVolume v(g, -1000);
+    for (int k = lo[2]; k < hi[2]; ++k)
+        for (int j = lo[1]; j < hi[1]; ++j)
+            for (int i = lo[0]; i < hi[0]; ++i) v.at(i, j, k) = hu;
+    return v;
+}
+
+// Soft blobs of several intensities plus noise: enough structure for skipping to matter.
+CtVolume blobVolume(std::uint32_t seed) {
+    const Geometry g = makeGeometry({40, 36, 30}, {1.0, 1.2, 1.5}, {-20, -21, -22});
+    CtVolume v(g, -1000);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    struct Blob {
+        Vec3 c;
+        double r, hu;
+    };
+    std::vector<Blob> blobs;
+    for (int n = 0; n < 6; ++n)
+        blobs.push_back({g.indexToPhysical({u(rng) * 40, u(rng) * 36, u(rng) * 30}), 4 + 8 * u(rng), -200 + 1400 * u(rng)});
+    std::normal_distribution<double> noise(0, 15);
+    for (int k = 0; k < g.dims[2]; ++k)
+        for (int j = 0; j < g.dims[1]; ++j)
+            for (int i = 0; i < g.dims[0]; ++i) {
+                const Vec3 p = g.indexToPhysical({double(i), double(j), double(k)});
+                double hu = -1000;
+                for (const auto& b : blobs)
+                    if (norm(p - b.c) < b.r) hu = std::max(hu, b.hu);
+                v.at(i, j, k) = float(hu + noise(rng));
+            }
+    return v;
+}
+
+TransferLut tissueLut() {
+    TransferLut lut = boxLut(-300, 1500, 0, {0, 0, 0});
+    for (int b = 0; b < 4096; ++b) {
+        const float hu = lut.huMin + float(b);
+        if (hu < -300 || hu > 1500) continue;
+        const float s = (hu + 300) / 1800;
+        lut.rgba[b] = {0.9f, 0.3f + 0.6f * s, 0.2f + 0.3f * s, 0.05f + 0.3f * s};
+    }
+    return lut;
+}
+
+int maxChannelDifference(const RgbImage& a, const RgbImage& b) {
+    int d = 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i) d = std::max(d, std::abs(int(a.rgb[i]) - int(b.rgb[i])));
+    return d;
+}
+
+bool isColour(const RgbImage& im, int x, int y, std::array<std::uint8_t, 3> c) {
+    const auto* p = im.pixel(x, y);
+    return p[0] == c[0] && p[1] == c[1] && p[2] == c[2];
+}
+
+// Columns of row `y` that differ from the background colour.
+std::pair<int, int> rowExtent(const RgbImage& im, int y, std::array<std::uint8_t, 3> bg) {
+    int lo = im.width, hi = -1;
+    for (int x = 0; x < im.width; ++x)
+        if (!isColour(im, x, y, bg)) lo = std::min(lo, x), hi = std::max(hi, x);
+    return {lo, hi};
+}
+
+void expectNear(Vec3 a, Vec3 b, double tol = 1e-9) {
+    EXPECT_NEAR(a.x, b.x, tol);
+    EXPECT_NEAR(a.y, b.y, tol);
+    EXPECT_NEAR(a.z, b.z, tol);
+}
+
+}  // namespace
+
+TEST(Camera, DefaultIsAnteriorWithSuperiorUp) {
+    const Geometry g = makeGeometry({21, 31, 11}, {1, 1, 2}, {-10, 5, 100});
+    const Camera c = makeCamera(g, {});
+    expectNear(c.forward, {0, 1, 0});  // looking from the patient's front toward posterior (+y)
+    expectNear(c.up, {0, 0, 1});       // superior up
+    expectNear(c.right, {1, 0, 0});    // the patient's left on the viewer's right
+    expectNear(c.target, {0, 20, 110});
+    EXPECT_LT(c.eye.y, 5) << "the eye is in front of the volume";
+    EXPECT_EQ(c.width, 512);
+    EXPECT_EQ(c.projection, Projection::orthographic);
+}
+
+TEST(Camera, AzimuthElevationAndRollTurnTheFrame) {
+    const Geometry g = makeGeometry({20, 20, 20}, {1, 1, 1});
+    CameraSpec s;
+    s.azimuthDeg = 90;
+    expectNear(makeCamera(g, s).forward, {-1, 0, 0});  // eye at the patient's left
+    s.azimuthDeg = 180;
+    expectNear(makeCamera(g, s).forward, {0, -1, 0});  // posterior view
+    expectNear(makeCamera(g, s).right, {-1, 0, 0});
+    s = {};
+    s.elevationDeg = 90;
+    expectNear(makeCamera(g, s).forward, {0, 0, -1});  // from above the head, looking down
+    expectNear(makeCamera(g, s).up, {0, 1, 0});
+    s.elevationDeg = -90;
+    expectNear(makeCamera(g, s).forward, {0, 0, 1});
+    s = {};
+    s.rollDeg = 90;
+    expectNear(makeCamera(g, s).up, {1, 0, 0});
+    for (double az : {-400.0, 17.0, 123.0})
+        for (double el : {-90.0, -33.0, 0.0, 61.0, 90.0}) {
+            s = {};
+            s.azimuthDeg = az;
+            s.elevationDeg = el;
+            s.rollDeg = az / 3;
+            const Camera c = makeCamera(g, s);
+            EXPECT_NEAR(norm(c.forward), 1, 1e-12);
+            EXPECT_NEAR(dot(c.forward, c.up), 0, 1e-12);
+            expectNear(cross(c.forward, c.up), c.right, 1e-12);  // right-handed screen frame
+        }
+}
+
+TEST(Camera, ZoomAndFieldOfViewSetThePixelSize) {
+    const Geometry g = makeGeometry({11, 11, 11}, {1, 1, 1});  // bounding sphere radius 5*sqrt(3)
+    CameraSpec s;
+    s.width = 100;
+    s.height = 50;
+    EXPECT_NEAR(makeCamera(g, s).pixelSize, 2 * 5 * std::sqrt(3.0) / 50, 1e-12) << "the sphere fits the smaller side";
+    s.zoom = 2;
+    EXPECT_NEAR(makeCamera(g, s).pixelSize, 5 * std::sqrt(3.0) / 50, 1e-12);
+    s.projection = Projection::perspective;
+    s.fieldOfViewDeg = 90;
+    const Camera p = makeCamera(g, s);
+    EXPECT_NEAR(p.pixelSize, 2 * 1.0 / (2 * 50), 1e-12);
+    EXPECT_NEAR(norm(p.target - p.eye), 5 * std::sqrt(3.0) / std::sin(std::numbers::pi / 4), 1e-9);
+}
+
+TEST(Camera, RejectsEveryInsaneArgument) {
+    const Geometry g = makeGeometry({10, 10, 10}, {1, 1, 1});
+    auto reject = [&](CameraSpec s, const std::string& field) {
+        const std::string e = errorOf([&] { makeCamera(g, s); });
+        EXPECT_NE(e.find("(" + field + ")"), std::string::npos) << "expected an error naming " << field << ", got: " << e;
+    };
+    const double nan = std::nan(""), inf = INFINITY;
+    CameraSpec s;
+    for (int w : {15, 4097, 0, -5}) {
+        s = {};
+        s.width = w;
+        reject(s, "width");
+        s = {};
+        s.height = w;
+        reject(s, "height");
+    }
+    for (double e : {-90.5, 91.0, nan, inf}) {
+        s = {};
+        s.elevationDeg = e;
+        reject(s, "elevation");
+    }
+    for (double a : {nan, inf, -inf}) {
+        s = {};
+        s.azimuthDeg = a;
+        reject(s, "azimuth");
+        s = {};
+        s.rollDeg = a;
+        reject(s, "roll");
+    }
+    for (double z : {0.0, -1.0, nan, inf}) {
+        s = {};
+        s.zoom = z;
+        reject(s, "zoom");
+    }
+    for (double f : {0.5, 171.0, nan}) {
+        s = {};
+        s.fieldOfViewDeg = f;
+        reject(s, "fieldOfView");
+    }
+    EXPECT_NE(errorOf([&] { makeCamera(makeGeometry({10, 1, 10}, {1, 1, 1}), {}); }).find("(volume)"), std::string::npos);
+    EXPECT_NE(errorOf([&] { makeCamera(makeGeometry({10, 10, 10}, {1, 0, 1}), {}); }).find("(volume)"), std::string::npos);
+    s = {};
+    s.width = 16;
+    s.height = 4096;
+    s.elevationDeg = -90;
+    EXPECT_EQ(errorOf([&] { makeCamera(g, s); }), "") << "the limits themselves are accepted";
+}
+
+TEST(CameraPicking, CentrePixelOfAnteriorViewRunsAlongAnteriorPosteriorAxis) {
+    const Geometry g = makeGeometry({30, 40, 20}, {0.8, 0.7, 2.5}, {-50, 10, -20});
+    CameraSpec s;
+    s.width = s.height = 65;  // odd, so the centre pixel's centre is the image centre
+    const Camera c = makeCamera(g, s);
+    const auto ray = pickRay(c, g, 32.5, 32.5);
+    ASSERT_TRUE(ray);
+    expectNear(ray->ray.direction, {0, 1, 0});
+    const Vec3 centre = g.indexToPhysical({14.5, 19.5, 9.5});
+    expectNear(ray->entry(), {centre.x, 10, centre.z}, 1e-9);                // anterior face
+    expectNear(ray->exit(), {centre.x, 10 + 39 * 0.7, centre.z}, 1e-9);      // posterior face
+}
+
+TEST(CameraPicking, OffCentrePixelsMissesAndPointsOutsideTheImage) {
+    const Geometry g = makeGeometry({30, 30, 30}, {1, 1, 1});
+    CameraSpec s;
+    s.width = s.height = 100;
+    const Camera c = makeCamera(g, s);
+    EXPECT_FALSE(pickRay(c, g, 0.5, 0.5)) << "at zoom 1 the image corner lies outside the volume box";
+    const auto right = pickRay(c, g, 75, 50);
+    ASSERT_TRUE(right);
+    EXPECT_GT(right->entry().x, 14.5) << "the image's right half is the patient's left (+x)";
+    const auto top = pickRay(c, g, 50, 25);
+    ASSERT_TRUE(top);
+    EXPECT_GT(top->entry().z, 14.5) << "the image's upper half is superior (+z)";
+    EXPECT_NE(errorOf([&] { pickRay(c, g, -1, 50); }).find("(x)"), std::string::npos);
+    EXPECT_NE(errorOf([&] { pickRay(c, g, 101, 50); }).find("(x)"), std::string::npos);
+    EXPECT_NE(errorOf([&] { pickRay(c, g, 50, std::nan("")); }).find("(y)"), std::string::npos);
+}
+
+TEST(CameraPicking, HonoursDirectionCosinesAndPerspective) {
+    // The same physical box stored with the x and y index axes reversed (RAS-ordered voxels).
+    const Geometry plain = makeGeometry({20, 30, 10}, {1, 1, 1});
+    Geometry flipped = plain;
+    flipped.origin = {19, 29, 0};
+    flipped.direction = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+    CameraSpec s;
+    s.width = s.height = 64;
+    s.azimuthDeg = 30;
+    s.elevationDeg = 20;
+    for (Projection p : {Projection::orthographic, Projection::perspective}) {
+        s.projection = p;
+        const Camera a = makeCamera(plain, s), b = makeCamera(flipped, s);
+        const auto ra = pickRay(a, plain, 40.2, 30.7), rb = pickRay(b, flipped, 40.2, 30.7);
+        ASSERT_TRUE(ra && rb);
+        expectNear(ra->entry(), rb->entry(), 1e-9);
+        expectNear(ra->exit(), rb->exit(), 1e-9);
+    }
+    const Camera persp = makeCamera(plain, s);
+    const auto corner = pickRay(persp, plain, 27, 28), centre = pickRay(persp, plain, 32, 32);
+    ASSERT_TRUE(corner && centre);
+    expectNear(corner->ray.origin, persp.eye);  // perspective rays start at the eye
+    EXPECT_LT(dot(corner->ray.direction, persp.forward), 1 - 1e-6) << "and diverge from the view axis";
+}
+
+TEST(RenderBricks, RangesCoverEverySampleAndOccupancyFollowsTheLut) {
+    const CtVolume ct = blobVolume(3);
+    const BrickMap bricks = buildBrickMap(ct, 2);
+    EXPECT_EQ(bricks.count, (std::array<int, 3>{5, 5, 4}));
+    const VoxelSampler s(ct);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (int n = 0; n < 20000; ++n) {
+        const Float4 p{u(rng) * 39, u(rng) * 35, u(rng) * 29, 0};
+        const float v = s.at(p);
+        Float4 f;
+        const Int4 c = s.cell(p, f) >> BrickMap::kBrickShift;
+        const std::size_t b = (std::size_t(c[2]) * 5 + c[1]) * 5 + c[0];
+        ASSERT_GE(v, bricks.lo[b] - 1e-3f);
+        ASSERT_LE(v, bricks.hi[b] + 1e-3f);
+    }
+    const TransferLut none = boxLut(2000, 2100, 0.5f, {1, 1, 1});
+    std::vector<std::uint8_t> active(none.rgba.size());
+    for (std::size_t b = 0; b < active.size(); ++b) active[b] = none.rgba[b][3] > 0;
+    const auto occ = brickOccupancy(bricks, none, active);
+    EXPECT_EQ(std::count(occ.begin(), occ.end(), 1), 0) << "no voxel reaches 2000 HU";
+    std::fill(active.begin(), active.end(), 1);
+    const auto all = brickOccupancy(bricks, none, active);
+    EXPECT_EQ(std::count(all.begin(), all.end(), 1), long(all.size()));
+}
+
+TEST(RenderBricks, DistanceIsTheChebyshevDistanceToTheNearestOccupiedBrick) {
+    BrickMap bricks;
+    bricks.count = {9, 7, 5};
+    std::vector<std::uint8_t> occupied(9 * 7 * 5, 0);
+    std::mt19937 rng(8);
+    for (int n = 0; n < 6; ++n) occupied[rng() % occupied.size()] = 1;
+    const auto d = brickDistance(bricks, occupied);
+    for (int z = 0; z < 5; ++z)
+        for (int y = 0; y < 7; ++y)
+            for (int x = 0; x < 9; ++x) {
+                int best = 255;
+                for (int q = 0; q < int(occupied.size()); ++q)
+                    if (occupied[q])
+                        best = std::min(best, std::max({std::abs(q % 9 - x), std::abs(q / 9 % 7 - y), std::abs(q / 63 - z)}));
+                ASSERT_EQ(d[(z * 7 + y) * 9 + x], best) << x << "," << y << "," << z;
+            }
+    EXPECT_EQ(brickDistance(bricks, std::vector<std::uint8_t>(occupied.size(), 0))[17], 255) << "nothing occupied";
+}
+
+TEST(RenderDvr, CubeRegressionByImageStatistics) {
+    // A 24 mm cube of 100 HU in air; anterior orthographic view at 1 mm per pixel.
+    const Geometry g = makeGeometry({48, 48, 48}, {1, 1, 1});
+    const CtVolume ct = boxVolume(g, {12, 12, 12}, {36, 36, 36}, 100);
+    const TransferLut lut = boxLut(50, 150, 0.5f, {0.8f, 0.4f, 0.2f});
+    CameraSpec s;
+    s.width = s.height = 64;
+    s.zoom = 47 * std::sqrt(3.0) / 64;  // 1 mm per pixel
+    const Camera cam = makeCamera(g, s);
+    ASSERT_NEAR(cam.pixelSize, 1, 1e-12);
+    RenderOptions o;
+    o.shading = false;
+    o.background = {10, 20, 30};
+    const RgbImage im = renderDvr(ct, lut, cam, o);
+    // Pixel x's centre is at physical x = 23.5 + (x + 0.5 - 32); the cube spans voxels 12..35,
+    // its 50..150 HU shell lies within half a voxel of that, at x in [11.5, 35.5].
+    double sum[3] = {0, 0, 0};
+    int inside = 0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const double px = 23.5 + (x + 0.5 - 32), pz = 23.5 - (y + 0.5 - 32);
+            const bool core = px > 13 && px < 34 && pz > 13 && pz < 34;
+            const bool outside = px < 10.5 || px > 36.5 || pz < 10.5 || pz > 36.5;
+            if (outside) {
+                EXPECT_TRUE(isColour(im, x, y, o.background)) << "background at " << x << "," << y;
+            }
+            if (!core) continue;
+            ++inside;
+            for (int c = 0; c < 3; ++c) sum[c] += im.pixel(x, y)[c];
+        }
+    ASSERT_GT(inside, 300);
+    // 24 mm of opacity 0.5 per mm leaves no background: the colour is the TF's own, less the
+    // <= 1% that early termination at A >= 0.99 leaves out (<= 2.55, plus rounding).
+    EXPECT_NEAR(sum[0] / inside, 0.8 * 255, 3.0);
+    EXPECT_NEAR(sum[1] / inside, 0.4 * 255, 3.0);
+    EXPECT_NEAR(sum[2] / inside, 0.2 * 255, 3.0);
+    // The silhouette: rows through the cube cover pixels 20..43 (x = 11.5..35.5 mm).
+    const auto [lo, hi] = rowExtent(im, 32, o.background);
+    EXPECT_NEAR(lo, 20, 1);
+    EXPECT_NEAR(hi, 43, 1);
+}
+
+TEST(RenderDvr, AnteriorViewShowsPatientLeftOnTheRightAndSuperiorUp) {
+    const Geometry g = makeGeometry({40, 40, 40}, {1, 1, 1});
+    const CtVolume ct = boxVolume(g, {28, 5, 28}, {36, 35, 36}, 500);  // left, superior
+    const TransferLut lut = boxLut(300, 700, 0.3f, {1, 1, 1});
+    CameraSpec s;
+    s.width = s.height = 64;
+    RenderOptions o;
+    o.shading = false;
+    auto centroidX = [&](const RgbImage& im) {
+        double sx = 0, sy = 0, n = 0;
+        for (int y = 0; y < im.height; ++y)
+            for (int x = 0; x < im.width; ++x)
+                if (im.pixel(x, y)[0] > 0) sx += x, sy += y, n += 1;
+        return std::pair{sx / n, sy / n};
+    };
+    const auto [ax, ay] = centroidX(renderDvr(ct, lut, makeCamera(g, s), o));
+    EXPECT_GT(ax, 32) << "patient left shows on the viewer's right";
+    EXPECT_LT(ay, 32) << "superior is up";
+    s.azimuthDeg = 180;
+    const auto [px, py] = centroidX(renderDvr(ct, lut, makeCamera(g, s), o));
+    EXPECT_LT(px, 32) << "from behind, the patient's left is on the viewer's left";
+    EXPECT_LT(py, 32);
+}
+
+TEST(RenderDvr, EmptySpaceSkippingIsExact) {
+    // A skipped brick holds only zero-opacity values and sample positions come from the sample
+    // number alone, so skipping cannot change a single sample: the images are identical.
+    const CtVolume ct = blobVolume(11);
+    const TransferLut lut = boxLut(300, 1200, 0.2f, {0.9f, 0.8f, 0.7f});
+    CameraSpec s;
+    s.width = s.height = 96;
+    for (Projection p : {Projection::orthographic, Projection::perspective})
+        for (bool shade : {false, true}) {
+            s.projection = p;
+            s.azimuthDeg = 37;
+            s.elevationDeg = -25;
+            RenderOptions on, off;
+            on.shading = off.shading = shade;
+            off.emptySpaceSkipping = false;
+            const Camera cam = makeCamera(ct.geom, s);
+            const RgbImage a = renderDvr(ct, lut, cam, on), b = renderDvr(ct, lut, cam, off);
+            EXPECT_EQ(maxChannelDifference(a, b), 0);
+            EXPECT_GT(std::count_if(a.rgb.begin(), a.rgb.end(), [](auto v) { return v > 0; }), 500);
+        }
+}
+
+TEST(RenderDvr, EarlyTerminationChangesAtMostItsThreshold) {
+    // Stopping at A >= 0.99 drops at most 1 - 0.99 of the pixel's colour (unshaded colours are
+    // <= 1), i.e. 2.55 of 255, so after rounding no channel moves by more than 3.
+    const CtVolume ct = blobVolume(17);
+    const TransferLut lut = tissueLut();
+    CameraSpec s;
+    s.width = s.height = 96;
+    s.azimuthDeg = -50;
+    s.elevationDeg = 10;
+    const Camera cam = makeCamera(ct.geom, s);
+    RenderOptions early, full;
+    early.shading = full.shading = false;
+    early.background = full.background = {255, 255, 255};
+    full.earlyTermination = 1;
+    const RgbImage a = renderDvr(ct, lut, cam, early), b = renderDvr(ct, lut, cam, full);
+    EXPECT_LE(maxChannelDifference(a, b), 3);
+    early.earlyTermination = 0.999;
+    EXPECT_LE(maxChannelDifference(renderDvr(ct, lut, cam, early), b), 1);
+}
+
+TEST(RenderDvr, ThreadCountDoesNotChangeTheImage) {
+    const CtVolume ct = blobVolume(23);
+    // 83 pixels: tiles and groups of rays cut by the image edge too.
+    const Camera cam = makeCamera(ct.geom, {Projection::perspective, 10, 20, 0, 1.3, 40, 83, 48});
+    RenderOptions one, three;
+    one.threads = 1;
+    three.threads = 3;
+    EXPECT_EQ(renderDvr(ct, tissueLut(), cam, one).rgb, renderDvr(ct, tissueLut(), cam, three).rgb);
+}
+
+TEST(RenderDvr, DirectionCosinesAreHonoured) {
+    // The same physical object stored with reversed x and y index axes renders the same.
+    const Geometry plain = makeGeometry({30, 30, 30}, {1, 1, 1});
+    const CtVolume a = boxVolume(plain, {18, 6, 15}, {27, 24, 26}, 400);
+    Geometry fg = plain;
+    fg.origin = {29, 29, 0};
+    fg.direction = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+    CtVolume b(fg);
+    for (int k = 0; k < 30; ++k)
+        for (int j = 0; j < 30; ++j)
+            for (int i = 0; i < 30; ++i) b.at(i, j, k) = a.at(29 - i, 29 - j, k);
+    const TransferLut lut = boxLut(200, 600, 0.2f, {1, 0.6f, 0.3f});
+    CameraSpec s;
+    s.width = s.height = 64;
+    s.azimuthDeg = 25;
+    s.elevationDeg = 15;
+    const RgbImage ia = renderDvr(a, lut, makeCamera(plain, s), {}), ib = renderDvr(b, lut, makeCamera(fg, s), {});
+    EXPECT_LE(maxChannelDifference(ia, ib), 1) << "only float rounding of sample positions differs";
+    EXPECT_GT(std::count_if(ia.rgb.begin(), ia.rgb.end(), [](auto v) { return v > 0; }), 300);
+}
+
+TEST(RenderDvr, PerspectiveEnlargesNearObjectsOrthographicDoesNot) {
+    // Two equal 8 mm cubes side by side, one near the anterior face, one at the back.
+    const Geometry g = makeGeometry({48, 48, 48}, {1, 1, 1});
+    CtVolume ct = boxVolume(g, {6, 2, 20}, {14, 10, 28}, 500);  // near the eye (anterior, -y)
+    for (int k = 20; k < 28; ++k)
+        for (int j = 38; j < 46; ++j)
+            for (int i = 34; i < 42; ++i) ct.at(i, j, k) = 500;  // far
+    const TransferLut lut = boxLut(300, 700, 0.5f, {1, 1, 1});
+    CameraSpec s;
+    s.width = s.height = 128;
+    RenderOptions o;
+    o.shading = false;
+    auto widths = [&](const RgbImage& im) {
+        int nearW = 0, farW = 0;
+        for (int x = 0; x < im.width; ++x) {
+            if (im.pixel(x, 64)[0] == 0) continue;
+            (x < 64 ? nearW : farW) += 1;
+        }
+        return std::pair{nearW, farW};
+    };
+    const auto [on, of] = widths(renderDvr(ct, lut, makeCamera(g, s), o));
+    EXPECT_GT(on, 5);
+    EXPECT_NEAR(on, of, 1) << "orthographic: equal objects, equal size";
+    s.projection = Projection::perspective;
+    s.fieldOfViewDeg = 60;
+    const auto [pn, pf] = widths(renderDvr(ct, lut, makeCamera(g, s), o));
+    EXPECT_GT(pn, pf + 2) << "perspective: the nearer cube looks bigger";
+}
+
+TEST(RenderDvr, ShadingLightsFacingSurfacesMoreThanGrazingOnes) {
+    const Geometry g = makeGeometry({40, 40, 40}, {1, 1, 1});
+    CtVolume ct(g, -1000);
+    for (int k = 0; k < 40; ++k)
+        for (int j = 0; j < 40; ++j)
+            for (int i = 0; i < 40; ++i)
+                if (norm(Vec3{i - 19.5, j - 19.5, k - 19.5}) < 14) ct.at(i, j, k) = 300;
+    const TransferLut lut = boxLut(0, 700, 0.9f, {0.6f, 0.6f, 0.6f});
+    CameraSpec s;
+    s.width = s.height = 64;
+    const Camera cam = makeCamera(g, s);
+    RenderOptions shaded;
+    const RgbImage im = renderDvr(ct, lut, cam, shaded);
+    // Screen centre faces the headlight; x = 32 +- 12 px (~ +-13 mm) grazes the sphere.
+    const int centre = im.pixel(32, 32)[0], rim = std::max(im.pixel(20, 32)[0], im.pixel(44, 32)[0]);
+    EXPECT_GT(centre, rim + 40);
+    shaded.shading = false;
+    const RgbImage flat = renderDvr(ct, lut, cam, shaded);
+    EXPECT_NEAR(flat.pixel(32, 32)[0], 0.6 * 255, 3) << "the TF colour, less <= 1% from early termination";
+}
+
+TEST(RenderDvr, RejectsBadInput) {
+    const Geometry g = makeGeometry({16, 16, 16}, {1, 1, 1});
+    const CtVolume ct(g, 0);
+    const TransferLut lut = boxLut(-100, 100, 0.5f, {1, 1, 1});
+    CameraSpec s;
+    s.width = s.height = 16;
+    const Camera cam = makeCamera(g, s);
+    auto where = [&](const TransferLut& l, const Camera& c, const RenderOptions& o) {
+        const std::string e = errorOf([&] { renderDvr(ct, l, c, o); });
+        const auto open = e.rfind('(');
+        return open == std::string::npos ? e : e.substr(open);
+    };
+    RenderOptions o;
+    EXPECT_EQ(where(lut, cam, o), "");
+    for (double step : {-1.0, std::nan(""), 0.001}) {
+        o = {};
+        o.stepMm = step;
+        EXPECT_EQ(where(lut, cam, o), "(stepMm)");
+    }
+    for (double et : {0.0, 1.5, std::nan("")}) {
+        o = {};
+        o.earlyTermination = et;
+        EXPECT_EQ(where(lut, cam, o), "(earlyTermination)");
+    }
+    o = {};
+    TransferLut bad = lut;
+    bad.rgba.resize(1);
+    bad.component.resize(1);
+    EXPECT_EQ(where(bad, cam, o), "(lut)");
+    bad = lut;
+    bad.huMax = bad.huMin;
+    EXPECT_EQ(where(bad, cam, o), "(lut)");
+    bad = lut;
+    bad.component.resize(10);
+    EXPECT_EQ(where(bad, cam, o), "(lut)");
+    bad = lut;
+    bad.rgba[5][3] = 1.5f;
+    EXPECT_EQ(where(bad, cam, o), "(lut)");
+    bad = lut;
+    bad.referenceStepMm = 0;
+    EXPECT_EQ(where(bad, cam, o), "(lut)");
+    Camera tiny = cam;
+    tiny.width = 8;
+    EXPECT_EQ(where(lut, tiny, o), "(camera)");
+    const BrickMap other = buildBrickMap(CtVolume(makeGeometry({8, 8, 8}, {1, 1, 1})));
+    EXPECT_NE(errorOf([&] { renderDvr(ct, other, lut, cam, o); }).find("(bricks)"), std::string::npos);
+}
