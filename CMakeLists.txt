@@ -17,6 +17,7 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(NLopt REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 
 add_library(cbrtf_lib STATIC
@@ -38,9 +39,11 @@ add_library(cbrtf_lib STATIC
   src/rays/profile_sampling.cpp
   src/rays/coplanar_images.cpp
   src/rays/oblique_ray.cpp
+  src/rays/ray_band.cpp
   src/render/png_image.cpp
   src/report/bar_chart.cpp
   src/render/mpr.cpp
+  src/render/quarter_view.cpp
   src/render/camera.cpp
   src/render/ray_march.cpp
   src/render/raycaster.cpp
@@ -51,6 +54,7 @@ add_library(cbrtf_lib STATIC
   src/tf/tf_json.cpp
   src/tf/targets.cpp
   src/tf/tf_exchange.cpp
+  src/tf/optimise.cpp
   src/profile/bounds.cpp
   src/profile/distances.cpp
   src/profile/dtw_kernel.cpp
@@ -62,6 +66,8 @@ add_library(cbrtf_lib STATIC
   src/features/model_path.cpp
   src/features/file_hash.cpp
   src/features/kb_features.cpp
+  src/features/band_features.cpp
+  src/retrieval/ray_location.cpp
   src/retrieval/retrieval_kb.cpp
   src/retrieval/retrieval.cpp
   src/retrieval/evaluation.cpp
@@ -71,6 +77,9 @@ add_library(cbrtf_lib STATIC
   src/kb/kb_info.cpp
   src/app/commands.cpp
   src/app/demo.cpp
+  src/app/tf_design.cpp
+  src/app/tf_commands.cpp
+  src/app/cli_args.cpp
 )
 # ITK headers stay inside the two files that wrap it, so the rest builds fast.
 # (/usr/include as a plain -I would break the compiler's #include_next.)
@@ -89,7 +98,7 @@ set_source_files_properties(${CBRTF_OPENCV_SOURCES} PROPERTIES COMPILE_OPTIONS "
 target_include_directories(cbrtf_lib PUBLIC src)
 target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES} ${OpenCV_LIBS})
 target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG
-  nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads)
+  nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads NLopt::nlopt)
 
 add_executable(cbrtf src/app/main.cpp)
 target_link_libraries(cbrtf PRIVATE cbrtf_lib)

@@ -15,3 +15,6 @@ target_link_libraries(render_bench PRIVATE cbrtf_lib benchmark::benchmark)
 
 add_executable(render_frame render_frame.cpp render_fixture.cpp)
 target_link_libraries(render_frame PRIVATE cbrtf_lib)
+
+add_executable(optimise_bench optimise_bench.cpp render_fixture.cpp)
+target_link_libraries(optimise_bench PRIVATE cbrtf_lib benchmark::benchmark)

@@ -1,5 +1,7 @@
 // Google Benchmark for whole queries (issue 3's speed targets) on a real KB: the
-// two-stage query including the CNN forward pass of its two images, DTW-only and ED-only
+// two-stage and fused queries including the CNN forward pass of their two images (and, for
+// fused, the ray-band features; the volume's body box is computed once per volume, like
+// loading it), DTW-only and ED-only
 // queries, and in the same process the unpruned exhaustive DTW scan as the baseline the
 // pruned search is measured against. The KB (with features) and an unseen query volume
 // come from $CBRTF_BENCH_KB and $CBRTF_BENCH_VOLUME; bench/query_speed.sh makes both.
@@ -22,6 +24,7 @@ struct Fixture {
     std::unique_ptr<Retriever> retriever;
     std::unique_ptr<FeatureExtractor> extractor;
     CtVolume ct;
+    BodyBox body;
     std::vector<std::pair<Vec3, Vec3>> lines;
 };
 
@@ -36,6 +39,7 @@ Fixture* fixture() {
         x->extractor = extractorForKb(info);
         x->retriever = std::make_unique<Retriever>(loadRetrievalKb(*x->store, info.id), DtwOptions{}, 2);
         x->ct = readCtVolume(volume);
+        x->body = bodyBoxOfVolume(x->ct);
         const Geometry& g = x->ct.geom;
         const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] / 2.0, g.dims[2] / 2.0});
         for (int i = 0; i < 24; ++i) {  // in-plane lines at several angles and heights
@@ -57,12 +61,13 @@ void runQueries(benchmark::State& state, RetrievalMethod method) {
     std::size_t i = 0;
     for (auto _ : state) {
         const auto& [a, b] = f->lines[i++ % f->lines.size()];
-        benchmark::DoNotOptimize(runQuery(*f->retriever, f->extractor.get(), f->ct, a, b, {method, 40, 5, false}));
+        benchmark::DoNotOptimize(runQuery(*f->retriever, f->extractor.get(), f->ct, a, b, {method, 40, 5, false, {}}, 1, {}, &f->body));
     }
     state.SetLabel(std::to_string(f->retriever->kb().size()) + " KB rays");
 }
 
 void BM_TwoStageQueryWithCnn(benchmark::State& s) { runQueries(s, RetrievalMethod::twoStage); }
+void BM_FusedQueryWithCnn(benchmark::State& s) { runQueries(s, RetrievalMethod::fused); }
 void BM_DtwQuery(benchmark::State& s) { runQueries(s, RetrievalMethod::dtw); }
 void BM_EdQuery(benchmark::State& s) { runQueries(s, RetrievalMethod::ed); }
 
@@ -84,6 +89,7 @@ void BM_ExhaustiveDtwBaseline(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_TwoStageQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_FusedQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_DtwQuery)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_EdQuery)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ExhaustiveDtwBaseline)->Unit(benchmark::kMillisecond)->Iterations(4)->Repetitions(3)->ReportAggregatesOnly(true);

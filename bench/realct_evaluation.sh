@@ -5,7 +5,7 @@
 # bench/results/realct_vs_phantoms/ and bench/results/realct_loo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=./build/cbrtf
+bin=${CBRTF_BIN:-./build/cbrtf}
 [ -x "$bin" ] || bash scripts/setup.sh
 shared=../shared/data/realct
 [ -d "$shared" ] || { echo "realct_evaluation: $shared is missing" >&2; exit 1; }
@@ -19,7 +19,7 @@ for kb in "$work/phantoms.sqlite" "$work/realct.sqlite"; do
   "$bin" kb features --quiet --kb "$kb" --model mobilenet_v1_1.0_224_embedding.onnx
 done
 mkdir -p bench/results
-"$bin" evaluate --kb "$work/phantoms.sqlite" --queries "$work/realct.sqlite" --methods ed,dtw,cnn,two-stage \
+"$bin" evaluate --kb "$work/phantoms.sqlite" --queries "$work/realct.sqlite" --methods ed,dtw,cnn,two-stage,fused \
   --extractors all --force --out bench/results/realct_vs_phantoms
-"$bin" evaluate --kb "$work/realct.sqlite" --folds 2 --methods ed,dtw,cnn,two-stage \
+"$bin" evaluate --kb "$work/realct.sqlite" --folds 2 --methods ed,dtw,cnn,two-stage,fused \
   --extractors all --force --out bench/results/realct_loo

@@ -18,6 +18,8 @@ add_executable(cbrtf_tests
   retrieval_test.cpp
   profile_test.cpp
   features_test.cpp
+  ray_band_test.cpp
+  tf_design_test.cpp
   tf_test.cpp
   tf_exchange_test.cpp
   ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp

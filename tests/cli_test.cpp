@@ -11,16 +11,6 @@
 namespace fs = std::filesystem;
 using namespace cbr::test;
 
-namespace {
-
-void expectOneErrorLine(const RunResult& r, const std::string& mention) {
-    EXPECT_NE(r.exitCode, 0);
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_EQ(r.err.rfind("cbrtf: error: ", 0), 0u) << r.err;
-    EXPECT_NE(r.err.find(mention), std::string::npos) << r.err;
-}
-
-}  // namespace
 
 TEST(Cli, PhantomThenKbBuildAndInfo) {
     ScratchDir tmp;
@@ -93,8 +83,10 @@ TEST(Cli, FeaturesAndRetrieveEndToEnd) {
     const RunResult f = runCbrtf("kb features --quiet --builtin --kb " + kb);
     ASSERT_EQ(f.exitCode, 0) << f.err;
     EXPECT_NE(f.out.find("builtin-v1-"), std::string::npos);
+    EXPECT_NE(f.out.find("ray-band features of"), std::string::npos) << f.out;
     const RunResult r = runCbrtf("retrieve --json --kb " + kb + line);
     ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.out.find("\"method\": \"fused\""), std::string::npos) << "fused is the default";
     EXPECT_NE(r.out.find("\"sample_labels\""), std::string::npos);
     EXPECT_NE(r.out.find("\"phantom_00"), std::string::npos);
     const RunResult d = runCbrtf("retrieve --method dtw --kb " + kb + line);
@@ -112,8 +104,9 @@ TEST(Cli, FeaturesAndRetrieveEndToEnd) {
     expectOneErrorLine(runCbrtf("evaluate --kb " + kb + " --folds 10 --methods ed --out " + (tmp / "ev").string()),
                        "fewer than the 10 folds");
     EXPECT_FALSE(fs::exists(tmp / "ev"));
-    const RunResult ev = runCbrtf("evaluate --kb " + kb + " --folds 3 --methods ed,two-stage --out " + (tmp / "ev").string());
+    const RunResult ev = runCbrtf("evaluate --kb " + kb + " --folds 3 --methods ed,two-stage,fused --out " + (tmp / "ev").string());
     ASSERT_EQ(ev.exitCode, 0) << ev.err;
+    EXPECT_NE(ev.out.find("| fused |"), std::string::npos) << ev.out;
     EXPECT_TRUE(fs::exists(tmp / "ev" / "recall.png"));
     EXPECT_TRUE(fs::exists(tmp / "ev" / "evaluation.json"));
     EXPECT_NE(ev.out.find("| two-stage |"), std::string::npos) << ev.out;
@@ -129,5 +122,8 @@ TEST(Cli, DemoBuildsTheKbAndQueriesAnUnseenPatient) {
     const std::string md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_NE(md.find("- SOIs retrieved: "), std::string::npos) << md;
     EXPECT_NE(md.find("| 1 | phantom_00"), std::string::npos) << md;
+    EXPECT_NE(md.find("## The transfer function"), std::string::npos) << md;
+    for (const char* f : {"tf_initial.json", "tf_optimised.json", "quarter_initial.png", "quarter_optimised.png"})
+        EXPECT_TRUE(fs::exists(tmp / "demo" / f)) << f;
     expectOneErrorLine(runCbrtf("demo --count 3 --out " + (tmp / "demo").string()), "--force");
 }

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "features/band_features.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "phantom/phantom_writer.h"
@@ -190,13 +191,23 @@ TEST(Kb, KilledBuildLeavesThePreviousKbAndResumes) {
     EXPECT_FALSE(fs::exists(partial));
 }
 
-TEST(Kb, FeaturesAreStoredPerExtractor) {
-    ScratchDir tmp;
-    KbStore kb = KbStore::create(tmp / "kb.sqlite", SoiVocabulary::defaults(), RayParams{});
+namespace {
+
+// A new KB holding the second patient of the shared test population.
+KbStore kbWithOnePatient(const fs::path& path) {
+    KbStore kb = KbStore::create(path, SoiVocabulary::defaults(), RayParams{});
     const auto cases = discoverCases(population());
     const LabelledVolume v = loadCase(cases[1], kb.vocab(), StructureTable::defaults());
     kb.addVolume(v.name, v.source, v.ct.geom, intensityStatsByLabel(v.ct, v.labels),
                  extractRays(v.ct, v.labels, kb.vocab(), kb.params()));
+    return kb;
+}
+
+}  // namespace
+
+TEST(Kb, FeaturesAreStoredPerExtractor) {
+    ScratchDir tmp;
+    KbStore kb = kbWithOnePatient(tmp / "kb.sqlite");
     const auto ids = kb.imageIds();
     ASSERT_FALSE(ids.empty());
     EXPECT_NE(errorOf([&] { kb.features("cnn-a"); }).find("no features for extractor 'cnn-a'"), std::string::npos);
@@ -213,4 +224,24 @@ TEST(Kb, FeaturesAreStoredPerExtractor) {
     EXPECT_NE(errorOf([&] { kb.putFeatures({"cnn-a", 3, "", "{}"}, a); }).find("has 2 values"), std::string::npos);
     EXPECT_EQ(kb.features("cnn-a").size(), ids.size()) << "a refused write changes nothing";
     EXPECT_EQ(kb.summary().featuresPerExtractor.at("cnn-b"), std::int64_t(ids.size()));
+}
+
+TEST(Kb, RayFeaturesAreStoredPerRayAndKeptApartFromImageFeatures) {
+    ScratchDir tmp;
+    KbStore kb = kbWithOnePatient(tmp / "kb.sqlite");
+    EXPECT_TRUE(storedBandExtractor(kb).empty());
+    const std::size_t n = computeKbBandFeatures(kb, false);
+    EXPECT_EQ(n, kb.rays().size());
+    const std::string id = storedBandExtractor(kb);
+    EXPECT_EQ(id, BandExtractor().info().id);
+    EXPECT_TRUE(kb.extractors().empty()) << "band features are not an image extractor";
+    const auto stored = kb.rayFeatures(id);
+    ASSERT_EQ(stored.size(), n);
+    const KbRay first = kb.rays().front();
+    EXPECT_EQ(stored.at(first.id).first.size(), std::size_t(BuiltinExtractor::kDim));
+    EXPECT_NE(stored.at(first.id).first, stored.at(first.id).second) << "the two co-planar bands differ";
+    EXPECT_NE(stored.at(first.id).first, stored.at(kb.rays()[1].id).first) << "each ray gets its own bands";
+    EXPECT_NE(errorOf([&] { kb.putRayFeatures({"x", 3, "", "{}"}, {{first.id, {1, 2}, {1, 2, 3}}}); }).find("do not have"),
+              std::string::npos);
+    EXPECT_EQ(kb.summary().featuresPerExtractor.at(id), std::int64_t(n));
 }

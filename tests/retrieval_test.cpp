@@ -60,17 +60,17 @@ TEST(Retrieval, ProfileMethodsFindTheSimilarRayInTheOtherVolume) {
     const Retriever r(loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), ""));
     ASSERT_EQ(r.kb().size(), 4u);
     for (auto method : {RetrievalMethod::ed, RetrievalMethod::dtw}) {
-        const Tiq q{r.kb().profiles[0], 0, nullptr, nullptr};
-        const auto all = r.retrieve(q, {method, 40, 4, false});
+        const Tiq q{r.kb().profiles[0], 0, nullptr, nullptr, nullptr, nullptr, std::nullopt};
+        const auto all = r.retrieve(q, {method, 40, 4, false, {}});
         EXPECT_EQ(all.front().ray, 0u) << "a ray is its own nearest neighbour";
         EXPECT_NEAR(all.front().profileDistance, 0, 1e-9);
-        const auto other = r.retrieve(q, {method, 40, 1, false}, [&](std::size_t id) { return r.kb().rays[id].volumeId != r.kb().rays[0].volumeId; });
+        const auto other = r.retrieve(q, {method, 40, 1, false, {}}, [&](std::size_t id) { return r.kb().rays[id].volumeId != r.kb().rays[0].volumeId; });
         ASSERT_EQ(other.size(), 1u);
         EXPECT_EQ(other.front().ray, 2u) << methodName(method);
     }
-    const Tiq q{r.kb().profiles[0], 0, nullptr, nullptr};
-    EXPECT_NE(errorOf([&] { r.retrieve(q, {RetrievalMethod::cnn, 40, 1, false}); }).find("image features"), std::string::npos);
-    EXPECT_NE(errorOf([&] { r.retrieve(q, {RetrievalMethod::ed, 40, 1, false}, [](std::size_t) { return false; }); })
+    const Tiq q{r.kb().profiles[0], 0, nullptr, nullptr, nullptr, nullptr, std::nullopt};
+    EXPECT_NE(errorOf([&] { r.retrieve(q, {RetrievalMethod::cnn, 40, 1, false, {}}); }).find("image features"), std::string::npos);
+    EXPECT_NE(errorOf([&] { r.retrieve(q, {RetrievalMethod::ed, 40, 1, false, {}}, [](std::size_t) { return false; }); })
                   .find("no KB ray is allowed"),
               std::string::npos);
 }
@@ -82,7 +82,7 @@ TEST(Retrieval, EvaluationCountsRecallAndPrecisionPerSoi) {
     EvalOptions o;
     o.folds = 2;
     o.progress = false;
-    o.methods = {{"ed", RetrievalMethod::ed, 40, 1}, {"dtw", RetrievalMethod::dtw, 40, 1}};
+    o.methods = {{"ed", RetrievalMethod::ed, 40, 1, {}}, {"dtw", RetrievalMethod::dtw, 40, 1, {}}};
     const EvalReport rep = evaluate(r, o);
     ASSERT_EQ(rep.results.size(), 2u);
     for (const MethodResult& m : rep.results) {
@@ -95,6 +95,13 @@ TEST(Retrieval, EvaluationCountsRecallAndPrecisionPerSoi) {
         EXPECT_DOUBLE_EQ(m.all.recall(), 4.0 / 5.0);
         EXPECT_DOUBLE_EQ(m.perSoi[soi("lung")].precision(), 0.0);
         EXPECT_EQ(m.queryMs.size(), 4u);
+        for (std::uint8_t s = 2; s < kVocab.size(); ++s) {
+            SoiTally sum;
+            for (const SoiTally& t : m.perSoiByRun[s]) sum.queries += t.queries, sum.hits += t.hits;
+            EXPECT_EQ(sum.queries, m.perSoi[s].queries) << "every query lands in one run-length bucket";
+            EXPECT_EQ(sum.hits, m.perSoi[s].hits);
+        }
+        EXPECT_EQ(m.perSoiByRun[soi("liver")][0].queries, 2u) << "the liver rays label a single sample";
     }
     const std::string md = evalMarkdown({"t", {rep}, kVocab});
     EXPECT_NE(md.find("| ed | 0.000 | 1.000 | 0.000 | 1.000 | 0.000 | 0.000 | 0.800 |"), std::string::npos) << md;
@@ -123,7 +130,7 @@ TEST(Retrieval, BadInputs) {
     const Retriever r(loadRetrievalKb(kb, ""));
     EvalOptions o;
     o.folds = 3;
-    o.methods = {{"ed", RetrievalMethod::ed, 40, 1}};
+    o.methods = {{"ed", RetrievalMethod::ed, 40, 1, {}}};
     EXPECT_NE(errorOf([&] { evaluate(r, o); }).find("fewer than the 3 folds"), std::string::npos);
     EXPECT_NE(errorOf([&] { parseMethod("cosine"); }).find("unknown retrieval method"), std::string::npos);
 }
@@ -146,10 +153,45 @@ TEST(Retrieval, ExternalQueriesUseTheWholeKb) {
     EvalOptions o;
     o.progress = false;
     o.queries = &queries;
-    o.methods = {{"dtw", RetrievalMethod::dtw, 40, 1}};
+    o.methods = {{"dtw", RetrievalMethod::dtw, 40, 1, {}}};
     const EvalReport rep = evaluate(r, o);
     EXPECT_TRUE(rep.externalQueries);
     EXPECT_TRUE(rep.folds.empty());
     EXPECT_DOUBLE_EQ(rep.results[0].all.recall(), 1.0) << "with no folds, each query finds itself";
     EXPECT_DOUBLE_EQ(rep.results[0].all.precision(), 1.0);
+}
+
+TEST(Retrieval, FusedReRankingWeighsImagesProfilesAndLocation) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    RetrievalKb kb = loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), "");
+    // Slice features tell nothing apart; band features put ray 0 next to ray 3 (B's bone
+    // ray), while its profile is nearest ray 2 (B's liver ray).
+    kb.dim = kb.bandDim = 1;
+    kb.featuresA.assign(4, 0);
+    kb.featuresB.assign(4, 0);
+    kb.bandA = {0, 5, 40, 0.1f};
+    kb.bandB = kb.bandA;
+    kb.locations = {{0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}, {0.5f, 0.9f, 0}};
+    const Retriever r(std::move(kb));
+    const RetrievalKb& k = r.kb();
+    const float zero = 0, band = 0;
+    Tiq q{k.profiles[0], 0, &zero, &zero, &band, &band, std::nullopt};
+    const IdFilter otherVolume = [&](std::size_t id) { return k.rays[id].volumeId != k.rays[0].volumeId; };
+    RetrievalOptions o{RetrievalMethod::fused, 40, 2, false, {1.0, 0.0}};
+    auto m = r.retrieve(q, o, otherVolume);
+    ASSERT_EQ(m.size(), 2u);
+    EXPECT_EQ(m[0].ray, 3u) << "the image term wins at weight 1";
+    EXPECT_NEAR(m[0].imageDistance, 0.2, 1e-6) << "the band distances are part of the fused image distance";
+    EXPECT_GT(m[0].profileDistance, m[1].profileDistance);
+    o.fusion = {0.0, 0.0};
+    EXPECT_EQ(r.retrieve(q, o, otherVolume)[0].ray, 2u) << "with no image weight the DTW order remains";
+    EXPECT_EQ(r.retrieve(q, {RetrievalMethod::twoStage, 40, 1, false, {}}, otherVolume)[0].ray, 2u)
+        << "the paper's two-stage method ignores bands";
+    // The location prior: the query runs where ray 2 runs, 0.4 of the body away from ray 3.
+    o.fusion = {1.0, 10.0};
+    q.location = RayLocation{0.5f, 0.5f, 0};
+    EXPECT_EQ(r.retrieve(q, o, otherVolume)[0].ray, 2u);
+    q.location = RayLocation{0.5f, 0.9f, 0};
+    EXPECT_EQ(r.retrieve(q, o, otherVolume)[0].ray, 3u);
 }

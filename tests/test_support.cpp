@@ -78,4 +78,11 @@ CtVolume rampVolume(const Geometry& g, Vec3 gradient, double offset) {
     return v;
 }
 
+void expectOneErrorLine(const RunResult& r, const std::string& mention) {
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.rfind("cbrtf: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(mention), std::string::npos) << r.err;
+}
+
 }  // namespace cbr::test

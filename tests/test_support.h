@@ -42,6 +42,8 @@ struct RunResult {
 // Runs the cbrtf executable with `args` (a shell-quoted string), capturing both streams.
 RunResult runCbrtf(const std::string& args);
 std::string cbrtfBinary();
+// A failed run that printed exactly one line, `cbrtf: error: ...`, mentioning `mention`.
+void expectOneErrorLine(const RunResult& r, const std::string& mention);
 
 // The message of the cbr::Error that `f` throws, or "" if it throws none.
 std::string errorOf(const std::function<void()>& f);

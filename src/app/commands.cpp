@@ -12,13 +12,16 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "app/cli_args.h"
 #include "app/demo.h"
+#include "app/tf_commands.h"
 #include "core/error.h"
 #include "core/paths.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "phantom/phantom_writer.h"
 #include "features/extractor.h"
+#include "features/band_features.h"
 #include "features/kb_features.h"
 #include "report/bar_chart.h"
 #include "retrieval/query.h"
@@ -35,7 +38,7 @@ struct EvaluateOptions {
     fs::path kb, out;
     int folds = 10;
     std::uint64_t seed = 0;
-    std::string methods = "ed,dtw,cnn,two-stage";
+    std::string methods = "ed,dtw,cnn,two-stage,fused";
     std::vector<std::string> extractors;
     std::vector<std::size_t> topNs;
     std::size_t votes = 1;
@@ -44,13 +47,6 @@ struct EvaluateOptions {
     bool force = false;
 };
 
-std::vector<std::string> splitList(const std::string& csv) {
-    std::vector<std::string> out;
-    std::stringstream ss(csv);
-    for (std::string item; std::getline(ss, item, ',');)
-        if (!item.empty()) out.push_back(item);
-    return out;
-}
 
 void runEvaluate(const EvaluateOptions& o) {
     std::vector<EvalMethod> methods;
@@ -58,16 +54,16 @@ void runEvaluate(const EvaluateOptions& o) {
     const std::string bandNote = o.band >= 0 ? " (DTW band " + std::to_string(o.band) + ")" : "";
     for (const auto& name : splitList(o.methods)) {
         const RetrievalMethod m = parseMethod(name);
-        if (m == RetrievalMethod::dtw || m == RetrievalMethod::twoStage) {
-            methods.push_back({name + bandNote, m, 40, 1});
-            if (o.votes > 1) methods.push_back({name + bandNote + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes});
+        if (m == RetrievalMethod::dtw || m == RetrievalMethod::twoStage || m == RetrievalMethod::fused) {
+            methods.push_back({name + bandNote, m, 40, 1, {}});
+            if (o.votes > 1) methods.push_back({name + bandNote + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}});
             continue;
         }
-        needsFeatures |= m == RetrievalMethod::cnn || m == RetrievalMethod::twoStage;
-        methods.push_back({name, m, 40, 1});
-        if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes});
+        needsFeatures |= usesImages(m);
+        methods.push_back({name, m, 40, 1, {}});
+        if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}});
     }
-    for (std::size_t n : o.topNs) methods.push_back({"two-stage (N=" + std::to_string(n) + ")", RetrievalMethod::twoStage, n, 1});
+    for (std::size_t n : o.topNs) methods.push_back({"two-stage (N=" + std::to_string(n) + ")", RetrievalMethod::twoStage, n, 1, {}});
     needsFeatures |= !o.topNs.empty();
     if (methods.empty()) throw Error("no methods to evaluate", "--methods");
     StagedFolder folder(o.out, o.force);
@@ -91,7 +87,7 @@ void runEvaluate(const EvaluateOptions& o) {
         // Profile-only methods do not depend on the extractor: evaluate them once.
         std::vector<EvalMethod> run;
         for (const auto& m : methods)
-            if (e == 0 || m.method == RetrievalMethod::cnn || m.method == RetrievalMethod::twoStage) run.push_back(m);
+            if (e == 0 || usesImages(m.method)) run.push_back(m);
         DtwOptions dtw;
         dtw.bandRadius = o.band;
         const Retriever retriever(loadRetrievalKb(kb, extractors[e]), dtw);
@@ -111,31 +107,14 @@ void runEvaluate(const EvaluateOptions& o) {
     std::cout << evalMarkdown(suite);
 }
 
-Vec3 parsePoint(const std::string& text, const std::string& option) {
-    Vec3 p;
-    char tail = 0;
-    if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &p.x, &p.y, &p.z, &tail) != 3 || !std::isfinite(p.x) ||
-        !std::isfinite(p.y) || !std::isfinite(p.z))
-        throw Error("expected a physical point x,y,z in mm, got '" + text + "'", option);
-    return p;
-}
 
 struct RetrieveOptions {
     fs::path kb, volume;
-    std::string from, to, method = "two-stage", extractor;
+    std::string from, to, method = "fused", extractor;
     std::size_t topN = 40, keep = 5, votes = 1;
     bool extend = false, json = false;
 };
 
-// The KB's extractor with id `wanted`, or its only/first one; throws naming the KB.
-ExtractorInfo kbExtractor(const KbStore& kb, const std::string& wanted) {
-    const auto all = kb.extractors();
-    for (const auto& e : all)
-        if (wanted.empty() || e.id == wanted) return e;
-    throw Error(wanted.empty() ? "the KB has no image features; run `cbrtf kb features`"
-                               : "the KB has no features for extractor '" + wanted + "'",
-                kb.path().string());
-}
 
 std::string formatVec(Vec3 v) {
     char b[96];
@@ -147,7 +126,7 @@ void runRetrieve(const RetrieveOptions& o) {
     const RetrievalMethod method = parseMethod(o.method);
     const Vec3 from = parsePoint(o.from, "--from"), to = parsePoint(o.to, "--to");
     const KbStore kb = KbStore::open(o.kb, false);
-    const bool image = method == RetrievalMethod::cnn || method == RetrievalMethod::twoStage;
+    const bool image = usesImages(method);
     std::optional<ExtractorInfo> info;
     std::unique_ptr<FeatureExtractor> extractor;
     if (image) {
@@ -160,7 +139,7 @@ void runRetrieve(const RetrieveOptions& o) {
     qo.extendToVolume = o.extend;
     QueryResult r;
     try {
-        r = runQuery(retriever, extractor.get(), ct, from, to, {method, o.topN, o.keep, false}, o.votes, qo);
+        r = runQuery(retriever, extractor.get(), ct, from, to, {method, o.topN, o.keep, false, {}}, o.votes, qo);
     } catch (const Error& e) {
         if (!e.where().empty()) throw;
         throw Error(e.reason(), "--from/--to in " + o.volume.string());
@@ -279,7 +258,7 @@ int runCli(int argc, char** argv) {
     std::string featureModel;
     bool featureBuiltin = false;
     std::size_t featureBatch = 16;
-    auto* kbFeatures = kb->add_subcommand("features", "compute and store the KB's image features for one extractor");
+    auto* kbFeatures = kb->add_subcommand("features", "compute and store the KB's image features for one extractor (and, once, its ray-band features)");
     kbFeatures->add_option("--kb", kbPath, "KB file")->required();
     auto* modelOpt = kbFeatures->add_option("--model", featureModel, "ONNX model file or name (searched in $CBRTF_MODEL_PATH, ../shared/models)");
     kbFeatures->add_flag("--builtin", featureBuiltin, "the model-free builtin-v1 extractor")->excludes(modelOpt);
@@ -292,13 +271,57 @@ int runCli(int argc, char** argv) {
     retrieveCmd->add_option("--volume", rt.volume, "the CT (any readable format or a DICOM folder)")->required();
     retrieveCmd->add_option("--from", rt.from, "first point x,y,z (mm, LPS)")->required();
     retrieveCmd->add_option("--to", rt.to, "second point x,y,z (mm, LPS)")->required();
-    retrieveCmd->add_option("--method", rt.method, "ed, dtw, cnn or two-stage")->capture_default_str();
+    retrieveCmd->add_option("--method", rt.method, "ed, dtw, cnn, two-stage (the paper's) or fused (ours)")->capture_default_str();
     retrieveCmd->add_option("--extractor", rt.extractor, "the KB's extractor id (default: its first)");
-    retrieveCmd->add_option("--top-n", rt.topN, "image-stage candidates for two-stage")->capture_default_str()->check(CLI::Range(1, 100000));
+    retrieveCmd->add_option("--top-n", rt.topN, "image-stage candidates for two-stage and fused")->capture_default_str()->check(CLI::Range(1, 100000));
     retrieveCmd->add_option("--keep", rt.keep, "matches to print")->capture_default_str()->check(CLI::Range(1, 1000));
     retrieveCmd->add_option("--votes", rt.votes, "SOIs by majority over the best k matches")->capture_default_str()->check(CLI::Range(1, 1000));
     retrieveCmd->add_flag("--extend", rt.extend, "use the whole line through the volume, not just the segment");
     retrieveCmd->add_flag("--json", rt.json, "print JSON");
+
+    QueryCommandOptions qc;
+    bool noOptimise = false;
+    auto* queryCmd = app.add_subcommand("query", "design a transfer function from a line drawn through a volume");
+    queryCmd->add_option("--kb", qc.kb, "KB file")->required();
+    queryCmd->add_option("--volume", qc.volume, "the CT (any readable format or a DICOM folder)")->required();
+    queryCmd->add_option("--from", qc.from, "first point x,y,z (mm, LPS)")->required();
+    queryCmd->add_option("--to", qc.to, "second point x,y,z (mm, LPS)")->required();
+    queryCmd->add_option("--target", qc.targets, "visibility targets, e.g. bone=0.7,lung=0.3 (default: uniform)");
+    queryCmd->add_option("--method", qc.method, "retrieval method")->capture_default_str();
+    queryCmd->add_option("--extractor", qc.extractor, "the KB's extractor id (default: its first)");
+    queryCmd->add_option("--out", qc.out, "TF JSON to write (the optimised TF)")->required();
+    queryCmd->add_option("--report", qc.report, "also write a JSON report: SOIs, labels, tents, initial and optimised TF");
+    queryCmd->add_flag("--no-optimise", noOptimise, "keep the initial apex opacities (0.3)");
+    queryCmd->add_flag("--extend", qc.extend, "use the whole line through the volume, not just the segment");
+    queryCmd->add_flag("--force", qc.force, "replace existing outputs");
+
+    RenderCommandOptions rc;
+    std::string tfFormat;
+    bool perspective = false, noShading = false;
+    auto* renderCmd = app.add_subcommand("render", "render a volume with a transfer function (DVR) to PNG");
+    renderCmd->add_option("--volume", rc.volume, "the CT")->required();
+    renderCmd->add_option("--tf", rc.tf, "TF file: cbrtf JSON, Slicer .vp / .vp.json or ParaView JSON")->required();
+    renderCmd->add_option("--tf-format", tfFormat, "cbrtf, slicer-vp, slicer-vp-json or paraview (default: detected)");
+    renderCmd->add_option("--azimuth", rc.camera.azimuthDeg, "degrees about the superior axis (90: from the patient's left)")->capture_default_str();
+    renderCmd->add_option("--elevation", rc.camera.elevationDeg, "degrees, -90..90 (90: from above the head)")->capture_default_str();
+    renderCmd->add_option("--roll", rc.camera.rollDeg, "degrees about the viewing direction")->capture_default_str();
+    renderCmd->add_option("--zoom", rc.camera.zoom, "1: the volume just fits")->capture_default_str();
+    int size = 512;
+    renderCmd->add_option("--size", size, "image width and height in pixels (16..4096)")->capture_default_str();
+    renderCmd->add_option("--step", rc.render.stepMm, "sample step in mm (0: half the smallest spacing)")->capture_default_str();
+    renderCmd->add_flag("--perspective", perspective, "perspective instead of orthographic projection");
+    renderCmd->add_flag("--no-shading", noShading, "no gradient (Phong) shading");
+    renderCmd->add_option("--out", rc.out, "PNG to write")->required();
+    renderCmd->add_flag("--force", rc.force, "replace an existing PNG");
+
+    TfExportOptions te;
+    auto* tfCmd = app.add_subcommand("tf", "transfer-function files");
+    tfCmd->require_subcommand(1);
+    auto* tfExport = tfCmd->add_subcommand("export", "convert a TF to 3D Slicer (.vp, .vp.json) or ParaView JSON");
+    tfExport->add_option("--tf", te.tf, "TF file (any supported format)")->required();
+    tfExport->add_option("--out", te.out, "file to write")->required();
+    tfExport->add_option("--format", te.format, "slicer-vp, slicer-vp-json, paraview or cbrtf (default: from --out's name)");
+    tfExport->add_flag("--force", te.force, "replace an existing file");
 
     DemoOptions demo;
     auto* demoCmd = app.add_subcommand("demo", "generate phantoms, build the KB and report");
@@ -314,7 +337,7 @@ int runCli(int argc, char** argv) {
     evalCmd->add_option("--out", ev.out, "report folder (must not exist)")->required();
     evalCmd->add_option("--folds", ev.folds, "number of folds")->capture_default_str();
     evalCmd->add_option("--seed", ev.seed, "0: folds in KB order; else a seeded shuffle")->capture_default_str();
-    evalCmd->add_option("--methods", ev.methods, "comma-separated: ed, dtw, cnn, two-stage")->capture_default_str();
+    evalCmd->add_option("--methods", ev.methods, "comma-separated: ed, dtw, cnn, two-stage, fused")->capture_default_str();
     evalCmd->add_option("--extractors", extractorList, "comma-separated extractor ids, or all (default: the KB's first)");
     evalCmd->add_option("--top-n", ev.topNs, "also two-stage with these N (Table A2), e.g. 5,10,20,40,80,160")->delimiter(',');
     evalCmd->add_option("--votes", ev.votes, "also top-k voting with k = this")->capture_default_str();
@@ -354,6 +377,21 @@ int runCli(int argc, char** argv) {
             KbStore store = KbStore::open(kbPath, true);
             const std::size_t n = computeKbFeatures(store, *extractor, featureBatch, !quiet);
             std::cout << "stored " << n << " feature vectors for " << extractor->info().id << "\n";
+            if (storedBandExtractor(store).empty()) {
+                const std::size_t b = computeKbBandFeatures(store, !quiet);
+                std::cout << "stored the ray-band features of " << b << " rays (" << BandExtractor().info().id << ")\n";
+            }
+        } else if (*queryCmd) {
+            qc.optimise = !noOptimise;
+            runQueryCommand(qc);
+        } else if (*renderCmd) {
+            if (!tfFormat.empty()) rc.tfFormat = tfFormat;
+            rc.camera.width = rc.camera.height = size;
+            rc.camera.projection = perspective ? Projection::perspective : Projection::orthographic;
+            rc.render.shading = !noShading;
+            runRenderCommand(rc);
+        } else if (*tfExport) {
+            runTfExport(te);
         } else if (*retrieveCmd) {
             runRetrieve(rt);
         } else if (*evalCmd) {

@@ -2,6 +2,7 @@
 // of an axial slice crossing the most SOIs), so the demo shows a line a user would draw;
 // retrieval never sees those labels, they only score the answer.
 #include "app/demo.h"
+#include "app/tf_design.h"
 
 #include <cstdio>
 #include <fstream>
@@ -12,12 +13,16 @@
 #include "core/error.h"
 #include "core/paths.h"
 #include "core/progress.h"
+#include "features/band_features.h"
 #include "features/kb_features.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "phantom/phantom_writer.h"
 #include "rays/profile_sampling.h"
 #include "render/mpr.h"
+#include "render/quarter_view.h"
+#include "render/raycaster.h"
+#include "tf/tf_json.h"
 #include "retrieval/query.h"
 #include "volume/dataset.h"
 
@@ -98,6 +103,7 @@ void runDemo(const DemoOptions& o) {
     {
         KbStore kb = KbStore::open(kbPath, true);
         computeKbFeatures(kb, *extractor, 16, true);
+        computeKbBandFeatures(kb, true);
     }
     const std::uint64_t querySeed = o.seed + 1000;
     std::fprintf(stderr, "demo: querying an unseen phantom (seed %llu)\n", (unsigned long long)querySeed);
@@ -107,7 +113,18 @@ void runDemo(const DemoOptions& o) {
     const DemoLine line = pickLine(q);
     const KbStore kb = KbStore::open(kbPath, false);
     const Retriever retriever(loadRetrievalKb(kb, extractor->info().id), {}, 2);
-    const QueryResult r = runQuery(retriever, extractor.get(), q.ct, line.from, line.to, {RetrievalMethod::twoStage, 40, 5, false});
+    std::fprintf(stderr, "demo: retrieval, tents and visibility optimisation\n");
+    const TfDesign design = designTransferFunction(retriever, extractor.get(), aggregateKbStats(kb.volumes()), q.ct, line.from,
+                                                   line.to, TfDesignOptions{});
+    const QueryResult& r = design.query;
+    writeTransferFunctionJson(design.initial, folder.path() / "tf_initial.json", false);
+    writeTransferFunctionJson(design.optimised.tf, folder.path() / "tf_optimised.json", false);
+    std::fprintf(stderr, "demo: rendering the quarter views\n");
+    const Camera camera = makeCamera(q.ct.geom, CameraSpec{});
+    const QueryLine drawn{r.ray.profile.entryMm, r.ray.profile.exitMm, r.ray.profile.stepMm, r.sampleLabels};
+    for (const auto& [tf, name] : {std::pair{&design.initial, "quarter_initial.png"}, {&design.optimised.tf, "quarter_optimised.png"}})
+        writePng(quarterView(q.ct, drawn, renderDvr(q.ct, toLut(*tf), camera, RenderOptions{}), {40, 400}, 384),
+                 folder.path() / name);
     // The truth along the very samples the query used.
     RayProfile truthRay = sampleSegment(q.ct, &q.labels, r.ray.profile.entryMm, r.ray.profile.exitMm, r.ray.profile.stepMm);
     const auto truthSois = soisAlong(truthRay.labels, kb.vocab(), kb.params().minRun);
@@ -123,7 +140,8 @@ void runDemo(const DemoOptions& o) {
        << "## A query on an unseen patient\n\n"
        << "`query/phantom_000` (phantom seed " << querySeed << "), a line across axial slice " << line.k
        << " (row " << line.j << "), drawn from " << r.ray.profile.entryMm.x << " to " << r.ray.profile.exitMm.x
-       << " mm in x after trimming the air; two-stage retrieval with " << extractor->info().id << ".\n\n";
+       << " mm in x after trimming the air; fused retrieval (the paper's two-stage method plus ray-band features, "
+          "fused re-ranking and a location prior) with " << extractor->info().id << ".\n\n";
     if (!featureNote.empty()) md << featureNote << "\n\n";
     md << "- SOIs along the line (from the patient's own labels, which retrieval never sees): " << names(truthSois, kb.vocab())
        << "\n- SOIs retrieved: " << names(r.sois, kb.vocab()) << "\n"
@@ -136,6 +154,27 @@ void runDemo(const DemoOptions& o) {
         md << "| " << i + 1 << " | " << volumeName[k.volumeId] << " | " << k.id << " | " << r.matches[i].imageDistance << " | "
            << r.matches[i].profileDistance << " | " << names(k.ray.sois, kb.vocab()) << " |\n";
     }
+    const OptimiseResult& opt = design.optimised;
+    md << "\n## The transfer function\n\n"
+       << "One tent per retrieved SOI from the query's own samples as labelled by label transfer (2nd/98th percentile "
+          "feet, mean apex; KB statistics where the query has fewer than 5 samples), apex opacity 0.3, then the apex "
+          "opacities tuned by Nelder-Mead (NLopt) so each SOI gets an equal share of the visibility in the anterior view "
+          "(256 x 256).\n\n"
+       << "| SOI | tent (HU) | from | apex opacity before -> after | visibility before -> after | target |\n"
+          "|---|---|---|---|---|---|\n";
+    for (std::size_t m = 0; m < design.tents.size(); ++m) {
+        const Tent& t = design.tents[m];
+        char row[256];
+        std::snprintf(row, sizeof row, "| %s | %.0f / %.0f / %.0f | %s | %.3f -> %.3f | %.3f -> %.3f | %.3f |\n", t.name.c_str(),
+                      t.low, t.mean, t.high, tentSourceName(t.source).c_str(), apexOpacities(design.initial)[m],
+                      apexOpacities(opt.tf)[m], opt.initialShares[m], opt.shares[m], opt.targets[m]);
+        md << row;
+    }
+    md << "\nResidual sum of squares " << opt.initialResidual << " -> " << opt.residual << " after " << opt.evaluations
+       << " visibility passes (" << opt.stopReason << "). TFs: `tf_initial.json`, `tf_optimised.json` (render them with "
+          "`cbrtf render`, export with `cbrtf tf export`).\n\n"
+       << "Before optimisation (axial, coronal / sagittal, DVR; the line coloured by its transferred labels):\n\n"
+          "![initial](quarter_initial.png)\n\nAfter:\n\n![optimised](quarter_optimised.png)\n";
     md.close();
     folder.commit();
     std::cout << formatKbInfo(s) << "query: true SOIs " << names(truthSois, kb.vocab()) << "; retrieved "

@@ -29,7 +29,7 @@ std::string formatKbInfo(const KbSummary& s) {
     out += "SOI occurrences over rays: " + soiOccurrenceLine(s) + "\n";
     if (s.featuresPerExtractor.empty())
         out += "features: none\n";
-    for (const auto& [id, n] : s.featuresPerExtractor) out += "features " + id + ": " + std::to_string(n) + " images\n";
+    for (const auto& [id, n] : s.featuresPerExtractor) out += "features " + id + ": " + std::to_string(n) + " vectors\n";
     return out;
 }
 

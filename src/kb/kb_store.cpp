@@ -49,6 +49,9 @@ CREATE TABLE extractors(id TEXT PRIMARY KEY, dim INTEGER NOT NULL, description T
 CREATE TABLE features(
   extractor TEXT NOT NULL REFERENCES extractors(id), image_id INTEGER NOT NULL REFERENCES images(id),
   vec BLOB NOT NULL, PRIMARY KEY(extractor, image_id));
+CREATE TABLE ray_features(         -- per-ray features of the ray's band in each co-planar image
+  extractor TEXT NOT NULL REFERENCES extractors(id), ray_id INTEGER NOT NULL REFERENCES rays(id),
+  vec_a BLOB NOT NULL, vec_b BLOB NOT NULL, PRIMARY KEY(extractor, ray_id));
 )SQL";
 
 class Stmt {
@@ -387,11 +390,20 @@ std::vector<std::int64_t> KbStore::imageIds() const {
     return out;
 }
 
-std::vector<ExtractorInfo> KbStore::extractors() const {
-    Stmt s(impl_->db, "SELECT id, dim, description, params FROM extractors ORDER BY id", impl_->where());
+// Extractors that have vectors in `table` (features or ray_features).
+std::vector<ExtractorInfo> extractorsWith(sqlite3* db, const std::string& table, const std::string& where) {
+    const std::string sql = "SELECT id, dim, description, params FROM extractors WHERE id IN (SELECT DISTINCT extractor FROM " +
+                            table + ") ORDER BY id";
+    Stmt s(db, sql.c_str(), where);
     std::vector<ExtractorInfo> out;
     while (s.step()) out.push_back({s.text(0), int(s.i64(1)), s.text(2), s.text(3)});
     return out;
+}
+
+std::vector<ExtractorInfo> KbStore::extractors() const { return extractorsWith(impl_->db, "features", impl_->where()); }
+
+std::vector<ExtractorInfo> KbStore::rayExtractors() const {
+    return extractorsWith(impl_->db, "ray_features", impl_->where());
 }
 
 void KbStore::putFeatures(const ExtractorInfo& info, const std::vector<std::pair<std::int64_t, std::vector<float>>>& byImage) {
@@ -432,6 +444,43 @@ std::map<std::int64_t, std::vector<float>> KbStore::features(const std::string& 
     return out;
 }
 
+void KbStore::putRayFeatures(const ExtractorInfo& info, const std::vector<RayFeatureRow>& rows) {
+    Impl& m = *impl_;
+    if (info.id.empty() || info.dim <= 0) throw Error("an extractor needs an id and a positive dimension", m.where());
+    for (const auto& r : rows)
+        if (int(r.a.size()) != info.dim || int(r.b.size()) != info.dim)
+            throw Error("band feature vectors of ray " + std::to_string(r.rayId) + " do not have the extractor's " +
+                            std::to_string(info.dim) + " values",
+                        m.where());
+    m.exec("BEGIN IMMEDIATE");
+    try {
+        Stmt del(m.db, "DELETE FROM ray_features WHERE extractor = ?", m.where());
+        del.bind(1, info.id).run();
+        Stmt ext(m.db, "INSERT OR REPLACE INTO extractors(id, dim, description, params) VALUES(?, ?, ?, ?)", m.where());
+        ext.bind(1, info.id).bind(2, std::int64_t(info.dim)).bind(3, info.description).bind(4, info.params).run();
+        Stmt put(m.db, "INSERT INTO ray_features(extractor, ray_id, vec_a, vec_b) VALUES(?, ?, ?, ?)", m.where());
+        for (const auto& r : rows)
+            put.bind(1, info.id)
+                .bind(2, r.rayId)
+                .blob(3, r.a.data(), r.a.size() * sizeof(float))
+                .blob(4, r.b.data(), r.b.size() * sizeof(float))
+                .run();
+        m.exec("COMMIT");
+    } catch (...) {
+        sqlite3_exec(m.db, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+    }
+}
+
+std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> KbStore::rayFeatures(
+    const std::string& extractorId) const {
+    Stmt s(impl_->db, "SELECT ray_id, vec_a, vec_b FROM ray_features WHERE extractor = ?", impl_->where());
+    s.bind(1, extractorId);
+    std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> out;
+    while (s.step()) out[s.i64(0)] = {s.vec<float>(1), s.vec<float>(2)};
+    return out;
+}
+
 KbSummary KbStore::summary() const {
     KbSummary k;
     k.schemaVersion = kKbSchemaVersion;
@@ -449,7 +498,9 @@ KbSummary KbStore::summary() const {
     Stmt s(impl_->db, "SELECT sois FROM rays", impl_->where());
     while (s.step())
         for (const auto& name : splitNames(s.text(0))) ++k.raysPerSoi[name];
-    Stmt f(impl_->db, "SELECT e.id, count(f.image_id) FROM extractors e LEFT JOIN features f ON f.extractor = e.id GROUP BY e.id",
+    Stmt f(impl_->db,
+           "SELECT e.id, (SELECT count(*) FROM features f WHERE f.extractor = e.id) + "
+           "(SELECT count(*) FROM ray_features r WHERE r.extractor = e.id) FROM extractors e ORDER BY e.id",
            impl_->where());
     while (f.step()) k.featuresPerExtractor[f.text(0)] = f.i64(1);
     std::error_code ec;

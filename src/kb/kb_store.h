@@ -18,7 +18,8 @@
 
 namespace cbr {
 
-inline constexpr int kKbSchemaVersion = 1;
+// 2: per-ray band features (ray_features).
+inline constexpr int kKbSchemaVersion = 2;
 inline constexpr const char* kKbApplication = "cbrtf-kb";
 
 struct KbVolumeRecord {
@@ -44,6 +45,11 @@ struct ExtractorInfo {
     int dim = 0;
     std::string description;  // one line for people
     std::string params;       // JSON: model file hash, input size, window, ...
+};
+
+struct RayFeatureRow {
+    std::int64_t rayId = 0;
+    std::vector<float> a, b;  // the ray's band in image A and in image B
 };
 
 struct KbRay {
@@ -77,12 +83,17 @@ public:
     std::vector<std::int64_t> imageIds() const;
     KbSummary summary() const;
 
-    std::vector<ExtractorInfo> extractors() const;
+    std::vector<ExtractorInfo> extractors() const;     // those with per-image features
+    std::vector<ExtractorInfo> rayExtractors() const;  // those with per-ray (band) features
     // Stores (replacing any earlier run of the same extractor) one vector per image, all
     // in one transaction. Every vector must have `info.dim` values.
     void putFeatures(const ExtractorInfo& info, const std::vector<std::pair<std::int64_t, std::vector<float>>>& byImage);
     // image id -> vector; throws Error naming the KB when the extractor has no features.
     std::map<std::int64_t, std::vector<float>> features(const std::string& extractorId) const;
+    // Per-ray features (ray bands) of one extractor, replacing earlier ones, in one
+    // transaction; and reading them back (empty when the extractor has none).
+    void putRayFeatures(const ExtractorInfo& info, const std::vector<RayFeatureRow>& rows);
+    std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> rayFeatures(const std::string& extractorId) const;
 
 private:
     struct Impl;

@@ -29,6 +29,31 @@ void scoreTable(std::ostringstream& md, const EvalReport& run, const SoiVocabula
     }
 }
 
+// Recall by the length of the SOI's longest run along the query, with the query counts.
+void runLengthTable(std::ostringstream& md, const EvalReport& run, const MethodResult& r, const SoiVocabulary& vocab) {
+    const auto& starts = kRunBucketStarts;
+    md << "## Recall of " << r.method.label << " by the SOI's longest run along the query, image features: "
+       << (run.extractorId.empty() ? "none" : run.extractorId) << "\n\nRuns in samples of the KB's step; each cell: "
+          "recall (queries).\n\n| SOI |";
+    for (std::size_t b = 0; b < starts.size(); ++b) {
+        md << " " << starts[b];
+        if (b + 1 < starts.size())
+            md << "-" << starts[b + 1] - 1 << " |";
+        else
+            md << "+ |";
+    }
+    md << "\n|---|";
+    for (std::size_t b = 0; b < starts.size(); ++b) md << "---|";
+    md << "\n";
+    for (std::size_t s = 2; s < vocab.size(); ++s) {
+        md << "| " << vocab.names[s] << " |";
+        for (const SoiTally& t : r.perSoiByRun[s])
+            md << " " << (t.queries ? fmt("%.3f", t.recall()) : std::string("-")) << " (" << t.queries << ") |";
+        md << "\n";
+    }
+    md << "\n";
+}
+
 }  // namespace
 
 std::string evalMarkdown(const EvalSuite& suite) {
@@ -59,6 +84,11 @@ std::string evalMarkdown(const EvalSuite& suite) {
             md << "| " << r.method.label << " | " << fmt("%.3f", r.medianMs()) << " | " << fmt("%.3f", r.p95Ms()) << " |\n";
         md << "\n";
     }
+    for (const EvalReport& run : suite.runs)
+        for (const MethodResult& r : run.results)
+            if (r.method.label == methodName(r.method.method) &&
+                (r.method.method == RetrievalMethod::twoStage || r.method.method == RetrievalMethod::fused))
+                runLengthTable(md, run, r, suite.vocab);
     if (suite.runs.size() > 1) {
         md << "## Two-stage All recall per image feature extractor (Table 2 form)\n\n| extractor | method | All recall |\n|---|---|---|\n";
         for (const EvalReport& run : suite.runs)
@@ -76,7 +106,7 @@ BarChart recallChart(const EvalSuite& suite) {
     c.categories.push_back("All");
     for (const EvalReport& run : suite.runs)
         for (const MethodResult& r : run.results) {
-            const bool image = r.method.method == RetrievalMethod::cnn || r.method.method == RetrievalMethod::twoStage;
+            const bool image = usesImages(r.method.method);
             c.series.push_back(r.method.label + (image && suite.runs.size() > 1 ? " / " + run.extractorId : ""));
             std::vector<double> v;
             for (std::size_t s = 2; s < suite.vocab.size(); ++s) v.push_back(r.perSoi[s].recall());
@@ -98,7 +128,14 @@ nlohmann::json evalJson(const EvalSuite& suite) {
                                              {"retrieved", r.perSoi[s].retrieved},
                                              {"recall", r.perSoi[s].recall()},
                                              {"precision", r.perSoi[s].precision()}};
+            nlohmann::json byRun = nlohmann::json::object();
+            for (std::size_t s = 2; s < suite.vocab.size(); ++s)
+                for (std::size_t b = 0; b < kRunBucketStarts.size(); ++b)
+                    byRun[suite.vocab.names[s]].push_back({{"min_run", kRunBucketStarts[b]},
+                                                           {"queries", r.perSoiByRun[s][b].queries},
+                                                           {"hits", r.perSoiByRun[s][b].hits}});
             methods.push_back({{"label", r.method.label},
+                               {"recall_by_run", byRun},
                                {"method", methodName(r.method.method)},
                                {"top_n", r.method.topN},
                                {"votes", r.method.votes},

@@ -45,6 +45,18 @@ std::vector<std::vector<std::int64_t>> makeFolds(const RetrievalKb& kb, int fold
     return out;
 }
 
+int longestRun(const std::vector<std::uint8_t>& labels, std::uint8_t s) {
+    int best = 0, run = 0;
+    for (auto l : labels) best = std::max(best, run = l == s ? run + 1 : 0);
+    return best;
+}
+
+std::size_t runBucket(int run) {
+    std::size_t b = 0;
+    while (b + 1 < kRunBucketStarts.size() && run >= kRunBucketStarts[b + 1]) ++b;
+    return b;
+}
+
 }  // namespace
 
 double MethodResult::medianMs() const { return quantile(queryMs, 0.5); }
@@ -86,9 +98,14 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
             for (std::size_t q; (q = next.fetch_add(1)) < qk.size();) {
                 try {
                     const int fold = o.queries ? -2 : foldOfRay[q];
-                    const Tiq tiq{qk.profiles[q], qk.rays[q].ray.axis, qk.hasFeatures() ? qk.featureA(q) : nullptr,
-                                  qk.hasFeatures() ? qk.featureB(q) : nullptr};
-                    const RetrievalOptions ro{m.method, m.topN, std::max<std::size_t>(1, m.votes), false};
+                    const Tiq tiq{qk.profiles[q],
+                                  qk.rays[q].ray.axis,
+                                  qk.hasFeatures() ? qk.featureA(q) : nullptr,
+                                  qk.hasFeatures() ? qk.featureB(q) : nullptr,
+                                  qk.hasBandFeatures() ? qk.bandFeatureA(q) : nullptr,
+                                  qk.hasBandFeatures() ? qk.bandFeatureB(q) : nullptr,
+                                  qk.locations[q]};
+                    const RetrievalOptions ro{m.method, m.topN, std::max<std::size_t>(1, m.votes), false, m.fusion};
                     const auto t0 = std::chrono::steady_clock::now();
                     const auto matches = retriever.retrieve(tiq, ro, [&](std::size_t id) { return foldOfRay[id] != fold; });
                     result.queryMs[q] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -107,8 +124,15 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
         for (auto& t : pool) t.join();
         if (failure) std::rethrow_exception(failure);
         bar.finish();
+        result.perSoiByRun.assign(kb.vocab.size(), {});
         for (std::size_t q = 0; q < qk.size(); ++q) {
             const auto& truth = qk.rays[q].ray.sois;
+            for (auto s : truth) {
+                const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
+                SoiTally& t = result.perSoiByRun[s][runBucket(longestRun(qk.rays[q].ray.profile.labels, s))];
+                ++t.queries;
+                t.hits += got;
+            }
             for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
                 const bool has = std::count(truth.begin(), truth.end(), s) > 0;
                 const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;

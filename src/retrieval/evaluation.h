@@ -4,6 +4,7 @@
 // precision, "All" as occurrence-weighted (micro) recall, and time per query.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@ struct EvalMethod {
     RetrievalMethod method = RetrievalMethod::twoStage;
     std::size_t topN = 40;
     std::size_t votes = 1;  // > 1: top-k voting
+    FusionWeights fusion;   // the fused method's
 };
 
 struct SoiTally {
@@ -27,9 +29,15 @@ struct SoiTally {
     double precision() const { return retrieved ? double(hits) / retrieved : 0; }
 };
 
+// Buckets of the longest run (in samples) an SOI has along a query: short runs are rays
+// that graze a structure, where retrieving it is hardest. Bucket b holds runs of at least
+// kRunBucketStarts[b] samples, and fewer than the next start.
+inline constexpr std::array<int, 4> kRunBucketStarts{3, 6, 10, 20};  // 3: the default minRun
+
 struct MethodResult {
     EvalMethod method;
     std::vector<SoiTally> perSoi;  // by label value; only SOI values are filled
+    std::vector<std::array<SoiTally, kRunBucketStarts.size()>> perSoiByRun;  // recall only (no `retrieved`)
     SoiTally all;                  // micro: sums over SOIs
     std::vector<double> queryMs;   // wall time of each query's retrieval
     double medianMs() const;

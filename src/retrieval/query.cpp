@@ -4,27 +4,41 @@
 #include <chrono>
 
 #include "core/error.h"
+#include "features/band_features.h"
 
 namespace cbr {
 
 QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, const CtVolume& ct, Vec3 fromMm, Vec3 toMm,
-                     const RetrievalOptions& options, std::size_t votes, const QueryOptions& rayOptions) {
+                     const RetrievalOptions& options, std::size_t votes, const QueryOptions& rayOptions,
+                     const BodyBox* body) {
     using Clock = std::chrono::steady_clock;
     QueryResult r;
     QueryOptions ro = rayOptions;
     ro.stepMm = retriever.kb().params.stepMm;
-    const bool image = options.method == RetrievalMethod::cnn || options.method == RetrievalMethod::twoStage;
+    const bool image = usesImages(options.method);
+    const bool fused = options.method == RetrievalMethod::fused;
     ro.withImages = image;
     r.ray = obliqueQuery(ct, nullptr, fromMm, toMm, ro);
     std::vector<std::vector<float>> features;
+    std::array<std::vector<float>, 2> bands;
+    Tiq tiq;
+    tiq.profile = r.ray.profile.intensity;
+    tiq.axis = r.ray.primaryAxis;
     if (image) {
         if (!extractor) throw Error("this method needs the KB's image feature extractor");
         const auto t0 = Clock::now();
         features = extractor->extract({&r.ray.images[0], &r.ray.images[1]});
+        tiq.featureA = features[0].data();
+        tiq.featureB = features[1].data();
+        if (fused && retriever.kb().hasBandFeatures()) {
+            bands = BandExtractor().extract(r.ray.images[0], r.ray.images[1], r.ray.profile.entryMm, r.ray.profile.exitMm);
+            tiq.bandA = bands[0].data();
+            tiq.bandB = bands[1].data();
+        }
         r.featureMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     }
-    const Tiq tiq{r.ray.profile.intensity, r.ray.primaryAxis, image ? features[0].data() : nullptr,
-                  image ? features[1].data() : nullptr};
+    if (fused)
+        tiq.location = locateRay(body ? *body : bodyBoxOfVolume(ct), r.ray.profile.entryVoxel, r.ray.profile.exitVoxel);
     RetrievalOptions o = options;
     o.keep = std::max(o.keep, votes);
     const auto t1 = Clock::now();

@@ -6,6 +6,7 @@
 
 #include "features/extractor.h"
 #include "rays/oblique_ray.h"
+#include "retrieval/ray_location.h"
 #include "retrieval/retrieval.h"
 
 namespace cbr {
@@ -19,7 +20,10 @@ struct QueryResult {
 };
 
 // `extractor` is needed (and must be the KB's) for the image methods; null otherwise.
+// `body` is the volume's body box for the fused method's location prior (computed from
+// `ct` when null; callers querying one volume repeatedly compute it once).
 QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, const CtVolume& ct, Vec3 fromMm, Vec3 toMm,
-                     const RetrievalOptions& options, std::size_t votes = 1, const QueryOptions& ray = {});
+                     const RetrievalOptions& options, std::size_t votes = 1, const QueryOptions& ray = {},
+                     const BodyBox* body = nullptr);
 
 }  // namespace cbr

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <thread>
 
 #include "core/error.h"
 
@@ -26,18 +27,57 @@ bool byDistanceThenId(const std::pair<double, std::size_t>& a, const std::pair<d
 
 // The best `n` rays by image distance among those of the query's axis that `allow` admits.
 std::vector<std::pair<double, std::size_t>> imageStage(const RetrievalKb& kb, const Tiq& q, std::size_t n,
-                                                       const IdFilter& allow) {
+                                                       const IdFilter& allow, bool withBands = false) {
     if (!kb.hasFeatures()) throw Error("this method needs image features; load the KB with an extractor");
     if (!q.featureA || !q.featureB) throw Error("the query has no image features");
     std::vector<std::pair<double, std::size_t>> all;
     for (std::size_t i = 0; i < kb.size(); ++i) {
         if (kb.rays[i].ray.axis != q.axis || (allow && !allow(i))) continue;
-        all.push_back({imageDistance(kb, q, i), i});
+        all.push_back({imageDistance(kb, q, i, withBands), i});
     }
     n = std::min(n, all.size());
     std::partial_sort(all.begin(), all.begin() + n, all.end(), byDistanceThenId);
     all.resize(n);
     return all;
+}
+
+double median(std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+// The fused method's re-ranking (FusionWeights): every candidate's exact DTW distance,
+// then the combined score; ties by image rank.
+std::vector<Match> fusedRerank(const RetrievalKb& kb, const Tiq& q, const std::vector<std::pair<double, std::size_t>>& cands,
+                               const DtwOptions& dtwOptions, const FusionWeights& w, std::size_t keep, int threads) {
+    std::vector<double> image, profile(cands.size());
+    for (const auto& c : cands) image.push_back(c.first);
+    // Candidates interleaved over the threads: neighbours in image rank have similar lengths.
+    auto work = [&](std::size_t first, std::size_t stride) {
+        for (std::size_t k = first; k < cands.size(); k += stride)
+            profile[k] = dtwDistance(q.profile, kb.profiles[cands[k].second], dtwOptions);
+    };
+    const std::size_t workers = std::clamp<std::size_t>(std::size_t(std::max(1, threads)), 1, cands.size());
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(work, t, workers);
+    work(0, workers);
+    for (auto& t : pool) t.join();
+    const double mi = std::max(median(image), 1e-12), mp = std::max(median(profile), 1e-12);
+    std::vector<std::pair<double, std::size_t>> scored;
+    for (std::size_t k = 0; k < cands.size(); ++k) {
+        const std::size_t i = cands[k].second;
+        double score = profile[k] / mp + w.image * image[k] / mi;
+        if (q.location) score += w.location * locationDistance(*q.location, kb.locations[i], q.axis);
+        scored.push_back({score, k});
+    }
+    keep = std::min(keep, scored.size());
+    std::partial_sort(scored.begin(), scored.begin() + keep, scored.end(), byDistanceThenId);
+    std::vector<Match> out;
+    for (std::size_t r = 0; r < keep; ++r) {
+        const std::size_t k = scored[r].second;
+        out.push_back({cands[k].second, image[k], profile[k]});
+    }
+    return out;
 }
 
 IdFilter withAxis(const RetrievalKb& kb, int axis, const IdFilter& allow) {
@@ -52,23 +92,33 @@ std::string methodName(RetrievalMethod m) {
         case RetrievalMethod::dtw: return "dtw";
         case RetrievalMethod::cnn: return "cnn";
         case RetrievalMethod::twoStage: return "two-stage";
+        case RetrievalMethod::fused: return "fused";
     }
     return "?";
 }
 
 RetrievalMethod parseMethod(const std::string& name) {
-    for (auto m : {RetrievalMethod::ed, RetrievalMethod::dtw, RetrievalMethod::cnn, RetrievalMethod::twoStage})
+    for (auto m : {RetrievalMethod::ed, RetrievalMethod::dtw, RetrievalMethod::cnn, RetrievalMethod::twoStage,
+                   RetrievalMethod::fused})
         if (methodName(m) == name) return m;
-    throw Error("unknown retrieval method '" + name + "' (ed, dtw, cnn, two-stage)", "--method");
+    throw Error("unknown retrieval method '" + name + "' (ed, dtw, cnn, two-stage, fused)", "--method");
 }
 
-double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray) {
-    return euclidean(q.featureA, kb.featureA(ray), kb.dim) + euclidean(q.featureB, kb.featureB(ray), kb.dim);
+bool usesImages(RetrievalMethod m) {
+    return m == RetrievalMethod::cnn || m == RetrievalMethod::twoStage || m == RetrievalMethod::fused;
+}
+
+double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray, bool withBands) {
+    double d = euclidean(q.featureA, kb.featureA(ray), kb.dim) + euclidean(q.featureB, kb.featureB(ray), kb.dim);
+    if (withBands && kb.hasBandFeatures() && q.bandA && q.bandB)
+        d += euclidean(q.bandA, kb.bandFeatureA(ray), kb.bandDim) + euclidean(q.bandB, kb.bandFeatureB(ray), kb.bandDim);
+    return d;
 }
 
 Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, int threads)
     : kb_(std::move(kb)),
       dtwOptions_(dtw),
+      threads_(std::max(1, threads)),
       ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads),
       dtw_(kb_.profiles, dtw, threads) {}
 
@@ -97,6 +147,10 @@ std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, 
                 out.push_back({n.id, imageDist[n.id], n.distance});
             break;
         }
+        case RetrievalMethod::fused:
+            out = fusedRerank(kb, q, imageStage(kb, q, std::max<std::size_t>(1, o.topN), allow, true), dtwOptions_, o.fusion,
+                              keep, threads_);
+            break;
     }
     if (out.empty()) throw Error("no KB ray is allowed for this query (empty KB, or every volume excluded)");
     return out;

@@ -16,17 +16,34 @@
 
 namespace cbr {
 
-enum class RetrievalMethod { ed, dtw, cnn, twoStage };
-std::string methodName(RetrievalMethod m);                       // "ed", "dtw", "cnn", "two-stage"
+// `fused` is ours, beyond the paper: the two-stage method with the ray-band features added
+// to the image stage, and the N candidates re-ranked by a sum of normalised image and DTW
+// distances plus a location prior instead of by DTW alone (see Retriever::retrieve).
+enum class RetrievalMethod { ed, dtw, cnn, twoStage, fused };
+std::string methodName(RetrievalMethod m);  // "ed", "dtw", "cnn", "two-stage", "fused"
 RetrievalMethod parseMethod(const std::string& name);            // throws Error on an unknown name
 
 // What a query brings: its profile, the volume axis it runs closest to, and the feature
-// vectors of its two co-planar images ([0] pairs with KB image A, [1] with image B).
+// vectors of its two co-planar images ([0] pairs with KB image A, [1] with image B); for
+// the fused method also its band features and its location in the body.
 struct Tiq {
     std::span<const float> profile;
     int axis = 0;
     const float* featureA = nullptr;
     const float* featureB = nullptr;
+    const float* bandA = nullptr;
+    const float* bandB = nullptr;
+    std::optional<RayLocation> location;
+};
+
+// The fused re-ranking score of candidate c among the N: dtw_c / median(dtw) +
+// imageWeight * image_c / median(image) + locationWeight * location distance. The medians
+// make the two distances commensurable per query whatever the extractor's scale. The
+// defaults were chosen on the phantoms of seed 1 (a grid over N 10-40, image weight 1-8,
+// location weight 0-10) and are checked on the held-out seed 2 by bench/evaluation.sh.
+struct FusionWeights {
+    double image = 1.0;
+    double location = 2.5;
 };
 
 struct RetrievalOptions {
@@ -36,7 +53,10 @@ struct RetrievalOptions {
     // Image methods match only KB rays of the query's axis (images paired by normal);
     // profile-only methods search every ray unless this is set.
     bool profileSameAxis = false;
+    FusionWeights fusion;
 };
+
+bool usesImages(RetrievalMethod m);  // cnn, two-stage and fused need the query's image features
 
 struct Match {
     std::size_t ray = 0;  // index into RetrievalKb::rays
@@ -62,12 +82,14 @@ public:
 private:
     RetrievalKb kb_;
     DtwOptions dtwOptions_;
+    int threads_;
     ExhaustiveSearch ed_;
     PrunedDtwSearch dtw_;
 };
 
-// Image distance: the sum over the two images of the Euclidean distance of their features.
-double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray);
+// Image distance: the sum over the two images of the Euclidean distance of their features;
+// `withBands` adds the same sum over the two ray bands (when the query and KB have them).
+double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray, bool withBands = false);
 
 // The SOIs a query is said to contain: those of the best match, or with `votes` > 1, the
 // SOIs contained by more than half of the best `votes` matches.

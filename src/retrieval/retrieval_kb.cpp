@@ -3,7 +3,10 @@
 
 #include <set>
 
+#include <map>
+
 #include "core/error.h"
+#include "features/band_features.h"
 
 namespace cbr {
 
@@ -19,6 +22,12 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
         volumes.insert(k.volumeId);
     }
     r.volumeIds.assign(volumes.begin(), volumes.end());
+    std::map<std::int64_t, std::vector<const RayProfile*>> byVolume;
+    for (const KbRay& k : r.rays) byVolume[k.volumeId].push_back(&k.ray.profile);
+    std::map<std::int64_t, BodyBox> boxes;
+    for (const auto& [v, profiles] : byVolume) boxes[v] = bodyBoxOfRays(profiles);
+    for (const KbRay& k : r.rays)
+        r.locations.push_back(locateRay(boxes.at(k.volumeId), k.ray.profile.entryVoxel, k.ray.profile.exitVoxel));
     if (extractorId.empty()) return r;
     const auto features = kb.features(extractorId);
     r.extractorId = extractorId;
@@ -32,6 +41,20 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
                         kb.path().string());
         std::copy(a->second.begin(), a->second.end(), r.featuresA.begin() + i * r.dim);
         std::copy(b->second.begin(), b->second.end(), r.featuresB.begin() + i * r.dim);
+    }
+    const std::string band = storedBandExtractor(kb);
+    if (band.empty()) return r;
+    const auto bands = kb.rayFeatures(band);
+    r.bandExtractorId = band;
+    r.bandDim = int(bands.begin()->second.first.size());
+    r.bandA.resize(r.rays.size() * std::size_t(r.bandDim));
+    r.bandB.resize(r.rays.size() * std::size_t(r.bandDim));
+    for (std::size_t i = 0; i < r.rays.size(); ++i) {
+        const auto it = bands.find(r.rays[i].id);
+        if (it == bands.end())
+            throw Error("the KB's band features miss some rays; rerun `cbrtf kb features`", kb.path().string());
+        std::copy(it->second.first.begin(), it->second.first.end(), r.bandA.begin() + i * r.bandDim);
+        std::copy(it->second.second.begin(), it->second.second.end(), r.bandB.begin() + i * r.bandDim);
     }
     return r;
 }

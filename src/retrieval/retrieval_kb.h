@@ -10,6 +10,7 @@
 
 #include "kb/kb_store.h"
 #include "profile/search.h"
+#include "retrieval/ray_location.h"
 
 namespace cbr {
 
@@ -23,15 +24,24 @@ struct RetrievalKb {
     std::vector<float> featuresA;   // rays.size() x dim: image A (lower normal axis)
     std::vector<float> featuresB;   // rays.size() x dim: image B
     std::vector<std::int64_t> volumeIds;  // distinct, ascending
+    // Ray-band features (features/band_features.h), when the KB has them.
+    std::string bandExtractorId;
+    int bandDim = 0;
+    std::vector<float> bandA, bandB;      // rays.size() x bandDim
+    std::vector<RayLocation> locations;   // per ray, within its volume's body box
 
     std::size_t size() const { return rays.size(); }
     const float* featureA(std::size_t ray) const { return featuresA.data() + ray * std::size_t(dim); }
     const float* featureB(std::size_t ray) const { return featuresB.data() + ray * std::size_t(dim); }
     bool hasFeatures() const { return dim > 0; }
+    const float* bandFeatureA(std::size_t ray) const { return bandA.data() + ray * std::size_t(bandDim); }
+    const float* bandFeatureB(std::size_t ray) const { return bandB.data() + ray * std::size_t(bandDim); }
+    bool hasBandFeatures() const { return bandDim > 0; }
 };
 
-// `extractorId` empty: profiles only (ED and DTW methods). Throws Error when the KB is
-// empty or has no features for the extractor.
+// `extractorId` empty: profiles only (ED and DTW methods). Band features are loaded with
+// image features whenever the KB has them. Throws Error when the KB is empty or has no
+// features for the extractor.
 RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId);
 
 }  // namespace cbr
