@@ -6,6 +6,7 @@
 #include "app/tf_design.h"
 #include "phantom/phantom.h"
 #include "render/quarter_view.h"
+#include "render/raycaster.h"
 #include "tf/targets.h"
 #include "test_support.h"
 #include "volume/intensity_stats.h"
@@ -99,6 +100,13 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
             << "an exported TF renders again";
     }
     ASSERT_EQ(runCbrtf("tf export --tf " + tf + " --format paraview --out " + (tmp / "pv.json").string()).exitCode, 0);
+    const RunResult o = runCbrtf("tf optimise --volume " + ct + " --tf " + (tmp / "tf.vp").string() + " --out " +
+                                 (tmp / "opt.json").string());
+    ASSERT_EQ(o.exitCode, 0) << o.err;
+    EXPECT_NE(o.out.find("imported: opacity"), std::string::npos) << "an imported TF is a starting TF" << o.out;
+    expectOneErrorLine(runCbrtf("tf optimise --volume " + ct + " --tf " + tf + " --target bone=2 --out " +
+                                (tmp / "t3.json").string()),
+                       "--target");
 
     // Bad input: one line, non-zero exit, no output.
     expectOneErrorLine(runCbrtf("query --kb " + kb + line + " --target nerve=1 --out " + (tmp / "t1.json").string()),
@@ -114,4 +122,43 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
     expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + (tmp / "bad.json").string() + " --out " + (tmp / "e.png").string()),
                        "bad.json");
     EXPECT_FALSE(fs::exists(tmp / "e.png"));
+}
+
+TEST(RenderPhantom, BoneAndSoftTissueByImageStatistics) {
+    const PhantomCase p = generatePhantom(1, 0);
+    const Camera view = makeCamera(p.ct.geom, {Projection::orthographic, 0, 0, 0, 1, 30, 128, 128});
+    RenderOptions o;
+    o.background = {0, 0, 40};
+    auto render = [&](double lo, double mean, double hi) {
+        TransferFunction tf;
+        tf.components.push_back(tentComponent("x", {1, 1, 1}, lo, mean, hi, 0.5));
+        return renderDvr(p.ct, toLut(tf), view, o);
+    };
+    const RgbImage bone = render(250, 700, 1500), soft = render(20, 60, 100);
+    auto covered = [&](const RgbImage& im, int x0, int x1) {
+        int n = 0;
+        for (int y = 0; y < im.height; ++y)
+            for (int x = x0; x < x1; ++x) n += !std::equal(o.background.begin(), o.background.end(), im.pixel(x, y));
+        return n;
+    };
+    const int boneAll = covered(bone, 0, 128), softAll = covered(soft, 0, 128);
+    EXPECT_GT(boneAll, 500) << "the skeleton shows";
+    EXPECT_GT(softAll, boneAll) << "soft tissue covers more of the view than bone";
+    for (const RgbImage* im : {&bone, &soft}) {
+        EXPECT_TRUE(std::equal(o.background.begin(), o.background.end(), im->pixel(0, 0))) << "corners lie outside the body";
+        EXPECT_TRUE(std::equal(o.background.begin(), o.background.end(), im->pixel(127, 127)));
+    }
+    // The spine runs through every axial level of the scan, in the middle of the view.
+    const int top = bone.height * 3 / 10, bottom = bone.height * 7 / 10;
+    int spineRows = 0;
+    for (int y = top; y < bottom; ++y) {
+        bool hit = false;
+        for (int x = 56; x < 72; ++x) hit |= !std::equal(o.background.begin(), o.background.end(), bone.pixel(x, y));
+        spineRows += hit;
+    }
+    EXPECT_GT(spineRows, (bottom - top) * 8 / 10);
+    // Ribs and pelvis on both sides: the halves hold comparable amounts of bone.
+    const double ratio = double(covered(bone, 0, 64)) / std::max(1, covered(bone, 64, 128));
+    EXPECT_GT(ratio, 0.6);
+    EXPECT_LT(ratio, 1.6);
 }

@@ -322,6 +322,13 @@ int runCli(int argc, char** argv) {
     tfExport->add_option("--out", te.out, "file to write")->required();
     tfExport->add_option("--format", te.format, "slicer-vp, slicer-vp-json, paraview or cbrtf (default: from --out's name)");
     tfExport->add_flag("--force", te.force, "replace an existing file");
+    TfOptimiseOptions to;
+    auto* tfOptimise = tfCmd->add_subcommand("optimise", "tune a TF's apex opacities to visibility targets (anterior view)");
+    tfOptimise->add_option("--volume", to.volume, "the CT")->required();
+    tfOptimise->add_option("--tf", to.tf, "starting TF (any supported format)")->required();
+    tfOptimise->add_option("--target", to.targets, "e.g. bone=0.7,lung=0.3 (default: uniform)");
+    tfOptimise->add_option("--out", to.out, "TF JSON to write")->required();
+    tfOptimise->add_flag("--force", to.force, "replace an existing file");
 
     DemoOptions demo;
     auto* demoCmd = app.add_subcommand("demo", "generate phantoms, build the KB and report");
@@ -390,6 +397,8 @@ int runCli(int argc, char** argv) {
             rc.camera.projection = perspective ? Projection::perspective : Projection::orthographic;
             rc.render.shading = !noShading;
             runRenderCommand(rc);
+        } else if (*tfOptimise) {
+            runTfOptimise(to);
         } else if (*tfExport) {
             runTfExport(te);
         } else if (*retrieveCmd) {

@@ -10,6 +10,7 @@
 #include "app/tf_design.h"
 #include "core/error.h"
 #include "core/paths.h"
+#include "tf/targets.h"
 #include "features/extractor.h"
 #include "tf/tf_exchange.h"
 #include "tf/tf_json.h"
@@ -128,6 +129,22 @@ void runRenderCommand(const RenderCommandOptions& o) {
         throw Error(e.reason(), w == "volume" ? o.volume.string() : w == "width" || w == "height" ? "--size" : "--" + w);
     }
     writePng(renderDvr(ct, toLut(tf), camera, o.render), o.out);
+}
+
+void runTfOptimise(const TfOptimiseOptions& o) {
+    requireNewOutput(o.out, o.force);
+    const TransferFunction tf = importTransferFunction(o.tf);
+    const std::vector<double> targets = parseTargets(o.targets, tf, "--target");
+    const CtVolume ct = readCtVolume(o.volume);
+    const Camera view = makeCamera(ct.geom, o.view);
+    const OptimiseResult r = optimiseVisibility(tf, targets, visibilitySharesFor(ct, tf, view, {}));
+    writeTransferFunctionJson(r.tf, o.out, o.force);
+    for (std::size_t m = 0; m < tf.components.size(); ++m)
+        std::cout << "  " << tf.components[m].name << ": opacity " << apexOpacities(tf)[m] << " -> " << apexOpacities(r.tf)[m]
+                  << ", visibility " << percent(r.initialShares[m]) << " -> " << percent(r.shares[m]) << " (target "
+                  << percent(r.targets[m]) << ")\n";
+    std::cout << "residual " << r.initialResidual << " -> " << r.residual << " after " << r.evaluations
+              << " visibility passes (" << r.stopReason << ")\nTF written to " << o.out.string() << "\n";
 }
 
 void runTfExport(const TfExportOptions& o) {

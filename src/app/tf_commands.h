@@ -1,5 +1,6 @@
 // The TF commands of the CLI: `query` (line -> SOIs, labels, initial and optimised TF),
-// `render` (a DVR PNG of a volume with a TF) and `tf export` (Slicer / ParaView files).
+// `render` (a DVR PNG of a volume with a TF), `tf optimise` (visibility tuning of a given
+// TF) and `tf export` (Slicer / ParaView files).
 #pragma once
 
 #include <filesystem>
@@ -26,6 +27,15 @@ struct RenderCommandOptions {
     bool force = false;
 };
 void runRenderCommand(const RenderCommandOptions& o);
+
+struct TfOptimiseOptions {
+    std::filesystem::path volume, tf, out;
+    std::string targets;
+    CameraSpec view{Projection::orthographic, 0, 0, 0, 1, 30, 256, 256};
+    bool force = false;
+};
+// Tunes the apex opacities of any TF (cbrtf, Slicer or ParaView file) for a view.
+void runTfOptimise(const TfOptimiseOptions& o);
 
 struct TfExportOptions {
     std::filesystem::path tf, out;
