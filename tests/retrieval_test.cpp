@@ -194,4 +194,6 @@ TEST(Retrieval, FusedReRankingWeighsImagesProfilesAndLocation) {
     EXPECT_EQ(r.retrieve(q, o, otherVolume)[0].ray, 2u);
     q.location = RayLocation{0.5f, 0.9f, 0};
     EXPECT_EQ(r.retrieve(q, o, otherVolume)[0].ray, 3u);
+    EXPECT_NE(errorOf([&] { r.retrieve(q, o, [](std::size_t) { return false; }); }).find("no KB ray is allowed"),
+              std::string::npos);
 }

@@ -50,9 +50,10 @@ double median(std::vector<double> v) {
 // then the combined score; ties by image rank.
 std::vector<Match> fusedRerank(const RetrievalKb& kb, const Tiq& q, const std::vector<std::pair<double, std::size_t>>& cands,
                                const DtwOptions& dtwOptions, const FusionWeights& w, std::size_t keep, int threads) {
+    if (cands.empty()) return {};
     std::vector<double> image, profile(cands.size());
     for (const auto& c : cands) image.push_back(c.first);
-    // Candidates interleaved over the threads: neighbours in image rank have similar lengths.
+    // Interleaved over the threads, so each gets candidates from the whole image ranking.
     auto work = [&](std::size_t first, std::size_t stride) {
         for (std::size_t k = first; k < cands.size(); k += stride)
             profile[k] = dtwDistance(q.profile, kb.profiles[cands[k].second], dtwOptions);
