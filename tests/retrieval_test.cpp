@@ -82,7 +82,7 @@ TEST(Retrieval, EvaluationCountsRecallAndPrecisionPerSoi) {
     EvalOptions o;
     o.folds = 2;
     o.progress = false;
-    o.methods = {{"ed", RetrievalMethod::ed, 40, 1, {}}, {"dtw", RetrievalMethod::dtw, 40, 1, {}}};
+    o.methods = {{"ed", RetrievalMethod::ed, 40, 1, {}, false}, {"dtw", RetrievalMethod::dtw, 40, 1, {}, false}};
     const EvalReport rep = evaluate(r, o);
     ASSERT_EQ(rep.results.size(), 2u);
     for (const MethodResult& m : rep.results) {
@@ -130,7 +130,7 @@ TEST(Retrieval, BadInputs) {
     const Retriever r(loadRetrievalKb(kb, ""));
     EvalOptions o;
     o.folds = 3;
-    o.methods = {{"ed", RetrievalMethod::ed, 40, 1, {}}};
+    o.methods = {{"ed", RetrievalMethod::ed, 40, 1, {}, false}};
     EXPECT_NE(errorOf([&] { evaluate(r, o); }).find("fewer than the 3 folds"), std::string::npos);
     EXPECT_NE(errorOf([&] { parseMethod("cosine"); }).find("unknown retrieval method"), std::string::npos);
 }
@@ -153,7 +153,7 @@ TEST(Retrieval, ExternalQueriesUseTheWholeKb) {
     EvalOptions o;
     o.progress = false;
     o.queries = &queries;
-    o.methods = {{"dtw", RetrievalMethod::dtw, 40, 1, {}}};
+    o.methods = {{"dtw", RetrievalMethod::dtw, 40, 1, {}, false}};
     const EvalReport rep = evaluate(r, o);
     EXPECT_TRUE(rep.externalQueries);
     EXPECT_TRUE(rep.folds.empty());

@@ -55,15 +55,15 @@ void runEvaluate(const EvaluateOptions& o) {
     for (const auto& name : splitList(o.methods)) {
         const RetrievalMethod m = parseMethod(name);
         if (m == RetrievalMethod::dtw || m == RetrievalMethod::twoStage || m == RetrievalMethod::fused) {
-            methods.push_back({name + bandNote, m, 40, 1, {}});
-            if (o.votes > 1) methods.push_back({name + bandNote + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}});
+            methods.push_back({name + bandNote, m, 40, 1, {}, false});
+            if (o.votes > 1) methods.push_back({name + bandNote + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}, false});
             continue;
         }
         needsFeatures |= usesImages(m);
-        methods.push_back({name, m, 40, 1, {}});
-        if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}});
+        methods.push_back({name, m, 40, 1, {}, false});
+        if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}, false});
     }
-    for (std::size_t n : o.topNs) methods.push_back({"two-stage (N=" + std::to_string(n) + ")", RetrievalMethod::twoStage, n, 1, {}});
+    for (std::size_t n : o.topNs) methods.push_back({"two-stage (N=" + std::to_string(n) + ")", RetrievalMethod::twoStage, n, 1, {}, true});
     needsFeatures |= !o.topNs.empty();
     if (methods.empty()) throw Error("no methods to evaluate", "--methods");
     StagedFolder folder(o.out, o.force);

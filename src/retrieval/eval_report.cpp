@@ -106,6 +106,9 @@ BarChart recallChart(const EvalSuite& suite) {
     c.categories.push_back("All");
     for (const EvalReport& run : suite.runs)
         for (const MethodResult& r : run.results) {
+            // The Table 1 rows only: the N sweep and voting stay in the tables, or the
+            // chart's colours would repeat.
+            if (r.method.sweep || r.method.votes > 1) continue;
             const bool image = usesImages(r.method.method);
             c.series.push_back(r.method.label + (image && suite.runs.size() > 1 ? " / " + run.extractorId : ""));
             std::vector<double> v;

@@ -21,7 +21,8 @@ struct EvalSuite {
 
 std::string evalMarkdown(const EvalSuite& suite);
 nlohmann::json evalJson(const EvalSuite& suite);
-// Per-SOI and All recall, one series per (extractor, method).
+// Per-SOI and All recall, one series per (extractor, method) of the Table 1 rows (no N
+// sweep, no voting).
 BarChart recallChart(const EvalSuite& suite);
 
 }  // namespace cbr

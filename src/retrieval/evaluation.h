@@ -19,6 +19,7 @@ struct EvalMethod {
     std::size_t topN = 40;
     std::size_t votes = 1;  // > 1: top-k voting
     FusionWeights fusion;   // the fused method's
+    bool sweep = false;     // one of the Table A2 N sweep's runs
 };
 
 struct SoiTally {
