@@ -19,6 +19,9 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
+# Debian's cpp-httplib is the split build (header + libcpp-httplib.so, with its defines).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 add_library(cbrtf_lib STATIC
   src/volume/volume_io.cpp
@@ -80,6 +83,8 @@ add_library(cbrtf_lib STATIC
   src/app/tf_design.cpp
   src/app/tf_commands.cpp
   src/app/cli_args.cpp
+  src/app/server_api.cpp
+  src/app/server.cpp
 )
 # ITK headers stay inside the two files that wrap it, so the rest builds fast.
 # (/usr/include as a plain -I would break the compiler's #include_next.)
@@ -99,6 +104,7 @@ target_include_directories(cbrtf_lib PUBLIC src)
 target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES} ${OpenCV_LIBS})
 target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG
   nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads NLopt::nlopt)
+target_link_libraries(cbrtf_lib PUBLIC PkgConfig::HTTPLIB)
 
 add_executable(cbrtf src/app/main.cpp)
 target_link_libraries(cbrtf PRIVATE cbrtf_lib)

@@ -22,6 +22,7 @@ add_executable(cbrtf_tests
   tf_design_test.cpp
   tf_test.cpp
   tf_exchange_test.cpp
+  server_test.cpp
   ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp
 )
 target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main ${OpenCV_LIBS})

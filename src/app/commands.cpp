@@ -14,6 +14,7 @@
 
 #include "app/cli_args.h"
 #include "app/demo.h"
+#include "app/server.h"
 #include "app/tf_commands.h"
 #include "core/error.h"
 #include "core/paths.h"
@@ -330,6 +331,13 @@ int runCli(int argc, char** argv) {
     tfOptimise->add_option("--out", to.out, "TF JSON to write")->required();
     tfOptimise->add_flag("--force", to.force, "replace an existing file");
 
+    ServeOptions serve;
+    auto* serveCmd = app.add_subcommand("serve", "serve the web app's HTTP API over a KB and folders of CTs");
+    serveCmd->add_option("--kb", serve.kb, "KB file (with image features)")->required();
+    serveCmd->add_option("--data", serve.data, "folder(s) of CT volumes (.nii.gz, .nii, .nrrd, .mha, .mhd)")->required();
+    serveCmd->add_option("--port", serve.port, "TCP port")->capture_default_str()->check(CLI::Range(1, 65535));
+    serveCmd->add_option("--host", serve.host, "address to bind")->capture_default_str();
+
     DemoOptions demo;
     auto* demoCmd = app.add_subcommand("demo", "generate phantoms, build the KB and report");
     demoCmd->add_option("--out", demo.out, "output folder")->capture_default_str();
@@ -406,6 +414,8 @@ int runCli(int argc, char** argv) {
         } else if (*evalCmd) {
             ev.extractors = splitList(extractorList);
             runEvaluate(ev);
+        } else if (*serveCmd) {
+            runServe(serve);
         } else if (*demoCmd) {
             runDemo(demo);
         }

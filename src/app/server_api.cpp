@@ -1,0 +1,431 @@
+// The endpoints of `cbrtf serve` as pure functions over the loaded KB and volume cache.
+#include "app/server_api.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <set>
+
+#include <nlohmann/json.hpp>
+#include <png.h>
+
+#include "app/cli_args.h"
+#include "app/tf_design.h"
+#include "render/camera.h"
+#include "render/raycaster.h"
+#include "tf/targets.h"
+#include "tf/tf_exchange.h"
+#include "tf/tf_json.h"
+#include "volume/dataset.h"
+#include "volume/volume_io.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace cbr {
+
+namespace {
+
+constexpr double kHistogramLo = -1024, kHistogramBinWidth = 16;
+constexpr int kHistogramBins = 256;  // -1024..3071 HU, the range of 12-bit CT
+
+// The optimiser's view, as `cbrtf query` and `tf optimise` use it.
+const CameraSpec kOptimisedView{Projection::orthographic, 0, 0, 0, 1, 30, 256, 256};
+
+bool isCtFile(const fs::path& p) {
+    const std::string name = p.filename().string();
+    for (const char* ext : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd"})
+        if (name.size() > std::string(ext).size() && name.ends_with(ext)) return true;
+    return false;
+}
+
+// Label images named in a folder's labels.json are not CTs to show.
+std::set<fs::path> labelFiles(const fs::path& folder) {
+    std::set<fs::path> out;
+    try {
+        for (const CaseSpec& c : discoverCases(folder))
+            if (!c.labels.empty()) out.insert(fs::weakly_canonical(c.labels));
+    } catch (const Error&) {  // a malformed labels.json hides nothing
+    }
+    return out;
+}
+
+json parseBody(const std::string& body) {
+    try {
+        json j = json::parse(body);
+        if (!j.is_object()) throw Error("the request body must be a JSON object", "body");
+        return j;
+    } catch (const json::parse_error& e) {
+        throw Error(std::string("malformed JSON: ") + e.what(), "body");
+    }
+}
+
+const json& field(const json& j, const std::string& key) {
+    const auto it = j.find(key);
+    if (it == j.end()) throw Error("missing field", key);
+    return *it;
+}
+
+double number(const json& j, const std::string& key) {
+    const json& v = field(j, key);
+    if (!v.is_number() || !std::isfinite(v.get<double>())) throw Error("must be a finite number", key);
+    return v.get<double>();
+}
+
+double numberOr(const json& j, const std::string& key, double fallback) {
+    return j.contains(key) ? number(j, key) : fallback;
+}
+
+std::string text(const json& j, const std::string& key) {
+    const json& v = field(j, key);
+    if (!v.is_string()) throw Error("must be a string", key);
+    return v.get<std::string>();
+}
+
+std::string textOr(const json& j, const std::string& key) { return j.contains(key) ? text(j, key) : ""; }
+
+int integer(const json& j, const std::string& key) {
+    const double v = number(j, key);
+    if (v != std::floor(v) || std::abs(v) > 1e6) throw Error("must be an integer", key);
+    return int(v);
+}
+
+Vec3 point(const json& j, const std::string& key) {
+    const json& v = field(j, key);
+    if (!v.is_array() || v.size() != 3) throw Error("must be [x, y, z] in mm", key);
+    double c[3];
+    for (int a = 0; a < 3; ++a) {
+        if (!v[a].is_number() || !std::isfinite(v[a].get<double>())) throw Error("must be [x, y, z] in mm", key);
+        c[a] = v[a].get<double>();
+    }
+    return {c[0], c[1], c[2]};
+}
+
+json vec(Vec3 v) { return {v.x, v.y, v.z}; }
+
+// {azimuth, elevation, roll?, zoom?, width, height, perspective?} -> a validated Camera.
+Camera camera(const json& j, const Geometry& g) {
+    const json& c = field(j, "camera");
+    if (!c.is_object()) throw Error("must be an object", "camera");
+    CameraSpec s;
+    s.azimuthDeg = numberOr(c, "azimuth", 0);
+    s.elevationDeg = numberOr(c, "elevation", 0);
+    s.rollDeg = numberOr(c, "roll", 0);
+    s.zoom = numberOr(c, "zoom", 1);
+    s.width = integer(c, "width");
+    s.height = integer(c, "height");
+    if (c.contains("perspective")) {
+        if (!c["perspective"].is_boolean()) throw Error("must be true or false", "camera.perspective");
+        if (c["perspective"].get<bool>()) s.projection = Projection::perspective;
+    }
+    try {
+        return makeCamera(g, s);
+    } catch (const Error& e) {
+        throw Error(e.reason(), "camera." + e.where());
+    }
+}
+
+TransferFunction transferFunction(const json& j) {
+    const json& tf = field(j, "tf");
+    if (!tf.is_object()) throw Error("must be a cbrtf TF JSON object", "tf");
+    return transferFunctionFromJson(tf, "tf");
+}
+
+ApiResponse jsonResponse(const json& j) { return {200, "application/json", j.dump(), {}}; }
+
+std::string pngBytes(const RgbImage& image) {
+    png_image p{};
+    p.version = PNG_IMAGE_VERSION;
+    p.width = png_uint_32(image.width);
+    p.height = png_uint_32(image.height);
+    p.format = PNG_FORMAT_RGB;
+    png_alloc_size_t size = 0;
+    if (!png_image_write_to_memory(&p, nullptr, &size, 0, image.rgb.data(), 0, nullptr))
+        throw ApiError(500, std::string("PNG encoding failed: ") + p.message);
+    std::string out(size, '\0');
+    if (!png_image_write_to_memory(&p, out.data(), &size, 0, image.rgb.data(), 0, nullptr))
+        throw ApiError(500, std::string("PNG encoding failed: ") + p.message);
+    out.resize(size);
+    return out;
+}
+
+// Maps what an endpoint throws to a status: ApiError its own, a cbr::Error (bad input) 400,
+// a JSON access error 400, anything else 500.
+template <class F>
+ApiResponse answer(F&& f) {
+    try {
+        return f();
+    } catch (const ApiError& e) {
+        return errorResponse(e.status(), e.what());
+    } catch (const Error& e) {
+        return errorResponse(400, e.what());
+    } catch (const json::exception& e) {
+        return errorResponse(400, e.what());
+    } catch (const std::exception& e) {
+        return errorResponse(500, e.what());
+    } catch (...) {
+        return errorResponse(500, "unknown failure");
+    }
+}
+
+}  // namespace
+
+ApiResponse errorResponse(int status, const std::string& message) {
+    return {status, "application/json", json{{"error", message}}.dump(), {}};
+}
+
+ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs) {
+    const KbStore kb = KbStore::open(kbPath, false);
+    const ExtractorInfo info = kbExtractor(kb, "");
+    extractor_ = extractorForKb(info);
+    retriever_ = std::make_unique<Retriever>(loadRetrievalKb(kb, info.id), DtwOptions{}, 2);
+    const auto records = kb.volumes();
+    kbStats_ = aggregateKbStats(records);
+    for (const KbVolumeRecord& r : records) kbVolumeNames_[r.id] = r.name;
+
+    for (const fs::path& dir : dataDirs) {
+        std::error_code ec;
+        if (!fs::is_directory(dir, ec)) throw Error("not a folder", dir.string());
+        std::set<fs::path> labels = labelFiles(dir);
+        for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
+             it != fs::recursive_directory_iterator(); it.increment(ec)) {
+            if (ec) throw Error("cannot list: " + ec.message(), dir.string());
+            if (it->is_directory(ec) && fs::exists(it->path() / "labels.json", ec)) labels.merge(labelFiles(it->path()));
+            if (!it->is_regular_file(ec) || !isCtFile(it->path())) continue;
+            if (labels.count(fs::weakly_canonical(it->path()))) continue;
+            const std::string id = it->path().lexically_relative(dir).generic_string();
+            if (!paths_.emplace(id, it->path()).second)
+                throw Error("two data folders hold a volume '" + id + "'", it->path().string());
+        }
+    }
+    for (const auto& [id, path] : paths_) ids_.push_back(id);
+}
+
+// Only ids from the discovered list reach the file system, so "..", absolute paths and
+// anything else a client makes up are unknown volumes.
+std::shared_ptr<const ServedVolume> ServerApi::volume(const std::string& id) {
+    const auto path = paths_.find(id);
+    if (path == paths_.end()) throw ApiError(404, "unknown volume", id);
+    std::promise<std::shared_ptr<const ServedVolume>> promise;
+    std::shared_future<std::shared_ptr<const ServedVolume>> future;
+    bool load = false;
+    {
+        const std::lock_guard lock(cacheMutex_);
+        auto [it, inserted] = cache_.try_emplace(id);
+        if (inserted) {
+            it->second = promise.get_future().share();
+            load = true;
+        }
+        future = it->second;
+    }
+    // The first request reads the volume outside the lock; concurrent ones wait for it.
+    if (load) {
+        try {
+            auto v = std::make_shared<ServedVolume>();
+            v->path = path->second;
+            v->ct = readCtVolume(path->second);
+            v->body = bodyBoxOfVolume(v->ct);
+            v->bricks = buildBrickMap(v->ct);
+            promise.set_value(std::move(v));
+        } catch (const Error& e) {  // a broken file in the data folder is the server's fault
+            promise.set_exception(std::make_exception_ptr(ApiError(500, e.reason(), e.where())));
+        } catch (...) {
+            promise.set_exception(std::current_exception());
+        }
+    }
+    return future.get();
+}
+
+namespace {
+
+json geometryJson(const std::string& id, const Geometry& g) {
+    return {{"id", id}, {"dims", g.dims}, {"spacing", vec(g.spacing)}, {"origin", vec(g.origin)},
+            {"direction", g.direction}};
+}
+
+std::string commaList(const json& array) {  // [1,2,3] -> "1,2,3", for headers
+    const std::string s = array.dump();
+    return s.substr(1, s.size() - 2);
+}
+
+}  // namespace
+
+ApiResponse ServerApi::volumes() {
+    return answer([&] {
+        json out = json::array();
+        for (const std::string& id : ids_) out.push_back(geometryJson(id, volume(id)->ct.geom));
+        return jsonResponse(out);
+    });
+}
+
+ApiResponse ServerApi::volumeInfo(const std::string& id) {
+    return answer([&] { return jsonResponse(geometryJson(id, volume(id)->ct.geom)); });
+}
+
+ApiResponse ServerApi::histogram(const std::string& id) {
+    return answer([&] {
+        const auto v = volume(id);
+        std::vector<std::uint64_t> counts(kHistogramBins, 0);
+        std::uint64_t below = 0, above = 0;
+        for (float hu : v->ct.voxels) {
+            const double bin = std::floor((hu - kHistogramLo) / kHistogramBinWidth);
+            if (bin < 0) ++below;
+            else if (bin >= kHistogramBins) ++above;
+            else ++counts[std::size_t(bin)];
+        }
+        return jsonResponse({{"lo_hu", kHistogramLo},
+                             {"bin_width_hu", kHistogramBinWidth},
+                             {"counts", counts},
+                             {"below", below},
+                             {"above", above}});
+    });
+}
+
+// Rounded and clamped to int16, little-endian whatever the host, x fastest.
+ApiResponse ServerApi::voxels(const std::string& id) {
+    return answer([&] {
+        const auto v = volume(id);
+        const Geometry& g = v->ct.geom;
+        ApiResponse r{200, "application/octet-stream", std::string(v->ct.voxels.size() * 2, '\0'), {}};
+        for (std::size_t i = 0; i < v->ct.voxels.size(); ++i) {
+            const auto s = std::uint16_t(std::int16_t(std::clamp(std::lround(v->ct.voxels[i]), -32768L, 32767L)));
+            r.body[2 * i] = char(s & 0xff);
+            r.body[2 * i + 1] = char(s >> 8);
+        }
+        r.headers = {{"X-Dims", commaList(g.dims)},
+                     {"X-Spacing", commaList(vec(g.spacing))},
+                     {"X-Origin", commaList(vec(g.origin))}};
+        return r;
+    });
+}
+
+std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets) {
+    TfDesignOptions o;  // fused retrieval, uniform or given targets, the anterior 256 x 256 view
+    o.targets = targets;
+    TfDesign d;
+    {
+        const std::lock_guard lock(extractorMutex_);
+        try {
+            d = designTransferFunction(*retriever_, extractor_.get(), kbStats_, v.ct, from, to, o, &v.body);
+        } catch (const Error& e) {
+            if (!e.where().empty()) throw Error(e.reason(), e.where() == "--target" ? "targets" : e.where());
+            throw Error(e.reason(), "from/to");
+        }
+    }
+    const RetrievalKb& kb = retriever_->kb();
+    const auto names = [&](const std::vector<std::uint8_t>& labels) {
+        std::vector<std::string> out;
+        for (auto l : labels) out.push_back(kb.vocab.names.at(l));
+        return out;
+    };
+    json tents = json::array();
+    for (const Tent& t : d.tents)
+        tents.push_back({{"soi", t.name}, {"low", t.low}, {"mean", t.mean}, {"high", t.high},
+                         {"source", tentSourceName(t.source)}, {"samples", t.samples}});
+    json matches = json::array();
+    for (const Match& m : d.query.matches) {
+        const KbRay& ray = kb.rays.at(m.ray);
+        const auto name = kbVolumeNames_.find(ray.volumeId);
+        matches.push_back({{"volume", name == kbVolumeNames_.end() ? std::to_string(ray.volumeId) : name->second},
+                           {"ray_id", ray.id},
+                           {"image_distance", m.imageDistance},
+                           {"profile_distance", m.profileDistance},
+                           {"sois", names(ray.ray.sois)}});
+    }
+    const auto& p = d.query.ray.profile;
+    return json{{"sois", names(d.query.sois)},
+                {"sample_labels", names(d.query.sampleLabels)},
+                {"query", {{"entry_mm", vec(p.entryMm)}, {"exit_mm", vec(p.exitMm)}, {"step_mm", p.stepMm}}},
+                {"tents", tents},
+                {"matches", matches},
+                {"tf_initial", transferFunctionToJson(d.initial)},
+                {"tf", transferFunctionToJson(d.optimised.tf)},
+                {"shares_initial", d.optimised.initialShares},
+                {"shares", d.optimised.shares},
+                {"targets", d.optimised.targets},
+                {"residual_initial", d.optimised.initialResidual},
+                {"residual", d.optimised.residual}}
+        .dump();
+}
+
+ApiResponse ServerApi::query(const std::string& body) {
+    return answer([&] {
+        const json j = parseBody(body);
+        const auto v = volume(text(j, "volume"));
+        return ApiResponse{200, "application/json", designJson(*v, point(j, "from"), point(j, "to"), textOr(j, "targets")), {}};
+    });
+}
+
+ApiResponse ServerApi::pick(const std::string& body) {
+    return answer([&] {
+        const json j = parseBody(body);
+        const auto v = volume(text(j, "volume"));
+        const Camera cam = camera(j, v->ct.geom);
+        const double x = number(j, "x"), y = number(j, "y");
+        std::optional<PickedRay> ray;
+        try {
+            ray = pickRay(cam, v->ct.geom, x, y);
+        } catch (const Error& e) {
+            throw Error(e.reason(), "x/y");
+        }
+        if (!ray) throw Error("the ray misses the volume", "x/y");
+        return ApiResponse{200, "application/json", designJson(*v, ray->entry(), ray->exit(), textOr(j, "targets")), {}};
+    });
+}
+
+ApiResponse ServerApi::render(const std::string& body) {
+    return answer([&] {
+        const json j = parseBody(body);
+        const auto v = volume(text(j, "volume"));
+        const TransferFunction tf = transferFunction(j);
+        const Camera cam = camera(j, v->ct.geom);
+        RenderOptions o;
+        if (j.contains("shading")) {
+            if (!j["shading"].is_boolean()) throw Error("must be true or false", "shading");
+            o.shading = j["shading"].get<bool>();
+        }
+        return ApiResponse{200, "image/png", pngBytes(renderDvr(v->ct, v->bricks, toLut(tf), cam, o)), {}};
+    });
+}
+
+ApiResponse ServerApi::optimise(const std::string& body) {
+    return answer([&] {
+        const json j = parseBody(body);
+        const auto v = volume(text(j, "volume"));
+        const TransferFunction tf = transferFunction(j);
+        const std::vector<double> targets = parseTargets(textOr(j, "targets"), tf, "targets");
+        const Camera view = makeCamera(v->ct.geom, kOptimisedView);
+        const OptimiseResult r = optimiseVisibility(tf, targets, visibilitySharesFor(v->ct, tf, view, {}));
+        return jsonResponse({{"tf", transferFunctionToJson(r.tf)},
+                             {"shares_initial", r.initialShares},
+                             {"shares", r.shares},
+                             {"targets", r.targets},
+                             {"residual_initial", r.initialResidual},
+                             {"residual", r.residual}});
+    });
+}
+
+ApiResponse ServerApi::exportTf(const std::string& body) const {
+    return answer([&] {
+        const json j = parseBody(body);
+        const TransferFunction tf = transferFunction(j);
+        TfFormat format;
+        try {
+            format = parseTfFormat(text(j, "format"));
+        } catch (const Error& e) {
+            throw Error(e.reason(), "format");
+        }
+        ApiResponse r;
+        std::string file;
+        switch (format) {
+            case TfFormat::slicerVp: r.body = toSlicerVp(tf), r.contentType = "text/plain", file = "tf.vp"; break;
+            case TfFormat::slicerVpJson: r.body = toSlicerVpJson(tf), file = "tf.vp.json"; break;
+            case TfFormat::paraview: r.body = toParaViewJson(tf), file = "tf-paraview.json"; break;
+            case TfFormat::cbrtf: r.body = formatTransferFunctionJson(tf), file = "tf.json"; break;
+        }
+        r.headers = {{"Content-Disposition", "attachment; filename=\"" + file + "\""}};
+        return r;
+    });
+}
+
+}  // namespace cbr

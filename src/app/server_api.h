@@ -1,0 +1,94 @@
+// The request handling of `cbrtf serve`, free of any socket code: each endpoint takes the
+// request (a volume id or a JSON body) and returns status, content type and body, so it
+// can be tested directly and the HTTP layer (server.h) only routes. State: the KB and its
+// Retriever, loaded once and read-only afterwards, and a cache of the volumes found in the
+// data folders, each read on first use.
+#pragma once
+
+#include <filesystem>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/error.h"
+#include "features/extractor.h"
+#include "render/ray_march.h"
+#include "retrieval/ray_location.h"
+#include "retrieval/retrieval.h"
+#include "tf/tents.h"
+#include "volume/volume.h"
+
+namespace cbr {
+
+struct ApiResponse {
+    int status = 200;
+    std::string contentType = "application/json";
+    std::string body;
+    std::vector<std::pair<std::string, std::string>> headers;
+};
+
+// An Error with the HTTP status it maps to; a plain cbr::Error is the client's fault (400).
+class ApiError : public Error {
+public:
+    ApiError(int status, std::string reason, std::string where = {})
+        : Error(std::move(reason), std::move(where)), status_(status) {}
+    int status() const { return status_; }
+
+private:
+    int status_;
+};
+
+// `{"error": message}` with `status`.
+ApiResponse errorResponse(int status, const std::string& message);
+
+// A volume as the endpoints use it, built once per volume.
+struct ServedVolume {
+    std::filesystem::path path;
+    CtVolume ct;
+    BodyBox body;      // for the fused method's location prior
+    BrickMap bricks;   // for rendering
+};
+
+class ServerApi {
+public:
+    // Loads the KB (image features of its first extractor, fused retrieval) and lists the
+    // CT files under `dataDirs`. Throws Error for an unusable KB, a missing folder or two
+    // folders offering the same volume id.
+    ServerApi(const std::filesystem::path& kb, const std::vector<std::filesystem::path>& dataDirs);
+    ServerApi(const ServerApi&) = delete;
+    ServerApi& operator=(const ServerApi&) = delete;
+
+    // Every endpoint catches everything and answers with a status; none throws.
+    ApiResponse volumes();                        // loads every volume once, for its geometry
+    ApiResponse volumeInfo(const std::string& id);
+    ApiResponse histogram(const std::string& id);
+    ApiResponse voxels(const std::string& id);
+    ApiResponse query(const std::string& body);
+    ApiResponse pick(const std::string& body);
+    ApiResponse render(const std::string& body);
+    ApiResponse optimise(const std::string& body);
+    ApiResponse exportTf(const std::string& body) const;
+
+    const std::vector<std::string>& volumeIds() const { return ids_; }
+
+private:
+    std::shared_ptr<const ServedVolume> volume(const std::string& id);
+    std::string designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets);
+
+    std::unique_ptr<FeatureExtractor> extractor_;
+    std::unique_ptr<Retriever> retriever_;
+    std::vector<SoiIntensityStats> kbStats_;
+    std::map<std::int64_t, std::string> kbVolumeNames_;
+    std::mutex extractorMutex_;  // FeatureExtractor::extract is not const: one query embeds at a time
+
+    std::vector<std::string> ids_;                   // sorted
+    std::map<std::string, std::filesystem::path> paths_;
+    std::mutex cacheMutex_;
+    std::map<std::string, std::shared_future<std::shared_ptr<const ServedVolume>>> cache_;
+};
+
+}  // namespace cbr

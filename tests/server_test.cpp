@@ -1,0 +1,254 @@
+// `cbrtf serve`: the API over a small phantom KB, through real HTTP requests to an
+// in-process server on a free port, for good and bad requests of every endpoint.
+#include <future>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "app/server.h"
+#include "app/server_api.h"
+#include "test_support.h"
+#include "volume/volume_io.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace cbr {
+namespace {
+
+using test::runCbrtf;
+
+class ServerTest : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        tmp_ = new test::ScratchDir;
+        const fs::path pop = *tmp_ / "pop", kb = *tmp_ / "kb.sqlite";
+        ASSERT_EQ(runCbrtf("phantom --count 3 --seed 6 --quiet --out " + pop.string()).exitCode, 0);
+        ASSERT_EQ(runCbrtf("kb build --quiet --out " + kb.string() + " " + pop.string()).exitCode, 0);
+        ASSERT_EQ(runCbrtf("kb features --quiet --builtin --kb " + kb.string()).exitCode, 0);
+        api_ = new ServerApi(kb, {pop});
+        server_ = new HttpServer(*api_, "127.0.0.1", 0);
+        thread_ = new std::thread([] { server_->run(); });
+        const Geometry g = readCtVolume(pop / "phantom_001_ct.nii.gz").geom;
+        const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] * 0.6, g.dims[2] / 2.0});
+        line_ = {{"volume", "phantom_001_ct.nii.gz"}, {"from", {-200, c.y, c.z}}, {"to", {200, c.y, c.z}}};
+    }
+    static void TearDownTestSuite() {
+        if (server_) server_->stop();
+        if (thread_) thread_->join();
+        delete thread_;
+        delete server_;
+        delete api_;
+        delete tmp_;
+    }
+    void SetUp() override { ASSERT_NE(server_, nullptr) << "the suite's KB or server could not be set up"; }
+    static httplib::Client client() {
+        httplib::Client c("127.0.0.1", server_->port());
+        c.set_read_timeout(300, 0);  // queries run retrieval and the optimiser
+        return c;
+    }
+    static httplib::Result post(const std::string& path, const json& body) {
+        return client().Post(path.c_str(), body.dump(), "application/json");
+    }
+    static json body(const httplib::Result& r) { return json::parse(r->body); }
+    static json tfOf(const json& query) { return query.at("tf"); }
+    static const json& designed() {  // one query's answer, shared by the tests that need a TF
+        static const json q = [] {
+            const auto r = post("/api/query", line_);
+            EXPECT_EQ(r->status, 200) << r->body;
+            return body(r);
+        }();
+        return q;
+    }
+    static json camera(int size = 64) { return {{"azimuth", 0}, {"elevation", 0}, {"zoom", 1}, {"width", size}, {"height", size}}; }
+
+    static inline test::ScratchDir* tmp_ = nullptr;
+    static inline ServerApi* api_ = nullptr;
+    static inline HttpServer* server_ = nullptr;
+    static inline std::thread* thread_ = nullptr;
+    static inline json line_;
+};
+
+void expectError(const httplib::Result& r, int status, const std::string& mention = "") {
+    ASSERT_TRUE(r) << "no response";
+    EXPECT_EQ(r->status, status) << r->body;
+    const json j = json::parse(r->body);
+    ASSERT_TRUE(j.contains("error")) << r->body;
+    EXPECT_NE(j["error"].get<std::string>().find(mention), std::string::npos) << r->body;
+}
+
+TEST_F(ServerTest, ListsTheCtVolumesButNotTheirLabels) {
+    const auto r = client().Get("/api/volumes");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    const json j = body(r);
+    ASSERT_EQ(j.size(), 3u) << j;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(j[i]["id"], "phantom_00" + std::to_string(i) + "_ct.nii.gz");
+    EXPECT_EQ(j[0]["dims"].size(), 3u);
+    EXPECT_EQ(j[0]["spacing"].size(), 3u);
+    EXPECT_EQ(j[0]["origin"].size(), 3u);
+}
+
+TEST_F(ServerTest, HistogramCountsEveryVoxel) {
+    const auto r = client().Get("/api/volumes/phantom_002_ct.nii.gz/histogram");
+    ASSERT_EQ(r->status, 200) << r->body;
+    const json j = body(r);
+    EXPECT_EQ(j["counts"].size(), 256u);
+    std::uint64_t total = j["below"].get<std::uint64_t>() + j["above"].get<std::uint64_t>();
+    for (const auto& c : j["counts"]) total += c.get<std::uint64_t>();
+    const auto g = body(client().Get("/api/volumes/phantom_002_ct.nii.gz"))["dims"];
+    EXPECT_EQ(total, g[0].get<std::uint64_t>() * g[1].get<std::uint64_t>() * g[2].get<std::uint64_t>());
+}
+
+TEST_F(ServerTest, VoxelsAreLittleEndianInt16) {
+    const auto r = client().Get("/api/volumes/phantom_001_ct.nii.gz/voxels");
+    ASSERT_EQ(r->status, 200);
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/octet-stream");
+    const CtVolume ct = readCtVolume(*tmp_ / "pop" / "phantom_001_ct.nii.gz");
+    ASSERT_EQ(r->body.size(), ct.voxels.size() * 2);
+    EXPECT_EQ(r->get_header_value("X-Dims"),
+              std::to_string(ct.geom.dims[0]) + "," + std::to_string(ct.geom.dims[1]) + "," + std::to_string(ct.geom.dims[2]));
+    const std::size_t i = ct.voxels.size() / 2;
+    const auto v = std::int16_t(std::uint8_t(r->body[2 * i]) | std::uint8_t(r->body[2 * i + 1]) << 8);
+    EXPECT_EQ(v, std::lround(ct.voxels[i]));
+}
+
+TEST_F(ServerTest, UnknownVolumesTraversalAndRoutesAre404) {
+    for (const char* path : {"/api/volumes/nope.nii.gz/histogram", "/api/volumes/..%2Fpop%2Fphantom_001_ct.nii.gz/voxels",
+                             "/api/volumes/../pop/phantom_001_ct.nii.gz/histogram",
+                             "/api/volumes/%2Fetc%2Fpasswd/voxels", "/api/nothing"})
+        expectError(client().Get(path), 404);
+    json q = line_;
+    q["volume"] = "../pop/phantom_001_ct.nii.gz";
+    expectError(post("/api/query", q), 404, "unknown volume");
+}
+
+TEST_F(ServerTest, QueryDesignsATransferFunction) {
+    const json& j = designed();
+    EXPECT_FALSE(j["sois"].empty()) << j;
+    EXPECT_FALSE(j["sample_labels"].empty());
+    EXPECT_EQ(j["query"]["entry_mm"].size(), 3u);
+    EXPECT_GT(j["query"]["step_mm"].get<double>(), 0);
+    EXPECT_EQ(j["tents"].size(), j["sois"].size());
+    ASSERT_FALSE(j["matches"].empty());
+    EXPECT_TRUE(j["matches"][0].contains("ray_id"));
+    EXPECT_NE(j["matches"][0]["volume"].get<std::string>().find("phantom_"), std::string::npos);
+    EXPECT_EQ(j["tf"]["format"], "cbrtf-transfer-function");
+    EXPECT_EQ(j["tf"]["components"].size(), j["sois"].size());
+    EXPECT_EQ(j["shares"].size(), j["sois"].size());
+    EXPECT_TRUE(j["residual"].is_number());
+}
+
+TEST_F(ServerTest, BadQueriesAre400) {
+    expectError(client().Post("/api/query", "{\"volume\": ", "application/json"), 400, "malformed JSON");
+    expectError(client().Post("/api/query", "[1, 2]", "application/json"), 400, "object");
+    json q = line_;
+    q.erase("from");
+    expectError(post("/api/query", q), 400, "missing field (from)");
+    q = line_;
+    q["to"] = {1, 2};
+    expectError(post("/api/query", q), 400, "(to)");
+    q = line_;
+    q["to"] = q["from"];
+    expectError(post("/api/query", q), 400);
+    q = line_;
+    q["targets"] = "nerve=1";
+    expectError(post("/api/query", q), 400, "unknown SOI 'nerve'");
+    q = line_;
+    q["volume"] = "missing.nii.gz";
+    expectError(post("/api/query", q), 404, "unknown volume");
+}
+
+TEST_F(ServerTest, OversizedBodyIs413) {
+    const std::string big(kMaxRequestBytes + 10, ' ');
+    expectError(client().Post("/api/query", big, "application/json"), 413, "too large");
+}
+
+TEST_F(ServerTest, PickQueriesTheViewingRay) {
+    json p = {{"volume", "phantom_001_ct.nii.gz"}, {"camera", camera()}, {"x", 32}, {"y", 38}};
+    const auto r = post("/api/pick", p);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_FALSE(body(r)["sois"].empty());
+    p["x"] = 0.5, p["y"] = 0.5;  // the image corner lies outside the volume's bounding sphere
+    expectError(post("/api/pick", p), 400, "the ray misses the volume");
+    p["x"] = 500;
+    expectError(post("/api/pick", p), 400);
+    p["x"] = 32;
+    p["camera"]["elevation"] = 120;
+    expectError(post("/api/pick", p), 400, "camera.elevation");
+}
+
+TEST_F(ServerTest, RenderReturnsAPng) {
+    json r = {{"volume", "phantom_001_ct.nii.gz"}, {"tf", tfOf(designed())}, {"camera", camera()}, {"shading", false}};
+    const auto res = post("/api/render", r);
+    ASSERT_EQ(res->status, 200) << res->body;
+    EXPECT_EQ(res->get_header_value("Content-Type"), "image/png");
+    EXPECT_EQ(res->body.substr(0, 4), "\x89PNG");
+    r["camera"]["width"] = 5;
+    expectError(post("/api/render", r), 400, "camera.width");
+    r["camera"] = camera();
+    r["tf"] = {{"format", "cbrtf-transfer-function"}, {"version", 1}, {"components", json::array()}};
+    expectError(post("/api/render", r), 400, "tf");
+    r.erase("tf");
+    expectError(post("/api/render", r), 400, "missing field (tf)");
+}
+
+TEST_F(ServerTest, OptimiseTunesTheGivenTf) {
+    const json tf = tfOf(designed());
+    const std::string first = tf["components"][0]["name"];
+    json o = {{"volume", "phantom_001_ct.nii.gz"}, {"tf", tf}};
+    if (tf["components"].size() > 1) o["targets"] = first + "=1";
+    const auto r = post("/api/optimise", o);
+    ASSERT_EQ(r->status, 200) << r->body;
+    const json j = body(r);
+    EXPECT_EQ(j["tf"]["components"].size(), tf["components"].size());
+    EXPECT_EQ(j["shares"].size(), tf["components"].size());
+    EXPECT_LE(j["residual"].get<double>(), j["residual_initial"].get<double>());
+    o["targets"] = "nerve=1";
+    expectError(post("/api/optimise", o), 400, "unknown SOI 'nerve'");
+}
+
+TEST_F(ServerTest, ExportGivesAnAttachment) {
+    const json tf = tfOf(designed());
+    for (const char* format : {"slicer-vp", "slicer-vp-json", "paraview", "cbrtf"}) {
+        const auto r = post("/api/export", {{"tf", tf}, {"format", format}});
+        ASSERT_EQ(r->status, 200) << format << r->body;
+        EXPECT_NE(r->get_header_value("Content-Disposition").find("attachment; filename="), std::string::npos) << format;
+        EXPECT_FALSE(r->body.empty());
+    }
+    expectError(post("/api/export", {{"tf", tf}, {"format", "blender"}}), 400, "format");
+}
+
+TEST_F(ServerTest, ConcurrentRequestsAgree) {
+    const json& reference = designed();
+    std::vector<std::future<httplib::Result>> queries;
+    for (int t = 0; t < 3; ++t) queries.push_back(std::async(std::launch::async, [] { return post("/api/query", line_); }));
+    // A fresh API whose cache is empty, so these threads race to load one volume.
+    ServerApi fresh(*tmp_ / "kb.sqlite", {*tmp_ / "pop"});
+    std::vector<std::future<ApiResponse>> histograms;
+    for (int t = 0; t < 4; ++t)
+        histograms.push_back(std::async(std::launch::async, [&] { return fresh.histogram("phantom_002_ct.nii.gz"); }));
+    for (auto& q : queries) {
+        const httplib::Result r = q.get();
+        ASSERT_TRUE(r);
+        ASSERT_EQ(r->status, 200) << r->body;
+        EXPECT_EQ(body(r)["tf"], reference["tf"]);
+        EXPECT_EQ(body(r)["sample_labels"], reference["sample_labels"]);
+    }
+    const std::string expected = api_->histogram("phantom_002_ct.nii.gz").body;
+    for (auto& h : histograms) {
+        const ApiResponse r = h.get();
+        EXPECT_EQ(r.status, 200) << r.body;
+        EXPECT_EQ(r.body, expected);
+    }
+}
+
+TEST(ServerApi, RefusesAMissingKb) {
+    test::ScratchDir tmp;
+    EXPECT_NE(test::errorOf([&] { ServerApi(tmp / "kb.sqlite", {tmp / "none"}); }), "");
+}
+
+}  // namespace
+}  // namespace cbr
