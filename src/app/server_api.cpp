@@ -318,10 +318,6 @@ std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, con
         for (auto l : labels) out.push_back(kb.vocab.names.at(l));
         return out;
     };
-    json tents = json::array();
-    for (const Tent& t : d.tents)
-        tents.push_back({{"soi", t.name}, {"low", t.low}, {"mean", t.mean}, {"high", t.high},
-                         {"source", tentSourceName(t.source)}, {"samples", t.samples}});
     json matches = json::array();
     for (const Match& m : d.query.matches) {
         const KbRay& ray = kb.rays.at(m.ray);
@@ -336,7 +332,7 @@ std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, con
     return json{{"sois", names(d.query.sois)},
                 {"sample_labels", names(d.query.sampleLabels)},
                 {"query", {{"entry_mm", vec(p.entryMm)}, {"exit_mm", vec(p.exitMm)}, {"step_mm", p.stepMm}}},
-                {"tents", tents},
+                {"tents", tentsToJson(d.tents)},
                 {"matches", matches},
                 {"tf_initial", transferFunctionToJson(d.initial)},
                 {"tf", transferFunctionToJson(d.optimised.tf)},

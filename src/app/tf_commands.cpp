@@ -32,10 +32,6 @@ nlohmann::json designJson(const TfDesign& d, const SoiVocabulary& vocab) {
     std::vector<std::string> sois, labels;
     for (auto s : d.query.sois) sois.push_back(vocab.names.at(s));
     for (auto l : d.query.sampleLabels) labels.push_back(vocab.names.at(l));
-    nlohmann::json tents = nlohmann::json::array();
-    for (const Tent& t : d.tents)
-        tents.push_back({{"soi", t.name}, {"low", t.low}, {"mean", t.mean}, {"high", t.high},
-                         {"source", tentSourceName(t.source)}, {"samples", t.samples}});
     const auto& p = d.query.ray.profile;
     return {{"sois", sois},
             {"query", {{"entry_mm", {p.entryMm.x, p.entryMm.y, p.entryMm.z}},
@@ -43,7 +39,7 @@ nlohmann::json designJson(const TfDesign& d, const SoiVocabulary& vocab) {
                        {"step_mm", p.stepMm},
                        {"samples", p.intensity.size()}}},
             {"sample_labels", labels},
-            {"tents", tents},
+            {"tents", tentsToJson(d.tents)},
             {"tf_initial", transferFunctionToJson(d.initial)},
             {"tf_optimised", transferFunctionToJson(d.optimised.tf)},
             {"targets", d.optimised.targets},

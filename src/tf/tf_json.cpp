@@ -144,6 +144,14 @@ ordered_json transferFunctionToJson(const TransferFunction& tf) {
     return j;
 }
 
+json tentsToJson(const std::vector<Tent>& tents) {
+    json out = json::array();
+    for (const Tent& t : tents)
+        out.push_back({{"soi", t.name}, {"low", t.low}, {"mean", t.mean}, {"high", t.high},
+                       {"source", tentSourceName(t.source)}, {"samples", t.samples}});
+    return out;
+}
+
 TransferFunction transferFunctionFromJson(const json& j, const std::string& where) {
     if (!j.is_object()) throw Error("a TF file must hold a JSON object", where);
     const json& format = field(j, "format", "the TF", where);

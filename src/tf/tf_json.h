@@ -24,6 +24,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "tf/tents.h"
 #include "tf/transfer_function.h"
 
 namespace cbr {
@@ -34,6 +35,9 @@ inline constexpr int kTfFormatVersion = 1;
 nlohmann::ordered_json transferFunctionToJson(const TransferFunction& tf);
 // Throws Error(reason, where) on missing fields, wrong types or an invalid TF.
 TransferFunction transferFunctionFromJson(const nlohmann::json& j, const std::string& where);
+
+// Tents as reports show them: [{soi, low, mean, high, source, samples}].
+nlohmann::json tentsToJson(const std::vector<Tent>& tents);
 
 std::string formatTransferFunctionJson(const TransferFunction& tf);
 TransferFunction parseTransferFunctionJson(const std::string& text, const std::string& where);
