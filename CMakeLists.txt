@@ -23,6 +23,15 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
+# The web page, embedded: regenerated whenever a file under web/ changes.
+file(GLOB_RECURSE CBRTF_WEB_FILES CONFIGURE_DEPENDS web/*.html web/*.js web/*.css web/*.svg)
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/generated/web_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_SOURCE_DIR}/web -DOUT=${CMAKE_BINARY_DIR}/generated/web_assets.cpp
+          -P ${CMAKE_SOURCE_DIR}/cmake/embed_web.cmake
+  DEPENDS ${CBRTF_WEB_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_web.cmake
+  COMMENT "Embedding the web page")
+
 add_library(cbrtf_lib STATIC
   src/volume/volume_io.cpp
   src/volume/dicom_series.cpp
@@ -47,6 +56,7 @@ add_library(cbrtf_lib STATIC
   src/report/bar_chart.cpp
   src/render/mpr.cpp
   src/render/quarter_view.cpp
+  src/render/plane_image.cpp
   src/render/camera.cpp
   src/render/ray_march.cpp
   src/render/raycaster.cpp
@@ -85,6 +95,7 @@ add_library(cbrtf_lib STATIC
   src/app/cli_args.cpp
   src/app/server_api.cpp
   src/app/server.cpp
+  ${CMAKE_BINARY_DIR}/generated/web_assets.cpp
 )
 # ITK headers stay inside the two files that wrap it, so the rest builds fast.
 # (/usr/include as a plain -I would break the compiler's #include_next.)

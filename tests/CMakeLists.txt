@@ -36,3 +36,7 @@ target_compile_definitions(cbrtf_tests PRIVATE
   CBRTF_BINARY="$<TARGET_FILE:cbrtf>")
 add_dependencies(cbrtf_tests cbrtf)
 gtest_discover_tests(cbrtf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The web app in Debian's headless Chromium (tests/e2e/run.sh; 77: skipped, with the reason).
+add_test(NAME WebApp.EndToEndInChromium
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/e2e/run.sh $<TARGET_FILE:cbrtf> ${CMAKE_BINARY_DIR}/e2e)
+set_tests_properties(WebApp.EndToEndInChromium PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 LABELS e2e)

@@ -86,9 +86,48 @@ TEST_F(ServerTest, ListsTheCtVolumesButNotTheirLabels) {
     const json j = body(r);
     ASSERT_EQ(j.size(), 3u) << j;
     for (int i = 0; i < 3; ++i) EXPECT_EQ(j[i]["id"], "phantom_00" + std::to_string(i) + "_ct.nii.gz");
-    EXPECT_EQ(j[0]["dims"].size(), 3u);
-    EXPECT_EQ(j[0]["spacing"].size(), 3u);
-    EXPECT_EQ(j[0]["origin"].size(), 3u);
+    const json g = body(client().Get("/api/volumes/phantom_001_ct.nii.gz"));
+    EXPECT_EQ(g["dims"].size(), 3u);
+    EXPECT_EQ(g["spacing"].size(), 3u);
+    EXPECT_EQ(g["origin"].size(), 3u);
+    EXPECT_EQ(g["direction"].size(), 9u);
+}
+
+TEST_F(ServerTest, SeveralFoldersPrefixTheirIdsInTheGivenOrder) {
+    const test::ScratchDir other;
+    fs::create_directories(other / "second");
+    fs::copy_file(*tmp_ / "pop" / "phantom_002_ct.nii.gz", other / "second" / "phantom_000_ct.nii.gz");
+    const ServerApi two(*tmp_ / "kb.sqlite", {other / "second", *tmp_ / "pop"});
+    const std::vector<std::string> expected{"second/phantom_000_ct.nii.gz", "pop/phantom_000_ct.nii.gz",
+                                            "pop/phantom_001_ct.nii.gz", "pop/phantom_002_ct.nii.gz"};
+    EXPECT_EQ(two.volumeIds(), expected);
+}
+
+TEST_F(ServerTest, KbInfoGivesVocabularyColoursAndKbTents) {
+    const auto r = client().Get("/api/kb");
+    ASSERT_EQ(r->status, 200) << r->body;
+    const json j = body(r);
+    EXPECT_EQ(j["vocabulary"][0], "background");
+    EXPECT_EQ(j["colours"]["bone"].size(), 3u);
+    ASSERT_FALSE(j["kb_tents"].empty());
+    for (const auto& t : j["kb_tents"]) {
+        EXPECT_LT(t["low"].get<double>(), t["mean"].get<double>()) << t;
+        EXPECT_LT(t["mean"].get<double>(), t["high"].get<double>()) << t;
+        EXPECT_EQ(t["source"], "kb");
+    }
+    EXPECT_GT(j["rays"].get<int>(), 0);
+}
+
+TEST_F(ServerTest, ServesTheEmbeddedPage) {
+    const auto page = client().Get("/");
+    ASSERT_EQ(page->status, 200);
+    EXPECT_NE(page->get_header_value("Content-Type").find("text/html"), std::string::npos);
+    EXPECT_NE(page->body.find("app.js"), std::string::npos);
+    const auto script = client().Get("/app.js");
+    ASSERT_EQ(script->status, 200);
+    EXPECT_NE(script->get_header_value("Content-Type").find("javascript"), std::string::npos);
+    expectError(client().Get("/nothing.js"), 404, "no such page");
+    expectError(client().Get("/../CMakeLists.txt"), 404);
 }
 
 TEST_F(ServerTest, HistogramCountsEveryVoxel) {
@@ -134,6 +173,17 @@ TEST_F(ServerTest, QueryDesignsATransferFunction) {
     EXPECT_EQ(j["tents"].size(), j["sois"].size());
     ASSERT_FALSE(j["matches"].empty());
     EXPECT_TRUE(j["matches"][0].contains("ray_id"));
+    EXPECT_EQ(j["query"]["profile"].size(), j["sample_labels"].size());
+    ASSERT_EQ(j["query"]["images"].size(), 2u);
+    EXPECT_EQ(j["query"]["images"][0].get<std::string>().rfind("data:image/png;base64,iVBORw0KGgo", 0), 0u);
+    for (const auto& m : j["matches"]) {
+        EXPECT_GT(m["profile"].size(), 2u);
+        EXPECT_EQ(m["labels"].size(), m["profile"].size());
+        ASSERT_EQ(m["images"].size(), 2u);
+        EXPECT_EQ(m["images"][1].get<std::string>().rfind("data:image/png;base64,", 0), 0u);
+        EXPECT_GE(m["image_distance"].get<double>(), 0);
+        EXPECT_GE(m["profile_distance"].get<double>(), 0);
+    }
     EXPECT_NE(j["matches"][0]["volume"].get<std::string>().find("phantom_"), std::string::npos);
     EXPECT_EQ(j["tf"]["format"], "cbrtf-transfer-function");
     EXPECT_EQ(j["tf"]["components"].size(), j["sois"].size());
@@ -243,6 +293,11 @@ TEST_F(ServerTest, ConcurrentRequestsAgree) {
         EXPECT_EQ(r.status, 200) << r.body;
         EXPECT_EQ(r.body, expected);
     }
+}
+
+TEST(ServeCli, RefusesKbWithoutDataAndABadPort) {
+    test::expectOneErrorLine(runCbrtf("serve --kb kb.sqlite"), "--kb and --data");
+    EXPECT_NE(runCbrtf("serve --port 70000").exitCode, 0);
 }
 
 TEST(ServerApi, RefusesAMissingKb) {

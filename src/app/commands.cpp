@@ -332,10 +332,11 @@ int runCli(int argc, char** argv) {
     tfOptimise->add_flag("--force", to.force, "replace an existing file");
 
     ServeOptions serve;
-    auto* serveCmd = app.add_subcommand("serve", "serve the web app's HTTP API over a KB and folders of CTs");
-    serveCmd->add_option("--kb", serve.kb, "KB file (with image features)")->required();
-    serveCmd->add_option("--data", serve.data, "folder(s) of CT volumes (.nii.gz, .nii, .nrrd, .mha, .mhd)")->required();
-    serveCmd->add_option("--port", serve.port, "TCP port")->capture_default_str()->check(CLI::Range(1, 65535));
+    auto* serveCmd = app.add_subcommand(
+        "serve", "serve the web app over a KB and folders of CTs (neither given: the demo's, made first if missing)");
+    serveCmd->add_option("--kb", serve.kb, "KB file (with image features)");
+    serveCmd->add_option("--data", serve.data, "folder(s) of CT volumes (.nii.gz, .nii, .nrrd, .mha, .mhd)");
+    serveCmd->add_option("--port", serve.port, "TCP port (0: any free one)")->capture_default_str()->check(CLI::Range(0, 65535));
     serveCmd->add_option("--host", serve.host, "address to bind")->capture_default_str();
 
     DemoOptions demo;

@@ -5,7 +5,9 @@
 
 #include <httplib.h>
 
+#include "app/demo.h"
 #include "app/server_api.h"
+#include "app/web_assets.h"
 #include "core/error.h"
 
 namespace cbr {
@@ -30,6 +32,7 @@ HttpServer::HttpServer(ServerApi& api, const std::string& host, int port) : impl
     s.set_payload_max_length(kMaxRequestBytes);
     // Volume ids may hold '/', so the id is everything between the prefix and the suffix;
     // httplib has percent-decoded the path, and ServerApi accepts only listed ids.
+    s.Get("/api/kb", [&api](const httplib::Request&, httplib::Response& res) { send(res, api.kbInfo()); });
     s.Get("/api/volumes", [&api](const httplib::Request&, httplib::Response& res) { send(res, api.volumes()); });
     s.Get(R"(/api/volumes/(.+)/histogram)", [&api](const httplib::Request& req, httplib::Response& res) {
         send(res, api.histogram(req.matches[1]));
@@ -48,6 +51,17 @@ HttpServer::HttpServer(ServerApi& api, const std::string& host, int port) : impl
     });
     s.Post("/api/export", [&api](const httplib::Request& req, httplib::Response& res) {
         send(res, api.exportTf(req.body));
+    });
+    // The page: everything outside /api/ is an embedded file or a 404.
+    s.Get(R"(/(?!api/)(.*))", [](const httplib::Request& req, httplib::Response& res) {
+        const std::string path = req.path == "/" ? "/index.html" : req.path;
+        for (const WebAsset& a : webAssets())
+            if (a.path == path) {
+                res.set_header("Cache-Control", "no-cache");
+                res.set_content(std::string(a.body), std::string(a.contentType));
+                return;
+            }
+        send(res, errorResponse(404, "no such page"));
     });
     // httplib's own failures (no route, body too large, ...) get a JSON body too; handlers'
     // errors already have one.
@@ -79,11 +93,23 @@ void HttpServer::run() { impl_->server.listen_after_bind(); }
 
 void HttpServer::stop() { impl_->server.stop(); }
 
-void runServe(const ServeOptions& o) {
+void runServe(const ServeOptions& options) {
+    ServeOptions o = options;
+    if (o.kb.empty() != o.data.empty()) throw Error("give both --kb and --data, or neither for the demo", "serve");
+    if (o.kb.empty()) {
+        o.kb = o.demo / "kb.sqlite";
+        o.data = {o.demo / "query", o.demo / "phantoms"};
+        if (!std::filesystem::exists(o.kb)) {
+            std::cerr << "cbrtf: no demo at " << o.demo << " yet; making it first\n";
+            runDemo(DemoOptions{o.demo});
+        }
+    }
     ServerApi api(o.kb, o.data);
     HttpServer server(api, o.host, o.port);
-    std::cerr << "cbrtf: " << api.volumeIds().size() << " volumes; serving http://" << o.host << ":" << server.port()
-              << "/api/ (Ctrl-C stops)\n";
+    // The URL on stdout, one line, so scripts (and the e2e test) can find a free port's number.
+    std::cout << "http://" << o.host << ":" << server.port() << "/" << std::endl;
+    std::cerr << "cbrtf: " << api.volumeIds().size() << " volumes; serving the page at http://" << o.host << ":"
+              << server.port() << "/ (Ctrl-C stops)\n";
     server.run();
 }
 

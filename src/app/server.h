@@ -32,13 +32,16 @@ private:
 };
 
 struct ServeOptions {
-    std::filesystem::path kb;
+    std::filesystem::path kb;                 // with `data` empty too: the demo's
     std::vector<std::filesystem::path> data;
+    std::filesystem::path demo = "demo";      // the demo's folder, made by runDemo when missing
     std::string host = "127.0.0.1";
     int port = 8080;
 };
 
-// Loads the KB, lists the volumes and serves until the process ends.
+// Loads the KB, lists the volumes and serves the page and its API until the process ends.
+// Without a KB and data folders it serves the demo's KB with its unseen query phantom
+// first, then the KB's own phantoms; it runs the demo first when its KB is missing.
 void runServe(const ServeOptions& o);
 
 }  // namespace cbr

@@ -7,12 +7,13 @@
 #include <set>
 
 #include <nlohmann/json.hpp>
-#include <png.h>
 
 #include "app/cli_args.h"
 #include "app/tf_design.h"
 #include "render/camera.h"
+#include "render/plane_image.h"
 #include "render/raycaster.h"
+#include "tf/soi_colours.h"
 #include "tf/targets.h"
 #include "tf/tf_exchange.h"
 #include "tf/tf_json.h"
@@ -28,6 +29,10 @@ namespace {
 
 constexpr double kHistogramLo = -1024, kHistogramBinWidth = 16;
 constexpr int kHistogramBins = 256;  // -1024..3071 HU, the range of 12-bit CT
+
+// The match figures' slice pictures: soft-tissue window, small enough to send ten inline.
+constexpr Window kPlaneWindow{40, 400};
+constexpr int kPlaneSide = 192;
 
 // The optimiser's view, as `cbrtf query` and `tf optimise` use it.
 const CameraSpec kOptimisedView{Projection::orthographic, 0, 0, 0, 1, 30, 256, 256};
@@ -133,22 +138,6 @@ TransferFunction transferFunction(const json& j) {
 
 ApiResponse jsonResponse(const json& j) { return {200, "application/json", j.dump(), {}}; }
 
-std::string pngBytes(const RgbImage& image) {
-    png_image p{};
-    p.version = PNG_IMAGE_VERSION;
-    p.width = png_uint_32(image.width);
-    p.height = png_uint_32(image.height);
-    p.format = PNG_FORMAT_RGB;
-    png_alloc_size_t size = 0;
-    if (!png_image_write_to_memory(&p, nullptr, &size, 0, image.rgb.data(), 0, nullptr))
-        throw ApiError(500, std::string("PNG encoding failed: ") + p.message);
-    std::string out(size, '\0');
-    if (!png_image_write_to_memory(&p, out.data(), &size, 0, image.rgb.data(), 0, nullptr))
-        throw ApiError(500, std::string("PNG encoding failed: ") + p.message);
-    out.resize(size);
-    return out;
-}
-
 // Maps what an endpoint throws to a status: ApiError its own, a cbr::Error (bad input) 400,
 // a JSON access error 400, anything else 500.
 template <class F>
@@ -174,8 +163,9 @@ ApiResponse errorResponse(int status, const std::string& message) {
     return {status, "application/json", json{{"error", message}}.dump(), {}};
 }
 
-ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs) {
-    const KbStore kb = KbStore::open(kbPath, false);
+ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs)
+    : kb_(std::make_unique<KbStore>(KbStore::open(kbPath, false))) {
+    const KbStore& kb = *kb_;
     const ExtractorInfo info = kbExtractor(kb, "");
     extractor_ = extractorForKb(info);
     retriever_ = std::make_unique<Retriever>(loadRetrievalKb(kb, info.id), DtwOptions{}, 2);
@@ -186,6 +176,12 @@ ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDi
     for (const fs::path& dir : dataDirs) {
         std::error_code ec;
         if (!fs::is_directory(dir, ec)) throw Error("not a folder", dir.string());
+        fs::path prefix;
+        if (dataDirs.size() > 1) {
+            const fs::path folder = fs::weakly_canonical(dir);
+            prefix = folder.filename().empty() ? folder.parent_path().filename() : folder.filename();
+        }
+        std::vector<std::string> found;
         std::set<fs::path> labels = labelFiles(dir);
         for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
              it != fs::recursive_directory_iterator(); it.increment(ec)) {
@@ -193,12 +189,19 @@ ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDi
             if (it->is_directory(ec) && fs::exists(it->path() / "labels.json", ec)) labels.merge(labelFiles(it->path()));
             if (!it->is_regular_file(ec) || !isCtFile(it->path())) continue;
             if (labels.count(fs::weakly_canonical(it->path()))) continue;
-            const std::string id = it->path().lexically_relative(dir).generic_string();
+            const std::string id = (prefix / it->path().lexically_relative(dir)).generic_string();
             if (!paths_.emplace(id, it->path()).second)
                 throw Error("two data folders hold a volume '" + id + "'", it->path().string());
+            found.push_back(id);
         }
+        std::sort(found.begin(), found.end());
+        ids_.insert(ids_.end(), found.begin(), found.end());
     }
-    for (const auto& [id, path] : paths_) ids_.push_back(id);
+    // Tents from the KB's statistics alone, for SOIs a user adds by hand.
+    std::vector<std::uint8_t> known;
+    for (const SoiIntensityStats& st : kbStats_)
+        if (kb.vocab().isSoi(st.label) && st.voxels > 0) known.push_back(st.label);
+    kbTents_ = tentsFromLabelledSamples({}, {}, known, kb.vocab(), kbStats_);
 }
 
 // Only ids from the discovered list reach the file system, so "..", absolute paths and
@@ -250,10 +253,24 @@ std::string commaList(const json& array) {  // [1,2,3] -> "1,2,3", for headers
 
 }  // namespace
 
-ApiResponse ServerApi::volumes() {
+ApiResponse ServerApi::kbInfo() const {
+    return answer([&] {
+        const SoiVocabulary& vocab = retriever_->kb().vocab;
+        json colours = json::object();
+        for (std::size_t l = 0; l < vocab.size(); ++l)
+            if (vocab.isSoi(std::uint8_t(l))) colours[vocab.names[l]] = soiColour(std::uint8_t(l));
+        return jsonResponse({{"vocabulary", vocab.names},
+                             {"colours", colours},
+                             {"kb_tents", tentsToJson(kbTents_)},
+                             {"rays", retriever_->kb().size()},
+                             {"extractor", retriever_->kb().extractorId}});
+    });
+}
+
+ApiResponse ServerApi::volumes() const {
     return answer([&] {
         json out = json::array();
-        for (const std::string& id : ids_) out.push_back(geometryJson(id, volume(id)->ct.geom));
+        for (const std::string& id : ids_) out.push_back({{"id", id}});
         return jsonResponse(out);
     });
 }
@@ -318,20 +335,40 @@ std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, con
         for (auto l : labels) out.push_back(kb.vocab.names.at(l));
         return out;
     };
+    const auto& p = d.query.ray.profile;
+    const QueryLine queryLine{p.entryMm, p.exitMm, p.stepMm, d.query.sampleLabels};
     json matches = json::array();
     for (const Match& m : d.query.matches) {
         const KbRay& ray = kb.rays.at(m.ray);
         const auto name = kbVolumeNames_.find(ray.volumeId);
+        const RayProfile& rp = ray.ray.profile;
+        const QueryLine line{rp.entryMm, rp.exitMm, rp.stepMm, rp.labels};
+        json images = json::array();
+        {
+            const std::lock_guard lock(kbMutex_);
+            for (const int image : {ray.ray.imageA, ray.ray.imageB})
+                images.push_back(pngDataUrl(planeImage(kb_->image(image), kPlaneWindow, kPlaneSide, line)));
+        }
         matches.push_back({{"volume", name == kbVolumeNames_.end() ? std::to_string(ray.volumeId) : name->second},
                            {"ray_id", ray.id},
                            {"image_distance", m.imageDistance},
                            {"profile_distance", m.profileDistance},
-                           {"sois", names(ray.ray.sois)}});
+                           {"sois", names(ray.ray.sois)},
+                           {"profile", rp.intensity},
+                           {"labels", rp.labels},
+                           {"images", images}});
     }
-    const auto& p = d.query.ray.profile;
+    json queryImages = json::array();
+    for (const SliceImage& plane : d.query.ray.images)
+        queryImages.push_back(pngDataUrl(planeImage(plane, kPlaneWindow, kPlaneSide, queryLine)));
     return json{{"sois", names(d.query.sois)},
                 {"sample_labels", names(d.query.sampleLabels)},
-                {"query", {{"entry_mm", vec(p.entryMm)}, {"exit_mm", vec(p.exitMm)}, {"step_mm", p.stepMm}}},
+                {"query",
+                 {{"entry_mm", vec(p.entryMm)},
+                  {"exit_mm", vec(p.exitMm)},
+                  {"step_mm", p.stepMm},
+                  {"profile", p.intensity},
+                  {"images", queryImages}}},
                 {"tents", tentsToJson(d.tents)},
                 {"matches", matches},
                 {"tf_initial", transferFunctionToJson(d.initial)},
@@ -380,7 +417,12 @@ ApiResponse ServerApi::render(const std::string& body) {
             if (!j["shading"].is_boolean()) throw Error("must be true or false", "shading");
             o.shading = j["shading"].get<bool>();
         }
-        return ApiResponse{200, "image/png", pngBytes(renderDvr(v->ct, v->bricks, toLut(tf), cam, o)), {}};
+        const RgbImage image = renderDvr(v->ct, v->bricks, toLut(tf), cam, o);
+        try {
+            return ApiResponse{200, "image/png", encodePng(image), {}};
+        } catch (const Error& e) {
+            throw ApiError(500, e.reason());
+        }
     });
 }
 

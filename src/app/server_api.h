@@ -16,6 +16,7 @@
 
 #include "core/error.h"
 #include "features/extractor.h"
+#include "kb/kb_store.h"
 #include "render/ray_march.h"
 #include "retrieval/ray_location.h"
 #include "retrieval/retrieval.h"
@@ -56,14 +57,16 @@ struct ServedVolume {
 class ServerApi {
 public:
     // Loads the KB (image features of its first extractor, fused retrieval) and lists the
-    // CT files under `dataDirs`. Throws Error for an unusable KB, a missing folder or two
-    // folders offering the same volume id.
+    // CT files under `dataDirs`: a volume's id is its path relative to its folder, prefixed
+    // by the folder's name when there are several. Throws Error for an unusable KB, a
+    // missing folder or two volumes with the same id.
     ServerApi(const std::filesystem::path& kb, const std::vector<std::filesystem::path>& dataDirs);
     ServerApi(const ServerApi&) = delete;
     ServerApi& operator=(const ServerApi&) = delete;
 
     // Every endpoint catches everything and answers with a status; none throws.
-    ApiResponse volumes();                        // loads every volume once, for its geometry
+    ApiResponse kbInfo() const;                   // vocabulary, colours, the KB's own tents
+    ApiResponse volumes() const;                  // ids only: nothing is loaded
     ApiResponse volumeInfo(const std::string& id);
     ApiResponse histogram(const std::string& id);
     ApiResponse voxels(const std::string& id);
@@ -79,13 +82,16 @@ private:
     std::shared_ptr<const ServedVolume> volume(const std::string& id);
     std::string designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets);
 
+    std::unique_ptr<KbStore> kb_;  // for the match figures' slice images
+    mutable std::mutex kbMutex_;   // one SQLite connection, one reader at a time
     std::unique_ptr<FeatureExtractor> extractor_;
     std::unique_ptr<Retriever> retriever_;
     std::vector<SoiIntensityStats> kbStats_;
+    std::vector<Tent> kbTents_;
     std::map<std::int64_t, std::string> kbVolumeNames_;
     std::mutex extractorMutex_;  // FeatureExtractor::extract is not const: one query embeds at a time
 
-    std::vector<std::string> ids_;                   // sorted
+    std::vector<std::string> ids_;  // folder by folder as given, sorted within each
     std::map<std::string, std::filesystem::path> paths_;
     std::mutex cacheMutex_;
     std::map<std::string, std::shared_future<std::shared_ptr<const ServedVolume>>> cache_;

@@ -51,4 +51,34 @@ void writePng(const RgbImage& image, const fs::path& path) {
     commitTemporary(tmp, path);
 }
 
+std::string encodePng(const RgbImage& image) {
+    png_image p{};
+    p.version = PNG_IMAGE_VERSION;
+    p.width = png_uint_32(image.width);
+    p.height = png_uint_32(image.height);
+    p.format = PNG_FORMAT_RGB;
+    png_alloc_size_t size = 0;
+    if (!png_image_write_to_memory(&p, nullptr, &size, 0, image.rgb.data(), 0, nullptr))
+        throw Error(std::string("PNG encoding failed: ") + p.message);
+    std::string out(size, '\0');
+    if (!png_image_write_to_memory(&p, out.data(), &size, 0, image.rgb.data(), 0, nullptr))
+        throw Error(std::string("PNG encoding failed: ") + p.message);
+    out.resize(size);
+    return out;
+}
+
+std::string pngDataUrl(const RgbImage& image) {
+    static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const std::string bytes = encodePng(image);
+    std::string out = "data:image/png;base64,";
+    out.reserve(out.size() + (bytes.size() + 2) / 3 * 4);
+    for (std::size_t i = 0; i < bytes.size(); i += 3) {
+        const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
+        std::uint32_t v = 0;
+        for (std::size_t k = 0; k < 3; ++k) v = v << 8 | (k < n ? std::uint8_t(bytes[i + k]) : 0u);
+        for (std::size_t k = 0; k < 4; ++k) out += k <= n ? kAlphabet[(v >> (18 - 6 * k)) & 63] : '=';
+    }
+    return out;
+}
+
 }  // namespace cbr

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace cbr {
@@ -21,5 +22,9 @@ struct RgbImage {
 };
 
 void writePng(const RgbImage& image, const std::filesystem::path& path);
+// The PNG file's bytes, for HTTP answers and data URLs.
+std::string encodePng(const RgbImage& image);
+// `data:image/png;base64,...` of encodePng(image).
+std::string pngDataUrl(const RgbImage& image);
 
 }  // namespace cbr

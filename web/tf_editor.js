@@ -1,0 +1,136 @@
+// The TF as tents over the volume's intensity histogram (log counts). Each component's
+// points can be dragged: inner points (a tent's apex) in intensity and opacity, the end
+// points (the feet) in intensity only, always kept in increasing order. Changes are
+// reported while dragging (`onChange`) and when the drag ends (`onCommit`). The intensity
+// axis fits the TF (with a margin) whenever a new TF is set, not while dragging, so a
+// dragged point stays under the pointer.
+import { canvasPoint } from './pointer.js';
+
+const HU_FLOOR = -1024, HU_CEIL = 3071, MARGIN = 250, MIN_SPAN = 600;
+const PAD = { left: 40, right: 10, top: 10, bottom: 24 };
+const HIT = 8;
+
+export class TfEditor {
+  constructor(canvas, events) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d');
+    this.events = events;
+    this.tf = null;
+    this.histogram = null;
+    this.lo = HU_FLOOR;
+    this.hi = HU_CEIL;
+    this.attach();
+  }
+
+  set(tf) {
+    this.tf = tf;
+    const hus = tf ? tf.components.flatMap((c) => c.points.map((p) => p.hu)) : [];
+    let lo = hus.length ? Math.min(...hus) - MARGIN : HU_FLOOR, hi = hus.length ? Math.max(...hus) + MARGIN : HU_CEIL;
+    if (hi - lo < MIN_SPAN) { const mid = (lo + hi) / 2; lo = mid - MIN_SPAN / 2; hi = mid + MIN_SPAN / 2; }
+    this.lo = Math.max(HU_FLOOR, lo);
+    this.hi = Math.min(HU_CEIL, hi);
+    this.draw();
+  }
+  setHistogram(h) { this.histogram = h; this.draw(); }
+
+  get plot() {
+    const c = this.canvas;
+    return { x0: PAD.left, x1: c.width - PAD.right, y0: PAD.top, y1: c.height - PAD.bottom };
+  }
+  xOf(hu) { const p = this.plot; return p.x0 + (hu - this.lo) / (this.hi - this.lo) * (p.x1 - p.x0); }
+  huOf(x) { const p = this.plot; return this.lo + (x - p.x0) / (p.x1 - p.x0) * (this.hi - this.lo); }
+  yOf(opacity) { const p = this.plot; return p.y1 - opacity * (p.y1 - p.y0); }
+  opacityOf(y) { const p = this.plot; return Math.max(0, Math.min(1, (p.y1 - y) / (p.y1 - p.y0))); }
+
+  draw() {
+    const ctx = this.ctx, c = this.canvas, p = this.plot;
+    ctx.fillStyle = '#111';
+    ctx.fillRect(0, 0, c.width, c.height);
+    if (this.histogram) {
+      const h = this.histogram;
+      const top = Math.log1p(Math.max(...h.counts));
+      ctx.fillStyle = '#444';
+      h.counts.forEach((n, i) => {
+        const lo = h.lo_hu + i * h.bin_width_hu;
+        if (lo + h.bin_width_hu < this.lo || lo > this.hi) return;
+        const x = Math.max(p.x0, this.xOf(lo)), w = Math.max(1, Math.min(p.x1, this.xOf(lo + h.bin_width_hu)) - x);
+        const y = p.y1 - (Math.log1p(n) / top) * (p.y1 - p.y0);
+        ctx.fillRect(x, y, w, p.y1 - y);
+      });
+    }
+    ctx.strokeStyle = '#666';
+    ctx.fillStyle = '#aaa';
+    ctx.font = '11px sans-serif';
+    ctx.beginPath();
+    const tick = [50, 100, 250, 500, 1000].find((t) => (this.hi - this.lo) / t <= 8);
+    for (let hu = Math.ceil(this.lo / tick) * tick; hu <= this.hi; hu += tick) {
+      const x = this.xOf(hu);
+      ctx.moveTo(x, p.y1); ctx.lineTo(x, p.y1 + 4);
+      ctx.fillText(String(hu), x - 12, p.y1 + 16);
+    }
+    for (const o of [0, 0.5, 1]) {
+      ctx.moveTo(p.x0 - 4, this.yOf(o)); ctx.lineTo(p.x0, this.yOf(o));
+      ctx.fillText(o.toFixed(1), 8, this.yOf(o) + 4);
+    }
+    ctx.rect(p.x0, p.y0, p.x1 - p.x0, p.y1 - p.y0);
+    ctx.stroke();
+    if (!this.tf) return;
+    for (const comp of this.tf.components) {
+      const colour = rgb(comp.colour);
+      ctx.strokeStyle = colour;
+      ctx.fillStyle = colour.replace('rgb', 'rgba').replace(')', ',0.25)');
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      comp.points.forEach((q, i) => (i ? ctx.lineTo : ctx.moveTo).call(ctx, this.xOf(q.hu), this.yOf(q.opacity)));
+      ctx.stroke();
+      ctx.lineTo(this.xOf(comp.points.at(-1).hu), p.y1);
+      ctx.lineTo(this.xOf(comp.points[0].hu), p.y1);
+      ctx.fill();
+      ctx.fillStyle = colour;
+      for (const q of comp.points) {
+        ctx.beginPath();
+        ctx.arc(this.xOf(q.hu), this.yOf(q.opacity), 4, 0, 2 * Math.PI);
+        ctx.fill();
+      }
+      const apex = comp.points[comp.apex ?? 1] || comp.points[0];
+      ctx.fillText(comp.name, this.xOf(apex.hu) + 6, this.yOf(apex.opacity) - 6);
+    }
+  }
+
+  hit(x, y) {
+    let best = null, bestD = HIT;
+    this.tf?.components.forEach((comp, ci) => comp.points.forEach((q, pi) => {
+      const d = Math.hypot(this.xOf(q.hu) - x, this.yOf(q.opacity) - y);
+      if (d < bestD) { bestD = d; best = { ci, pi }; }
+    }));
+    return best;
+  }
+
+  attach() {
+    const c = this.canvas;
+    c.addEventListener('pointerdown', (e) => {
+      const [x, y] = canvasPoint(this.canvas, e);
+      this.drag = this.hit(x, y);
+      if (this.drag) c.setPointerCapture(e.pointerId);
+    });
+    c.addEventListener('pointermove', (e) => {
+      const [x, y] = canvasPoint(this.canvas, e);
+      c.style.cursor = this.drag || this.hit(x, y) ? 'grab' : 'default';
+      if (!this.drag) return;
+      const comp = this.tf.components[this.drag.ci];
+      const pts = comp.points, i = this.drag.pi;
+      const lo = i > 0 ? pts[i - 1].hu + 1 : -32768, hi = i < pts.length - 1 ? pts[i + 1].hu - 1 : 32767;
+      pts[i].hu = Math.max(lo, Math.min(hi, this.huOf(x)));
+      if (i > 0 && i < pts.length - 1) pts[i].opacity = this.opacityOf(y);
+      this.draw();
+      this.events.onChange(this.tf);
+    });
+    c.addEventListener('pointerup', () => {
+      if (!this.drag) return;
+      this.drag = null;
+      this.events.onCommit(this.tf);
+    });
+  }
+}
+
+export const rgb = (c) => `rgb(${c.map((v) => Math.round(v * 255)).join(",")})`;  // c in [0, 1]
