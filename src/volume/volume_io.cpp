@@ -76,10 +76,18 @@ void checkDimensionality(const fs::path& path) {
                     path.string());
 }
 
+// ITK 5.2's image IO is not safe to use from two threads at once, even on different
+// files: ThreadSanitizer reports a data race inside NiftiImageIO::ReadImageInformation
+// when two volumes load together (kb build, the web server). Reads go through ITK one at
+// a time (DICOM series too); cbrtf's own NIfTI check, which decompresses the whole
+// file, stays parallel.
+std::mutex itkReadMutex;
+
 template <class P>
 typename ItkImage<P>::Pointer readItk(const fs::path& path) {
     requireReadableFile(path);
     if (isNiftiPath(path)) checkNiftiFile(path);
+    const std::lock_guard lock(itkReadMutex);
     checkDimensionality(path);
     auto reader = itk::ImageFileReader<ItkImage<P>>::New();
     reader->SetFileName(path.string());
@@ -181,6 +189,7 @@ CtVolume readCtVolume(const fs::path& path) {
     std::error_code ec;
     CtVolume v;
     if (fs::is_directory(path, ec)) {
+        const std::lock_guard lock(itkReadMutex);
         v = readDicomSeries(path);
     } else {
         auto img = readItk<float>(path);
