@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -77,6 +78,7 @@ void parallelJobs(std::size_t count, unsigned threads, const std::function<void(
 }
 
 BrickMap buildBrickMap(const CtVolume& ct, unsigned threads) {
+    constexpr int kSub = BrickMap::kBrick / 2;
     BrickMap m;
     m.dims = ct.geom.dims;
     for (int a = 0; a < 3; ++a) {
@@ -86,55 +88,109 @@ BrickMap buildBrickMap(const CtVolume& ct, unsigned threads) {
     const std::size_t n = std::size_t(m.count[0]) * m.count[1] * m.count[2];
     m.lo.assign(n, 0);
     m.hi.assign(n, 0);
+    m.subLo.assign(8 * n, INFINITY);
+    m.subHi.assign(8 * n, -INFINITY);
     const int nx = m.dims[0], ny = m.dims[1], nz = m.dims[2];
     const std::size_t sy = nx, sz = std::size_t(nx) * ny;
-    // One job per brick slab: the voxels of slab bk span z = 8bk..8bk+8, one voxel of overlap.
+    const int halvesX = 2 * m.count[0];
+    // One job per brick slab. A sub-brick's cells c..c+3 blend voxels c..c+4: one voxel of
+    // overlap with the next; cells start at 0 and end at dims-2.
     parallelJobs(std::size_t(m.count[2]), threads, [&](std::size_t bk) {
-        const int z0 = int(bk) * BrickMap::kBrick, z1 = std::min(z0 + BrickMap::kBrick, nz - 1);
-        std::vector<float> rowLo(std::size_t(m.count[0])), rowHi(std::size_t(m.count[0]));
-        for (int bj = 0; bj < m.count[1]; ++bj) {
-            const int y0 = bj * BrickMap::kBrick, y1 = std::min(y0 + BrickMap::kBrick, ny - 1);
-            std::fill(rowLo.begin(), rowLo.end(), INFINITY);
-            std::fill(rowHi.begin(), rowHi.end(), -INFINITY);
-            for (int z = z0; z <= z1; ++z)
-                for (int y = y0; y <= y1; ++y) {
-                    const float* row = ct.voxels.data() + z * sz + y * sy;
-                    for (int bi = 0; bi < m.count[0]; ++bi) {
-                        const int x0 = bi * BrickMap::kBrick, x1 = std::min(x0 + BrickMap::kBrick, nx - 1);
-                        float lo = rowLo[bi], hi = rowHi[bi];
-                        for (int x = x0; x <= x1; ++x) {
-                            lo = std::min(lo, row[x]);
-                            hi = std::max(hi, row[x]);
+        // Per sub-brick along the row: the first four voxels of its window four at a time,
+        // the fifth (and any window cut short by the volume's end) one by one.
+        const Float4 inf4{INFINITY, INFINITY, INFINITY, INFINITY};
+        std::vector<Float4> lo4(static_cast<std::size_t>(halvesX)), hi4(static_cast<std::size_t>(halvesX));
+        std::vector<float> lo1(static_cast<std::size_t>(halvesX)), hi1(static_cast<std::size_t>(halvesX));
+        const int whole = nx >= kSub + 1 ? std::min(halvesX, (nx - kSub - 1) / kSub + 1) : 0;  // windows inside the row
+        for (int hz = 0; hz < 2; ++hz) {
+            const int z0 = int(bk) * BrickMap::kBrick + hz * kSub, z1 = std::min(z0 + kSub, nz - 1);
+            if (z0 > nz - 2) break;
+            for (int hy = 0; hy < 2 * m.count[1]; ++hy) {
+                const int y0 = hy * kSub, y1 = std::min(y0 + kSub, ny - 1);
+                if (y0 > ny - 2) break;
+                std::fill(lo4.begin(), lo4.end(), inf4);
+                std::fill(hi4.begin(), hi4.end(), -inf4);
+                std::fill(lo1.begin(), lo1.end(), INFINITY);
+                std::fill(hi1.begin(), hi1.end(), -INFINITY);
+                for (int z = z0; z <= z1; ++z)
+                    for (int y = y0; y <= y1; ++y) {
+                        const float* row = ct.voxels.data() + z * sz + y * sy;
+                        for (int hx = 0; hx < whole; ++hx) {
+                            Float4 a;
+                            std::memcpy(&a, row + hx * kSub, sizeof a);
+                            // As std::min/max: the accumulator wins unless the voxel is beyond it.
+                            lo4[hx] = a < lo4[hx] ? a : lo4[hx];
+                            hi4[hx] = a > hi4[hx] ? a : hi4[hx];
+                            lo1[hx] = std::min(lo1[hx], row[hx * kSub + kSub]);
+                            hi1[hx] = std::max(hi1[hx], row[hx * kSub + kSub]);
                         }
-                        rowLo[bi] = lo;
-                        rowHi[bi] = hi;
+                        for (int hx = whole; hx < halvesX && hx * kSub <= nx - 2; ++hx)
+                            for (int x = hx * kSub; x <= std::min(hx * kSub + kSub, nx - 1); ++x) {
+                                lo1[hx] = std::min(lo1[hx], row[x]);
+                                hi1[hx] = std::max(hi1[hx], row[x]);
+                            }
                     }
+                const std::size_t brickRow = (bk * m.count[1] + std::size_t(hy / 2)) * m.count[0];
+                for (int hx = 0; hx < halvesX && hx * kSub <= nx - 2; ++hx) {
+                    const std::size_t at = 8 * (brickRow + std::size_t(hx / 2)) + std::size_t(hx % 2 + 2 * (hy % 2) + 4 * hz);
+                    const Float4 l = lo4[hx], h = hi4[hx];
+                    m.subLo[at] = std::min({lo1[hx], l[0], l[1], l[2], l[3]});
+                    m.subHi[at] = std::max({hi1[hx], h[0], h[1], h[2], h[3]});
                 }
-            const std::size_t base = (bk * m.count[1] + bj) * m.count[0];
-            std::copy(rowLo.begin(), rowLo.end(), m.lo.begin() + base);
-            std::copy(rowHi.begin(), rowHi.end(), m.hi.begin() + base);
+            }
+        }
+        for (std::size_t b = bk * m.count[1] * m.count[0]; b < (bk + 1) * m.count[1] * m.count[0]; ++b) {
+            m.lo[b] = *std::min_element(m.subLo.begin() + std::ptrdiff_t(8 * b), m.subLo.begin() + std::ptrdiff_t(8 * b + 8));
+            m.hi[b] = *std::max_element(m.subHi.begin() + std::ptrdiff_t(8 * b), m.subHi.begin() + std::ptrdiff_t(8 * b + 8));
         }
     });
     return m;
 }
 
-std::vector<std::uint8_t> brickOccupancy(const BrickMap& bricks, const TransferLut& lut,
-                                         const std::vector<std::uint8_t>& activeBin) {
-    if (activeBin.size() != lut.rgba.size()) throw Error("one activity flag per LUT bin is needed", "activeBin");
-    // activeBefore[b]: active bins among 0..b-1, so a bin range is tested in O(1).
-    std::vector<std::uint32_t> activeBefore(activeBin.size() + 1, 0);
-    for (std::size_t b = 0; b < activeBin.size(); ++b) activeBefore[b + 1] = activeBefore[b] + (activeBin[b] ? 1 : 0);
-    const BinIndex bin(lut);
-    std::vector<std::uint8_t> occupied(bricks.lo.size());
-    for (std::size_t i = 0; i < occupied.size(); ++i) {
+namespace {
+
+// Whether some bin of the HU range [lo, hi] is active, by activeBefore[b] (the active bins
+// among 0..b-1) in O(1).
+struct RangeActivity {
+    std::vector<std::uint32_t> activeBefore;
+    BinIndex bin;
+    RangeActivity(const TransferLut& lut, const std::vector<std::uint8_t>& activeBin)
+        : activeBefore(activeBin.size() + 1, 0), bin(lut) {
+        if (activeBin.size() != lut.rgba.size()) throw Error("one activity flag per LUT bin is needed", "activeBin");
+        for (std::size_t b = 0; b < activeBin.size(); ++b) activeBefore[b + 1] = activeBefore[b] + (activeBin[b] ? 1 : 0);
+    }
+    bool operator()(float lo, float hi) const {
+        if (!(lo <= hi)) return false;  // no cells
         // Widened by far more than trilinear rounding, and than a sample that float rounding
         // puts a hair across the brick's face can differ from the face, so a skipped brick is
         // surely empty.
-        const float margin = 0.5f + 1e-5f * std::max(std::abs(bricks.lo[i]), std::abs(bricks.hi[i]));
-        const int b0 = bin(bricks.lo[i] - margin), b1 = bin(bricks.hi[i] + margin);
-        occupied[i] = activeBefore[std::size_t(b1) + 1] > activeBefore[std::size_t(b0)];
+        const float margin = 0.5f + 1e-5f * std::max(std::abs(lo), std::abs(hi));
+        const int b0 = bin(lo - margin), b1 = bin(hi + margin);
+        return activeBefore[std::size_t(b1) + 1] > activeBefore[std::size_t(b0)];
     }
+};
+
+}  // namespace
+
+std::vector<std::uint8_t> brickOccupancy(const BrickMap& bricks, const TransferLut& lut,
+                                         const std::vector<std::uint8_t>& activeBin) {
+    const RangeActivity active(lut, activeBin);
+    std::vector<std::uint8_t> occupied(bricks.lo.size());
+    for (std::size_t i = 0; i < occupied.size(); ++i) occupied[i] = active(bricks.lo[i], bricks.hi[i]);
     return occupied;
+}
+
+std::vector<std::uint8_t> subBrickOccupancy(const BrickMap& bricks, const TransferLut& lut,
+                                            const std::vector<std::uint8_t>& activeBin) {
+    if (bricks.subLo.size() != 8 * bricks.lo.size()) throw Error("the brick map has no sub-bricks", "bricks");
+    const RangeActivity active(lut, activeBin);
+    std::vector<std::uint8_t> masks(bricks.lo.size(), 0);
+    for (std::size_t i = 0; i < masks.size(); ++i) {
+        if (!active(bricks.lo[i], bricks.hi[i])) continue;
+        for (std::size_t o = 0; o < 8; ++o)
+            if (active(bricks.subLo[8 * i + o], bricks.subHi[8 * i + o])) masks[i] |= std::uint8_t(1u << o);
+    }
+    return masks;
 }
 
 std::vector<std::uint8_t> brickDistance(const BrickMap& bricks, const std::vector<std::uint8_t>& occupied) {

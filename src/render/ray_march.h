@@ -2,8 +2,8 @@
 // exactly the same samples: the sample grid along a pixel's ray (fixed mm steps counted from
 // the ray origin, so neighbouring rays sample on common planes or shells), trilinear
 // interpolation of float HU voxels, the nearest-bin LUT index and the opacity correction,
-// empty-space skipping over min/max bricks, and marching a few rays in turn to keep the core
-// busy. Compositing is the callers' job.
+// empty-space skipping over min/max bricks and their octants, and marching a few rays in
+// turn to keep the core busy. Compositing is the callers' job.
 #pragma once
 
 #include <array>
@@ -14,6 +14,10 @@
 #include <cstring>
 #include <functional>
 #include <vector>
+
+#if defined(__x86_64__)
+#include <emmintrin.h>
+#endif
 
 #include "render/camera.h"
 #include "tf/transfer_lut.h"
@@ -50,27 +54,41 @@ inline float correctedOpacity(float alpha, double stepMm, float referenceStepMm)
     return float(1 - std::pow(1 - double(alpha), stepMm / referenceStepMm));
 }
 
+// Four floats or ints in one SSE/NEON register (GCC and Clang vector extensions): the
+// sampler works on (x, y, z, unused) at once.
+using Float4 = float __attribute__((vector_size(16)));
+using Int4 = int __attribute__((vector_size(16)));
+
 // The nearest LUT entry of an intensity, as every sampler of rays computes it.
 struct BinIndex {
     float scale = 1, offset = 0, lastBin = 0;
     BinIndex() = default;
     explicit BinIndex(const TransferLut& lut)
         : scale(1 / lut.binWidth()), offset(0.5f - lut.huMin / lut.binWidth()), lastBin(float(lut.rgba.size() - 1)) {}
+    // Clamped in a vector register, where the compiler selects without branching.
     int operator()(float hu) const {
-        float t = hu * scale + offset;
-        t = t > 0 ? t : 0;
-        return int(t < lastBin ? t : lastBin);
+        const Float4 zero{0, 0, 0, 0}, top{lastBin, 0, 0, 0};
+        Float4 t{hu * scale + offset, 0, 0, 0};
+        t = t > zero ? t : zero;
+        t = t < top ? t : top;
+        return int(t[0]);
     }
 };
 
 // Min/max HU per brick of kBrick^3 cells (a cell is the 2x2x2 voxels trilinear sampling
-// blends), so each brick's range covers every value a sample inside it can take.
+// blends), so each brick's range covers every value a sample inside it can take; and the
+// same per octant of a brick (its sub-bricks), so that the parts of an occupied brick that
+// a TF leaves clear can be skipped too.
 struct BrickMap {
     static constexpr int kBrickShift = 3;
     static constexpr int kBrick = 1 << kBrickShift;
+    static constexpr int kSubShift = kBrickShift - 1;
     std::array<int, 3> dims{0, 0, 0};  // voxels of the volume it was built for
     std::array<int, 3> count{0, 0, 0};  // bricks per axis
     std::vector<float> lo, hi;
+    // Per brick, its 8 sub-bricks in the order x + 2y + 4z of their halves; an octant past
+    // the volume's last cell has lo > hi.
+    std::vector<float> subLo, subHi;
 };
 
 // `threads` 0 means the hardware's count.
@@ -79,6 +97,11 @@ BrickMap buildBrickMap(const CtVolume& ct, unsigned threads = 0);
 // Per brick, 1 when some LUT bin that its HU range can reach has activeBin[bin] != 0.
 std::vector<std::uint8_t> brickOccupancy(const BrickMap& bricks, const TransferLut& lut,
                                          const std::vector<std::uint8_t>& activeBin);
+// Per brick, bit x + 2y + 4z set when that sub-brick is occupied in the same sense: nonzero
+// exactly where the brick holds an occupied sub-brick (which brickOccupancy, from the whole
+// brick's range, may say of more bricks).
+std::vector<std::uint8_t> subBrickOccupancy(const BrickMap& bricks, const TransferLut& lut,
+                                            const std::vector<std::uint8_t>& activeBin);
 
 // Per brick, the Chebyshev distance in bricks to the nearest occupied one (0 when occupied
 // itself, at most 255): the cube of bricks within distance - 1 of an empty brick is empty,
@@ -88,22 +111,17 @@ std::vector<std::uint8_t> brickDistance(const BrickMap& bricks, const std::vecto
 // Runs job(0..count-1) on `threads` workers (0: the hardware's count), taking jobs in turn.
 void parallelJobs(std::size_t count, unsigned threads, const std::function<void(std::size_t)>& job);
 
-// Four floats or ints in one SSE/NEON register (GCC and Clang vector extensions): the
-// sampler works on (x, y, z, unused) at once.
-using Float4 = float __attribute__((vector_size(16)));
-using Int4 = int __attribute__((vector_size(16)));
-
 // Trilinear sampling of float voxels with precomputed strides.
 struct VoxelSampler {
     const float* voxels = nullptr;
     int nx = 0, ny = 0, nz = 0;
-    std::ptrdiff_t sy = 0, sz = 0;
+    std::size_t sy = 0, sz = 0;
     Float4 lastCell{0, 0, 0, 0};  // dims - 2: the highest cell (lower voxel) per axis
     Float4 lastVoxel{0, 0, 0, 0};
 
     explicit VoxelSampler(const CtVolume& ct)
         : voxels(ct.voxels.data()), nx(ct.geom.dims[0]), ny(ct.geom.dims[1]), nz(ct.geom.dims[2]),
-          sy(ct.geom.dims[0]), sz(std::ptrdiff_t(ct.geom.dims[0]) * ct.geom.dims[1]),
+          sy(std::size_t(ct.geom.dims[0])), sz(std::size_t(ct.geom.dims[0]) * std::size_t(ct.geom.dims[1])),
           lastCell{float(nx - 2), float(ny - 2), float(nz - 2), 0},
           lastVoxel{float(nx - 1), float(ny - 1), float(nz - 1), 0} {}
 
@@ -118,13 +136,27 @@ struct VoxelSampler {
         return i;
     }
     float atCell(Int4 c, Float4 f) const {
-        const float* v = voxels + (c[2] * sz + c[1] * sy + c[0]);
+        const float* v = voxels + offset(c);
         const Float4 lo = pairs(v, v + sy), hi = pairs(v + sz, v + sz + sy);
         // Along z: (x0 y0, x1 y0, x0 y1, x1 y1); then y in the low pair; then x.
         const Float4 e = lo + __builtin_shufflevector(f, f, 2, 2, 2, 2) * (hi - lo);
         const Float4 g = e + __builtin_shufflevector(f, f, 1, 1, 1, 1) * (__builtin_shufflevector(e, e, 2, 3, 2, 3) - e);
         return g[0] + f[0] * (g[1] - g[0]);
     }
+    // The index of voxel c (non-negative lanes). On x86-64 the two products are one SSE2
+    // 32 x 32 -> 64-bit multiply of lanes 0 and 2, which needs sy and sz below 2^32 (a
+    // slice of under 2^32 voxels), and c stays in its register.
+    std::size_t offset(Int4 c) const {
+#if defined(__x86_64__)
+        const __m128i yz = _mm_shuffle_epi32(__m128i(c), _MM_SHUFFLE(3, 2, 3, 1));
+        const __m128i m = _mm_mul_epu32(yz, _mm_set_epi32(0, int(std::uint32_t(sz)), 0, int(std::uint32_t(sy))));
+        return std::size_t(_mm_cvtsi128_si64(_mm_add_epi64(m, _mm_unpackhi_epi64(m, m)))) + unsignedLane(c, 0);
+#else
+        return unsignedLane(c, 2) * sz + unsignedLane(c, 1) * sy + unsignedLane(c, 0);
+#endif
+    }
+    // Lane a of non-negative c, widened without the sign extension a signed lane would need.
+    static std::size_t unsignedLane(Int4 c, int a) { return std::uint32_t(c[a]); }
     // (a[0], a[1], b[0], b[1]) in two 8-byte loads.
     static Float4 pairs(const float* a, const float* b) {
         using Double2 = double __attribute__((vector_size(16)));
@@ -150,58 +182,61 @@ struct SkipMap {
     const std::uint8_t* distance = nullptr;
     std::array<int, 3> count{0, 0, 0};
     std::array<int, 3> dims{0, 0, 0};
+    // subBrickOccupancy() masks, to skip the clear sub-brick of occupied bricks as well;
+    // null: occupied bricks are marched whole.
+    const std::uint8_t* subOccupied = nullptr;
 };
-
-// The sample number at which the ray leaves the empty cube of bricks within `reach` - 1 of
-// brick `b`, rounded down so that every sample before it is surely inside. `inverse` holds
-// 1 / seg.delta per axis (0 where the ray does not move along that axis).
-inline int emptyExit(const SkipMap& skip, const RaySegment& seg, const Float4& inverse, Int4 b, int reach) {
-    constexpr int sh = BrickMap::kBrickShift;
-    float exit = float(seg.last) + 1;
-    for (int a = 0; a < 3; ++a) {
-        if (inverse[a] == 0) continue;
-        const float bound = inverse[a] > 0 ? float(std::min((b[a] + reach) << sh, skip.dims[a] - 1))
-                                           : float(std::max((b[a] - reach + 1) << sh, 0));
-        const float at = (bound - seg.origin[a]) * inverse[a];
-        exit = at < exit ? at : exit;  // not std::fmin/std::floor: those are library calls here
-    }
-    return exit > 0 ? int(exit) : 0;
-}
 
 // One ray's march, front to back, a step at a time: a jump over empty bricks (and the empty
 // bricks around them), or up to four samples, each passed to visit(hu, p) -> keep going,
-// with p the index-space position. The values are exactly those of a march without
+// with p the index-space position; or, where the visitor has it, four at once to
+// visit.four(hu0, hu1, hu2, hu3) -> keep going, which must act as the four calls would,
+// stopping where one of them would. The values are exactly those of a march without
 // skipping, since each position is computed from its sample number. Four samples are
-// fetched together so that their trilinear loads overlap; only the first is checked for
-// skipping, so a visitor may also see samples of an empty brick, which are clear by
-// construction.
+// fetched together so that their trilinear loads overlap. Occupancy is looked up once
+// where the ray enters a brick (or, with sub-brick masks, a sub-brick), not per sample: the
+// samples up to where the ray leaves an occupied one are taken unchecked, so a visitor may
+// also see a few samples of an empty one, which are clear by construction.
 class RayMarch {
 public:
     RayMarch() = default;  // an empty ray
     explicit RayMarch(const RaySegment& seg)
-        : seg_(&seg), o_{seg.origin[0], seg.origin[1], seg.origin[2], 0}, d_{seg.delta[0], seg.delta[1], seg.delta[2], 0},
-          k_(seg.first), last_(seg.last), kf_(float(seg.first)) {
-        for (int a = 0; a < 3; ++a) inverse_[a] = d_[a] != 0 ? 1 / d_[a] : 0;
+        : o_{seg.origin[0], seg.origin[1], seg.origin[2], 0}, d_{seg.delta[0], seg.delta[1], seg.delta[2], 0},
+          k_(seg.first), last_(seg.last), kf_(float(seg.first)), end_(float(seg.last) + 1) {
+        const Float4 zero{0, 0, 0, 0}, ones{1, 1, 1, 1}, forward = d_ > zero ? ones : zero;
+        const Float4 infinity{INFINITY, INFINITY, INFINITY, INFINITY};
+        inverse_ = d_ != zero ? ones / d_ : zero;
+        faceStep_ = 2 * forward - 1;
+        faceBase_ = 1 - forward;
+        still_ = d_ != zero ? zero : infinity;
+        still_[3] = INFINITY;
     }
     bool done() const { return k_ > last_; }
 
     // One step; false once the ray is finished (past its end, or the visitor said stop).
     template <class Visit>
     bool step(const VoxelSampler& s, const SkipMap& skip, Visit&& visit) {
-        constexpr int sh = BrickMap::kBrickShift;
-        const Float4 p = o_ + kf_ * d_;
         Float4 f;
-        const Int4 c = s.cell(p, f);
-        if (skip.distance) {
-            const Int4 b = c >> sh;
-            const std::ptrdiff_t cx = skip.count[0], cxy = cx * skip.count[1];
-            if (const int reach = skip.distance[b[2] * cxy + b[1] * cx + b[0]]) {
-                const int exit = emptyExit(skip, *seg_, inverse_, b, reach);
-                k_ = exit > k_ ? exit : k_ + 1;
-                kf_ = float(k_);  // exact: sample numbers stay below 2^24 (raySegment checks)
-                return !done();
+        if (skip.distance && k_ >= checked_) {
+            const Float4 p = o_ + kf_ * d_;
+            const Int4 c = s.cell(p, f), b = c >> BrickMap::kBrickShift;
+            const std::size_t cx = std::size_t(skip.count[0]), cxy = cx * std::size_t(skip.count[1]);
+            const std::size_t at = VoxelSampler::unsignedLane(b, 2) * cxy + VoxelSampler::unsignedLane(b, 1) * cx +
+                                   VoxelSampler::unsignedLane(b, 0);
+            const int reach = skip.distance[at];
+            if (reach) return jump(emptyExit(b, float(reach), float(BrickMap::kBrick)));
+            if (skip.subOccupied) {
+                const Int4 h = c >> BrickMap::kSubShift, odd = h & 1;
+                const int exit = emptyExit(h, 1, float(BrickMap::kBrick / 2));
+                if (!(skip.subOccupied[at] >> (odd[0] | odd[1] << 1 | odd[2] << 2) & 1)) return jump(exit);
+                checked_ = exit > k_ ? exit : k_ + 1;
+            } else {
+                const int exit = emptyExit(b, 1, float(BrickMap::kBrick));
+                checked_ = exit > k_ ? exit : k_ + 1;
             }
         }
+        const Float4 p = o_ + kf_ * d_;
+        const Int4 c = s.cell(p, f);
         if (k_ + 3 > last_) {  // the ray's last few samples, one by one
             const bool more = visit(s.atCell(c, f), p);
             ++k_;
@@ -209,32 +244,72 @@ public:
             return more && !done();
         }
         Float4 f1, f2, f3;
-        const Float4 p1 = o_ + (kf_ + 1) * d_, p2 = o_ + (kf_ + 2) * d_, p3 = o_ + (kf_ + 3) * d_;
+        const Float4 k = kf_ + Float4{0, 1, 2, 3};  // the same sums as kf_ + 1 etc., in one add
+        const Float4 p1 = o_ + __builtin_shufflevector(k, k, 1, 1, 1, 1) * d_;
+        const Float4 p2 = o_ + __builtin_shufflevector(k, k, 2, 2, 2, 2) * d_;
+        const Float4 p3 = o_ + __builtin_shufflevector(k, k, 3, 3, 3, 3) * d_;
         const Int4 c1 = s.cell(p1, f1), c2 = s.cell(p2, f2), c3 = s.cell(p3, f3);
         const float v = s.atCell(c, f), v1 = s.atCell(c1, f1), v2 = s.atCell(c2, f2), v3 = s.atCell(c3, f3);
-        if (!visit(v, p) || !visit(v1, p1) || !visit(v2, p2) || !visit(v3, p3)) return false;
+        if constexpr (requires { visit.four(v, v1, v2, v3); }) {
+            if (!visit.four(v, v1, v2, v3)) return false;
+        } else if (!visit(v, p) || !visit(v1, p1) || !visit(v2, p2) || !visit(v3, p3)) {
+            return false;
+        }
         k_ += 4;
         kf_ += 4;
         return !done();
     }
 
 private:
-    const RaySegment* seg_ = nullptr;
+    // Past an empty stretch, to sample `exit` (at least one sample on).
+    bool jump(int exit) {
+        k_ = exit > k_ ? exit : k_ + 1;
+        kf_ = float(k_);  // exact: sample numbers stay below 2^24 (raySegment checks)
+        return !done();
+    }
+
+    // The sample number at which the ray leaves the cube of blocks (bricks or sub-bricks,
+    // `size` cells wide) within `reach` - 1 of block `b`, rounded down so that every sample
+    // before it is surely inside; all three axes at once. The cube's faces are not clamped
+    // to the volume: samples beyond a face the volume ends before do not exist, and those
+    // that rounding puts a hair outside the volume fall in its outermost cells.
+    int emptyExit(Int4 b, float reach, float size) const {
+        const Float4 bound = (__builtin_convertvector(b, Float4) + reach * faceStep_ + faceBase_) * size;
+        Float4 at = (bound - o_) * inverse_ + still_;
+        at = at < __builtin_shufflevector(at, at, 1, 0, 3, 2) ? at : __builtin_shufflevector(at, at, 1, 0, 3, 2);
+        at = at < __builtin_shufflevector(at, at, 2, 3, 0, 1) ? at : __builtin_shufflevector(at, at, 2, 3, 0, 1);
+        const float exit = at[0] < end_ ? at[0] : end_;  // not std::fmin/std::floor: library calls here
+        return exit > 0 ? int(exit) : 0;
+    }
+
     Float4 o_{0, 0, 0, 0}, d_{0, 0, 0, 0}, inverse_{0, 0, 0, 0};
+    // Per axis, the face of the cube of reach r around block b that the ray leaves by sits at
+    // (b + r * faceStep_ + faceBase_) * block size; still_ is +infinity on the axes the ray
+    // does not move along (and the unused lane), 0 elsewhere.
+    Float4 faceStep_{0, 0, 0, 0}, faceBase_{0, 0, 0, 0}, still_{0, 0, 0, 0};
     int k_ = 0, last_ = -1;
     float kf_ = 0;  // float(k_), kept alongside to save a conversion per step
+    float end_ = 0;  // last_ + 1
+    int checked_ = 0;  // samples before this one lie in an occupied block already looked up
 };
 
 // Several rays marched in turn, a step each: one ray's chain of dependent loads and jumps
-// then overlaps the others' work, where a single ray leaves the core waiting.
+// then overlaps the others' work, where a single ray leaves the core waiting. A finished
+// ray leaves the list of those in turn, so the others are not held up by testing it.
 template <class Visit, std::size_t N>
 void marchRays(const VoxelSampler& s, const SkipMap& skip, std::array<RayMarch, N>& rays, std::array<Visit, N>& visit) {
-    std::array<bool, N> go;
-    std::size_t active = 0;
-    for (std::size_t r = 0; r < N; ++r) active += go[r] = !rays[r].done();
-    while (active > 0)
-        for (std::size_t r = 0; r < N; ++r)
-            if (go[r] && !(go[r] = rays[r].step(s, skip, visit[r]))) --active;
+    std::array<std::size_t, N> live;
+    std::size_t n = 0;
+    for (std::size_t r = 0; r < N; ++r)
+        if (!rays[r].done()) live[n++] = r;
+    while (n > 0)
+        for (std::size_t i = 0; i < n;) {
+            const std::size_t r = live[i];
+            if (rays[r].step(s, skip, visit[r]))
+                ++i;
+            else
+                live[i] = live[--n];
+        }
 }
 
 }  // namespace cbr

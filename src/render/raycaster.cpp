@@ -18,13 +18,14 @@ constexpr int kTile = 16;  // square pixel tiles keep neighbouring rays on the s
 constexpr float kAmbient = 0.25f, kDiffuse = 0.75f, kSpecular = 0.35f;
 constexpr int kShininess = 20;
 
-// Per LUT bin: colour times corrected opacity, and the corrected opacity.
+// Per LUT bin: colour times corrected opacity, and the transmittance 1 - opacity that a
+// sample multiplies the ray's by.
 std::vector<Float4> premultipliedTable(const TransferLut& lut, double stepMm) {
     std::vector<Float4> t(lut.rgba.size());
     for (std::size_t i = 0; i < t.size(); ++i) {
         const auto& e = lut.rgba[i];
         const float a = correctedOpacity(e[3], stepMm, lut.referenceStepMm);
-        t[i] = Float4{e[0] * a, e[1] * a, e[2] * a, a};
+        t[i] = Float4{e[0] * a, e[1] * a, e[2] * a, 1 - a};
     }
     return t;
 }
@@ -80,16 +81,33 @@ struct PixelRay {
         halfInvSpacing = Float4{float(0.5 / g.spacing.x), float(0.5 / g.spacing.y), float(0.5 / g.spacing.z), 0};
     }
     bool operator()(float hu, Float4 p) {
+        // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
         const Float4 e = f->table[f->bin(hu)];
         if constexpr (kShade) {
-            if (e[3] == 0) return true;
+            if (e[3] == 1) return true;
             const float c = headlight(f->sampler, halfInvSpacing, light, p);
-            const float lit = kAmbient + kDiffuse * c, spec = kSpecular * powInt(c, kShininess) * e[3];
+            const float lit = kAmbient + kDiffuse * c, spec = kSpecular * powInt(c, kShininess) * (1 - e[3]);
             colour += t * (e * lit + spec);
         } else {  // branch-free: a clear sample adds exactly 0 and keeps t
             colour += t * e;
         }
-        t *= 1 - e[3];
+        t *= e[3];
+        return t > f->stopTransmittance;
+    }
+    // Four unshaded samples, as four calls would composite them, without a branch per
+    // sample: once the ray is opaque enough, the rest count as clear.
+    bool four(float hu0, float hu1, float hu2, float hu3)
+        requires(!kShade)
+    {
+        const Float4 clear{0, 0, 0, 1}, stop = Float4{0, 0, 0, 0} + f->stopTransmittance;
+        Float4 c = colour, tt = Float4{0, 0, 0, 0} + t;
+        for (float hu : {hu0, hu1, hu2, hu3}) {
+            const Float4 e = tt > stop ? f->table[f->bin(hu)] : clear;
+            c += tt * e;
+            tt *= __builtin_shufflevector(e, e, 3, 3, 3, 3);
+        }
+        colour = c;
+        t = tt[0];
         return t > f->stopTransmittance;
     }
     void write(int i, int j) const {
@@ -135,16 +153,26 @@ RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut
     if (bricks.dims != ct.geom.dims) throw Error("the brick map was built for another volume", "bricks");
     const double step = sampleStepMm(ct.geom, options.stepMm);
     const std::vector<Float4> table = premultipliedTable(lut, step);
-    std::vector<std::uint8_t> distance;
+    std::vector<std::uint8_t> distance, subOccupied;
     if (options.emptySpaceSkipping) {
         std::vector<std::uint8_t> active(table.size());
-        for (std::size_t i = 0; i < table.size(); ++i) active[i] = table[i][3] > 0;
-        distance = brickDistance(bricks, brickOccupancy(bricks, lut, active));
+        const Float4 clear{0, 0, 0, 1};
+        for (std::size_t i = 0; i < table.size(); ++i) {
+            const Int4 same = table[i] == clear;
+            active[i] = !(same[0] && same[1] && same[2] && same[3]);
+        }
+        if (bricks.subLo.size() == 8 * bricks.lo.size()) {
+            subOccupied = subBrickOccupancy(bricks, lut, active);
+            distance = brickDistance(bricks, subOccupied);  // any nonzero mask counts as occupied
+        } else {
+            distance = brickDistance(bricks, brickOccupancy(bricks, lut, active));
+        }
     }
     RgbImage image(camera.width, camera.height, options.background);
     const Frame f{&ct,
                   VoxelSampler(ct),
-                  SkipMap{options.emptySpaceSkipping ? distance.data() : nullptr, bricks.count, bricks.dims},
+                  SkipMap{options.emptySpaceSkipping ? distance.data() : nullptr, bricks.count, bricks.dims,
+                          subOccupied.empty() ? nullptr : subOccupied.data()},
                   table.data(),
                   BinIndex(lut),
                   &camera,
