@@ -103,6 +103,20 @@ TEST_F(ServerTest, SeveralFoldersPrefixTheirIdsInTheGivenOrder) {
     EXPECT_EQ(two.volumeIds(), expected);
 }
 
+TEST_F(ServerTest, ServesDicomSeriesFoldersButNotIrcadbMasks) {
+    const test::ScratchDir other;
+    ASSERT_EQ(runCbrtf("phantom --count 1 --seed 6 --quiet --layout ircadb --out " + (other / "ir").string()).exitCode, 0);
+    ServerApi api(*tmp_ / "kb.sqlite", {other / "ir"});
+    ASSERT_EQ(api.volumeIds().size(), 1u);
+    const std::string id = api.volumeIds()[0];
+    EXPECT_TRUE(id.ends_with("PATIENT_DICOM")) << id;
+    const ApiResponse info = api.volumeInfo(id);
+    ASSERT_EQ(info.status, 200) << info.body;
+    const json dims = json::parse(info.body)["dims"];
+    const Geometry g = readCtVolume(*tmp_ / "pop" / "phantom_000_ct.nii.gz").geom;
+    EXPECT_EQ(dims, json(g.dims)) << "the same phantom as DICOM";
+}
+
 TEST_F(ServerTest, KbInfoGivesVocabularyColoursAndKbTents) {
     const auto r = client().Get("/api/kb");
     ASSERT_EQ(r->status, 200) << r->body;

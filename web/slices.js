@@ -156,6 +156,15 @@ export class SliceView {
       this.scroll(e.deltaY > 0 ? 1 : -1);
     }, { passive: false });
     c.addEventListener('contextmenu', (e) => e.preventDefault());
+    // Arrow keys and Page Up/Down scroll the focused view (click it, or Tab to it), a slice
+    // or ten at a time.
+    c.tabIndex = 0;
+    c.addEventListener('keydown', (e) => {
+      const delta = { ArrowUp: -1, ArrowDown: 1, PageUp: -10, PageDown: 10 }[e.key];
+      if (delta === undefined) return;
+      e.preventDefault();
+      this.scroll(delta);
+    });
     c.addEventListener('pointerdown', (e) => {
       if (!this.volume) return;
       c.setPointerCapture(e.pointerId);

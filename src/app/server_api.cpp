@@ -18,6 +18,7 @@
 #include "tf/tf_exchange.h"
 #include "tf/tf_json.h"
 #include "volume/dataset.h"
+#include "volume/dicom_series.h"
 #include "volume/volume_io.h"
 
 namespace fs = std::filesystem;
@@ -186,8 +187,16 @@ ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDi
         for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
              it != fs::recursive_directory_iterator(); it.increment(ec)) {
             if (ec) throw Error("cannot list: " + ec.message(), dir.string());
-            if (it->is_directory(ec) && fs::exists(it->path() / "labels.json", ec)) labels.merge(labelFiles(it->path()));
-            if (!it->is_regular_file(ec) || !isCtFile(it->path())) continue;
+            if (it->is_directory(ec)) {
+                if (fs::exists(it->path() / "labels.json", ec)) labels.merge(labelFiles(it->path()));
+                // 3D-IRCADb's masks are labels, not CTs; a DICOM series folder is one volume.
+                const bool masks = it->path().filename() == "MASKS_DICOM";
+                const bool series = !masks && looksLikeDicomSeries(it->path());
+                if (masks || series) it.disable_recursion_pending();
+                if (!series) continue;
+            } else if (!it->is_regular_file(ec) || !isCtFile(it->path())) {
+                continue;
+            }
             if (labels.count(fs::weakly_canonical(it->path()))) continue;
             const std::string id = (prefix / it->path().lexically_relative(dir)).generic_string();
             if (!paths_.emplace(id, it->path()).second)

@@ -57,9 +57,9 @@ struct ServedVolume {
 class ServerApi {
 public:
     // Loads the KB (image features of its first extractor, fused retrieval) and lists the
-    // CT files under `dataDirs`: a volume's id is its path relative to its folder, prefixed
-    // by the folder's name when there are several. Throws Error for an unusable KB, a
-    // missing folder or two volumes with the same id.
+    // CT files and DICOM series folders under `dataDirs`: a volume's id is its path
+    // relative to its folder, prefixed by the folder's name when there are several. Throws
+    // Error for an unusable KB, a missing folder or two volumes with the same id.
     ServerApi(const std::filesystem::path& kb, const std::vector<std::filesystem::path>& dataDirs);
     ServerApi(const ServerApi&) = delete;
     ServerApi& operator=(const ServerApi&) = delete;

@@ -9,9 +9,13 @@
 #include <itkImageSeriesWriter.h>
 #include <itkMetaDataObject.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
+#include <string_view>
+#include <vector>
 
 #include "core/error.h"
 
@@ -109,6 +113,17 @@ void writeSeries(const Volume<P>& v, const fs::path& dir, const DicomSeriesInfo&
 }
 
 }  // namespace
+
+bool looksLikeDicomSeries(const fs::path& dir) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+        if (it->is_regular_file(ec)) files.push_back(it->path());
+    if (files.size() < 2) return false;
+    std::ifstream in(*std::min_element(files.begin(), files.end()), std::ios::binary);
+    char head[132] = {};
+    return in.read(head, sizeof head) && std::string_view(head + 128, 4) == "DICM";
+}
 
 Volume<float> readDicomSeries(const fs::path& dir) {
     using Image3 = itk::Image<float, 3>;

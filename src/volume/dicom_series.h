@@ -10,6 +10,10 @@
 
 namespace cbr {
 
+// Whether `dir` looks like a DICOM series folder: at least two files, and the first (by
+// name) carries the DICOM Part 10 mark ("DICM" at byte 128). Reads 132 bytes, not ITK.
+bool looksLikeDicomSeries(const std::filesystem::path& dir);
+
 // Reads the largest series in `dir`; ITK sorts the slices by position.
 Volume<float> readDicomSeries(const std::filesystem::path& dir);
 

@@ -78,6 +78,11 @@ try {
   const start = await page.evaluate(() => window.cbrtf.slices[0].slice);
   for (let n = 0; n < Math.abs(slice - start); ++n) await page.mouse.wheel(0, slice > start ? 100 : -100);
   await page.waitForFunction((k) => window.cbrtf.slices[0].slice === k, slice);
+  await axial.focus();
+  await page.keyboard.press('ArrowDown');
+  await page.waitForFunction((k) => window.cbrtf.slices[0].slice === k + 1, slice);
+  await page.keyboard.press('ArrowUp');
+  await page.waitForFunction((k) => window.cbrtf.slices[0].slice === k, slice);
 
   step(`draw a line across ${truth.join(', ')}`);
   const framesBefore = await page.evaluate(() => Number(document.querySelector('#dvr').dataset.frames));
