@@ -139,6 +139,16 @@ TransferFunction transferFunction(const json& j) {
 
 ApiResponse jsonResponse(const json& j) { return {200, "application/json", j.dump(), {}}; }
 
+// What /api/query, /api/pick and /api/optimise all answer about the tuned TF.
+json optimisedJson(const OptimiseResult& r) {
+    return {{"tf", transferFunctionToJson(r.tf)},
+            {"shares_initial", r.initialShares},
+            {"shares", r.shares},
+            {"targets", r.targets},
+            {"residual_initial", r.initialResidual},
+            {"residual", r.residual}};
+}
+
 // Maps what an endpoint throws to a status: ApiError its own, a cbr::Error (bad input) 400,
 // a JSON access error 400, anything else 500.
 template <class F>
@@ -370,24 +380,19 @@ std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, con
     json queryImages = json::array();
     for (const SliceImage& plane : d.query.ray.images)
         queryImages.push_back(pngDataUrl(planeImage(plane, kPlaneWindow, kPlaneSide, queryLine)));
-    return json{{"sois", names(d.query.sois)},
-                {"sample_labels", names(d.query.sampleLabels)},
-                {"query",
-                 {{"entry_mm", vec(p.entryMm)},
-                  {"exit_mm", vec(p.exitMm)},
-                  {"step_mm", p.stepMm},
-                  {"profile", p.intensity},
-                  {"images", queryImages}}},
-                {"tents", tentsToJson(d.tents)},
-                {"matches", matches},
-                {"tf_initial", transferFunctionToJson(d.initial)},
-                {"tf", transferFunctionToJson(d.optimised.tf)},
-                {"shares_initial", d.optimised.initialShares},
-                {"shares", d.optimised.shares},
-                {"targets", d.optimised.targets},
-                {"residual_initial", d.optimised.initialResidual},
-                {"residual", d.optimised.residual}}
-        .dump();
+    json out{{"sois", names(d.query.sois)},
+             {"sample_labels", names(d.query.sampleLabels)},
+             {"query",
+              {{"entry_mm", vec(p.entryMm)},
+               {"exit_mm", vec(p.exitMm)},
+               {"step_mm", p.stepMm},
+               {"profile", p.intensity},
+               {"images", queryImages}}},
+             {"tents", tentsToJson(d.tents)},
+             {"matches", matches},
+             {"tf_initial", transferFunctionToJson(d.initial)}};
+    out.update(optimisedJson(d.optimised));
+    return out.dump();
 }
 
 ApiResponse ServerApi::query(const std::string& body) {
@@ -442,13 +447,7 @@ ApiResponse ServerApi::optimise(const std::string& body) {
         const TransferFunction tf = transferFunction(j);
         const std::vector<double> targets = parseTargets(textOr(j, "targets"), tf, "targets");
         const Camera view = makeCamera(v->ct.geom, kOptimisedView);
-        const OptimiseResult r = optimiseVisibility(tf, targets, visibilitySharesFor(v->ct, tf, view, {}));
-        return jsonResponse({{"tf", transferFunctionToJson(r.tf)},
-                             {"shares_initial", r.initialShares},
-                             {"shares", r.shares},
-                             {"targets", r.targets},
-                             {"residual_initial", r.initialResidual},
-                             {"residual", r.residual}});
+        return jsonResponse(optimisedJson(optimiseVisibility(tf, targets, visibilitySharesFor(v->ct, tf, view, {}))));
     });
 }
 
