@@ -103,11 +103,16 @@ try {
 
   const shown = await page.locator('#found .soi-found').allInnerTexts();
   console.log(`e2e: along the line (truth, runs >= ${MIN_RUN} voxels): ${truth.join(', ')}; shown: ${shown.join(', ')}`);
-  // Retrieval is not perfect (see the evaluation), so: at least half of the SOIs crossed
-  // are found, and nothing is shown that the line does not touch at all.
-  const onLine = Object.keys(runsAlong(row, slice, best.first, best.last)).map((l) => vocabulary[Number(l)]);
+  // Retrieval is not perfect (see the evaluation), so: the SOI with the longest run is
+  // found, and at least one more of those crossed; nothing is shown that the line does not
+  // touch at all.
+  const runs = runsAlong(row, slice, best.first, best.last);
+  const onLine = Object.keys(runs).map((l) => vocabulary[Number(l)]);
+  const dominant = truth.reduce((a, b) => (runs[vocabulary.indexOf(b)] > runs[vocabulary.indexOf(a)] ? b : a));
   const found = shown.filter((s) => truth.includes(s));
-  assert.ok(found.length >= Math.ceil(truth.length / 2), `at least half of ${truth} found (shown: ${shown})`);
+  console.log(`e2e: longest run on the line: ${dominant} (${runs[vocabulary.indexOf(dominant)]} voxels)`);
+  assert.ok(shown.includes(dominant), `${dominant}, the longest run on the line, is shown (shown: ${shown})`);
+  assert.ok(found.length >= 2, `at least two of ${truth} found (shown: ${shown})`);
   const wrong = shown.filter((s) => !onLine.includes(s));
   assert.deepEqual(wrong, [], 'every SOI shown lies on the line');
   const panel = await page.locator('#sois .soi').evaluateAll((rows) => rows.map((r) => r.dataset.soi));

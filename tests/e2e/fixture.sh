@@ -1,12 +1,12 @@
 # Shared by tests/e2e/run.sh and bench/web_speed.sh (sourced, not run): the data and the
 # server the page is driven against.
 
-# e2e_data CBRTF DIR: six phantoms of seed 1 as the KB (MobileNet image features) in
+# e2e_data CBRTF DIR: ten phantoms of seed 1 as the KB (MobileNet image features) in
 # DIR/phantoms and DIR/kb.sqlite, and one unseen phantom (seed 1001) in DIR/query.
 e2e_data() {
   local cbrtf=$1 data=$2
   mkdir -p "$data"
-  "$cbrtf" phantom --count 6 --seed 1 --quiet --out "$data/phantoms"
+  "$cbrtf" phantom --count 10 --seed 1 --quiet --out "$data/phantoms"
   "$cbrtf" phantom --count 1 --seed 1001 --quiet --out "$data/query"
   "$cbrtf" kb build --quiet --out "$data/kb.sqlite" "$data/phantoms"
   "$cbrtf" kb features --quiet --kb "$data/kb.sqlite"
