@@ -4,11 +4,11 @@
 // in the same page. Writes a Markdown table. Usage: node web_speed.mjs URL OUT.md
 import { writeFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
-import { chromium } from '../tests/e2e/node_modules/playwright-core/index.mjs';
+import { launchChromium } from '../tests/e2e/browser.mjs';
 
 const [url, outPath] = process.argv.slice(2);
 const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2; };
-const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: ['--headless', '--no-sandbox', '--disable-gpu'] });
+const browser = await launchChromium();
 const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
 await page.goto(url);
 await page.waitForFunction(() => window.cbrtf?.state.volume && Number(document.querySelector('#dvr').dataset.frames) >= 1);

@@ -8,7 +8,7 @@
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { createHash } from 'node:crypto';
 import assert from 'node:assert/strict';
-import { chromium } from 'playwright-core';
+import { launchChromium } from './browser.mjs';
 import { readNifti } from './nifti.mjs';
 
 const [url, labelsPath, outDir] = process.argv.slice(2);
@@ -19,10 +19,7 @@ const labels = readNifti(labelsPath);
 const MIN_RUN = 10;  // samples (voxels) of an SOI along the line for it to count as crossed
 
 const step = (name) => console.log(`e2e: ${name}`);
-const browser = await chromium.launch({
-  executablePath: '/usr/bin/chromium',
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage'],
-});
+const browser = await launchChromium();
 const failures = [];
 try {
   const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
