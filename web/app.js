@@ -248,7 +248,6 @@ async function loadVolume(id) {
     drawSlices();
     setTf(startingTf() || state.tf);
   });
-  document.body.dataset.volume = id;
 }
 
 async function main() {
