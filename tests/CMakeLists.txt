@@ -7,6 +7,7 @@ set(CBRTF_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "the shared da
 add_executable(cbrtf_tests
   test_support.cpp
   volume_test.cpp
+  patient_frame_test.cpp
   phantom_test.cpp
   phantom_layout_test.cpp
   rays_test.cpp

@@ -119,7 +119,11 @@ TEST_F(PhantomRays, AxisSliceMatchesVoxels) {
     const SliceImage s = axisSlice(phantom_->ct, 1, 17);
     EXPECT_EQ(s.width, phantom_->ct.geom.dims[0]);
     EXPECT_EQ(s.height, phantom_->ct.geom.dims[2]);
-    EXPECT_EQ(s.pixels[std::size_t(5) * s.width + 9], phantom_->ct.at(9, 17, 5));
+    // Coronal, seen from the front: row 0 is the most superior slice.
+    const int top = phantom_->ct.geom.dims[2] - 1;
+    EXPECT_EQ(s.pixels[std::size_t(5) * s.width + 9], phantom_->ct.at(9, 17, top - 5));
+    EXPECT_NEAR(s.v.z, -1, 1e-12);
+    EXPECT_NEAR(s.pixelToPhysical(9, 5).z, phantom_->ct.geom.indexToPhysical({9, 17, double(top - 5)}).z, 1e-9);
 }
 
 TEST(ObliqueRay, LineOnAnAxialSliceHasThatSliceAsItsFirstImage) {

@@ -11,6 +11,7 @@
 #include "volume/dicom_series.h"
 #include "volume/ircadb.h"
 #include "volume/label_map.h"
+#include "volume/patient_frame.h"
 #include "volume/volume_io.h"
 
 namespace fs = std::filesystem;
@@ -40,13 +41,13 @@ TEST(RealCt, NiftiGeometryMatchesReadme) {
     const CtVolume ct = readCtVolume(sharedDir() / "data/realct/example_ct.nii.gz");
     EXPECT_EQ(ct.geom.dims, (std::array<int, 3>{122, 101, 112}));
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(ct.geom.spacing[a], 3.0, 1e-6);
-    // The README's RAS affine, seen in ITK's LPS: x and y change sign.
-    EXPECT_NEAR(ct.geom.origin.x, 177.9563, 1e-3);
-    EXPECT_NEAR(ct.geom.origin.y, -11.319, 1e-3);
+    // The README's RAS affine, seen in ITK's LPS (x and y change sign) and re-stored in the
+    // patient frame: the first voxel is now the file's voxel (121, 100, 0), the right-most,
+    // most anterior one of the lowest slice.
+    EXPECT_NEAR(ct.geom.origin.x, 177.9563 - 121 * 3.0, 1e-3);
+    EXPECT_NEAR(ct.geom.origin.y, -11.319 - 100 * 3.0, 1e-3);
     EXPECT_NEAR(ct.geom.origin.z, 94.3018, 1e-3);
-    EXPECT_NEAR(ct.geom.direction[0], -1, 1e-9);
-    EXPECT_NEAR(ct.geom.direction[4], -1, 1e-9);
-    EXPECT_NEAR(ct.geom.direction[8], 1, 1e-9);
+    EXPECT_EQ(ct.geom.direction, (std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}));
     const auto [lo, hi] = std::minmax_element(ct.voxels.begin(), ct.voxels.end());
     EXPECT_EQ(*lo, -1207);
     EXPECT_EQ(*hi, 3382);
@@ -98,17 +99,24 @@ TEST(VolumeIo, RoundTripsEveryWritableFormatWithGeometry) {
     Geometry g = makeGeometry({7, 5, 4}, {0.7, 1.3, 2.9}, {-12.5, 40.25, 3});
     g.direction = {0, 1, 0, -1, 0, 0, 0, 0, 1};  // a rotation about z
     const CtVolume ramp = rampVolume(g, {3, -2, 5}, 10);
+    // Reading re-stores in the patient frame: index axis 1 (towards L) becomes axis 0, and
+    // index axis 0 (towards A) becomes axis 1, reversed.
+    const CtVolume expected = toPatientFrame(ramp, "ramp");
+    EXPECT_EQ(expected.geom.dims, (std::array<int, 3>{5, 7, 4}));
+    EXPECT_EQ(expected.geom.direction, (std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}));
+    EXPECT_EQ(expected.at(0, 0, 0), ramp.at(6, 0, 0));
+    EXPECT_EQ(expected.at(3, 2, 1), ramp.at(4, 3, 1));
     for (const char* name : {"v.nii.gz", "v.nii", "v.nrrd", "v.mha"}) {
         writeVolume(ramp, tmp / name, CtPixel::Float32);
         const CtVolume back = readCtVolume(tmp / name);
-        EXPECT_TRUE(back.geom.sameGrid(g, 1e-5)) << name;
+        EXPECT_TRUE(back.geom.sameGrid(expected.geom, 1e-5)) << name;
         ASSERT_EQ(back.voxels.size(), ramp.voxels.size());
-        for (std::size_t i = 0; i < ramp.voxels.size(); ++i) ASSERT_FLOAT_EQ(back.voxels[i], ramp.voxels[i]) << name;
+        for (std::size_t i = 0; i < ramp.voxels.size(); ++i) ASSERT_FLOAT_EQ(back.voxels[i], expected.voxels[i]) << name;
     }
     LabelVolume labels(g, 3);
     labels.at(1, 2, 3) = 250;
     writeVolume(labels, tmp / "l.nii.gz");
-    EXPECT_EQ(readLabelVolume(tmp / "l.nii.gz").voxels, labels.voxels);
+    EXPECT_EQ(readLabelVolume(tmp / "l.nii.gz").voxels, toPatientFrame(labels, "labels").voxels);
 }
 
 TEST(VolumeIo, DicomSeriesRoundTrip) {

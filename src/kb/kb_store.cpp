@@ -261,7 +261,7 @@ KbStore KbStore::open(const fs::path& path, bool writable) {
     const std::string version = impl->metaValue("schema_version");
     if (version != std::to_string(kKbSchemaVersion))
         throw Error("KB schema version " + version + " is not the version this cbrtf reads (" + std::to_string(kKbSchemaVersion) +
-                        "); rebuild the KB",
+                        "); rebuild it from its volumes with `cbrtf kb build --force`",
                     path.string());
     try {
         impl->vocab.names = json::parse(impl->metaValue("vocabulary")).get<std::vector<std::string>>();

@@ -19,7 +19,7 @@
 namespace cbr {
 
 // 2: per-ray band features (ray_features).
-inline constexpr int kKbSchemaVersion = 2;
+inline constexpr int kKbSchemaVersion = 3;  // 3: rays and images in the patient frame
 inline constexpr const char* kKbApplication = "cbrtf-kb";
 
 struct KbVolumeRecord {

@@ -10,26 +10,27 @@
 
 namespace cbr {
 
-void canonicalInPlaneAxes(int normalAxis, int& uAxis, int& vAxis) {
-    uAxis = normalAxis == 0 ? 1 : 0;
-    vAxis = normalAxis == 2 ? 1 : 2;
+InPlaneAxes canonicalInPlaneAxes(int normalAxis) {
+    return {normalAxis == 0 ? 1 : 0, normalAxis == 2 ? 1 : 2, normalAxis == 2 ? 1.0 : -1.0};
 }
 
 SliceImage axisSlice(const CtVolume& ct, int normalAxis, int sliceIndex) {
     const Geometry& g = ct.geom;
-    int ua, va;
-    canonicalInPlaneAxes(normalAxis, ua, va);
+    const InPlaneAxes ax = canonicalInPlaneAxes(normalAxis);
+    const int ua = ax.u, va = ax.v;
+    const bool down = ax.vSign < 0;
     SliceImage s;
     s.width = g.dims[ua];
     s.height = g.dims[va];
     s.u = g.axisDirection(ua);
-    s.v = g.axisDirection(va);
+    s.v = ax.vSign * g.axisDirection(va);
     s.uSpacing = g.spacing[ua];
     s.vSpacing = g.spacing[va];
     s.normalAxis = normalAxis;
     s.sliceIndex = sliceIndex;
     Vec3 o{0, 0, 0};
     o[normalAxis] = sliceIndex;
+    if (down) o[va] = g.dims[va] - 1;
     s.origin = g.indexToPhysical(o);
     s.pixels.resize(std::size_t(s.width) * s.height);
     int idx[3];
@@ -37,7 +38,7 @@ SliceImage axisSlice(const CtVolume& ct, int normalAxis, int sliceIndex) {
     for (int r = 0; r < s.height; ++r)
         for (int c = 0; c < s.width; ++c) {
             idx[ua] = c;
-            idx[va] = r;
+            idx[va] = down ? s.height - 1 - r : r;
             s.pixels[std::size_t(r) * s.width + c] = ct.at(idx[0], idx[1], idx[2]);
         }
     return s;
@@ -61,10 +62,10 @@ SliceImage resamplePlane(const CtVolume& ct, Vec3 point, Vec3 normal, int normal
     normal = normalized(normal);
     SliceImage s;
     s.normalAxis = normalAxis >= 0 ? normalAxis : nearestAxis(g, normal);
-    int ua, va;
-    canonicalInPlaneAxes(s.normalAxis, ua, va);
+    const InPlaneAxes ax = canonicalInPlaneAxes(s.normalAxis);
+    const int ua = ax.u, va = ax.v;
     s.u = normalized(projectOnPlane(g.axisDirection(ua), normal));
-    s.v = normalized(projectOnPlane(projectOnPlane(g.axisDirection(va), normal), s.u));
+    s.v = normalized(projectOnPlane(projectOnPlane(ax.vSign * g.axisDirection(va), normal), s.u));
     s.uSpacing = g.spacing[ua];
     s.vSpacing = g.spacing[va];
 

@@ -1,7 +1,10 @@
 // The images co-planar to a ray: axis-aligned slices cut from the voxels (KB rays), or
-// planes of any orientation resampled trilinearly (query rays). Both use one in-plane
-// orientation per normal axis, so query and KB images compare like with like:
-// normal x -> columns y, rows z; normal y -> columns x, rows z; normal z -> columns x, rows y.
+// planes of any orientation resampled trilinearly (query rays). Volumes are stored in the
+// patient frame (volume/patient_frame.h), so axes 0, 1, 2 are L, P, S, and both kinds use
+// the orientation radiologists view, so query and KB images compare like with like:
+// axial (normal S) seen from the feet: columns towards L, rows towards P;
+// coronal (normal P) seen from the front: columns towards L, rows towards I;
+// sagittal (normal L) seen from the patient's left: columns towards P, rows towards I.
 #pragma once
 
 #include "rays/ray_types.h"
@@ -9,8 +12,13 @@
 
 namespace cbr {
 
-// The two in-plane volume axes of the canonical orientation for `normalAxis`.
-void canonicalInPlaneAxes(int normalAxis, int& uAxis, int& vAxis);
+// The canonical in-plane orientation for `normalAxis`: columns run along volume axis `u`,
+// rows along volume axis `v` in direction `vSign` (-1: rows run down from superior).
+struct InPlaneAxes {
+    int u = 0, v = 1;
+    double vSign = 1;
+};
+InPlaneAxes canonicalInPlaneAxes(int normalAxis);
 
 SliceImage axisSlice(const CtVolume& ct, int normalAxis, int sliceIndex);
 

@@ -42,13 +42,19 @@ void trimAirEnds(RayProfile& p, int minRun) {
 
 QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm, Vec3 toMm, const QueryOptions& options) {
     const Geometry& g = ct.geom;
+    if (norm(toMm - fromMm) < 1e-9) throw Error("the query ray has zero length (its two points coincide)");
+    QueryRay q;
+    q.primaryAxis = 0;
+    for (int ax = 1; ax < 3; ++ax)
+        if (std::abs(dot(toMm - fromMm, g.axisDirection(ax))) > std::abs(dot(toMm - fromMm, g.axisDirection(q.primaryAxis))))
+            q.primaryAxis = ax;
+    q.reversed = dot(toMm - fromMm, g.axisDirection(q.primaryAxis)) < 0;
+    if (q.reversed) std::swap(fromMm, toMm);
     const Vec3 d = toMm - fromMm;
-    if (norm(d) < 1e-9) throw Error("the query ray has zero length (its two points coincide)");
     double t0 = options.extendToVolume ? -std::numeric_limits<double>::max() : 0.0;
     double t1 = options.extendToVolume ? std::numeric_limits<double>::max() : 1.0;
     if (!clipToBox(g, fromMm, toMm, t0, t1)) throw Error("the query ray misses the volume");
     const Vec3 a = fromMm + t0 * d, b = fromMm + t1 * d;
-    QueryRay q;
     q.profile = sampleSegment(ct, labels, a, b, options.stepMm);
     if (int(q.profile.intensity.size()) < options.minSamples)
         throw Error("the query ray has " + std::to_string(q.profile.intensity.size()) + " samples inside the volume; at least " +
@@ -56,9 +62,6 @@ QueryRay obliqueQuery(const CtVolume& ct, const LabelVolume* labels, Vec3 fromMm
 
     if (options.trimAir) trimAirEnds(q.profile, options.minSamples);
     const Vec3 dir = normalized(d);
-    q.primaryAxis = 0;
-    for (int ax = 1; ax < 3; ++ax)
-        if (std::abs(dot(dir, g.axisDirection(ax))) > std::abs(dot(dir, g.axisDirection(q.primaryAxis)))) q.primaryAxis = ax;
     const int b0 = q.primaryAxis == 0 ? 1 : 0, b1 = q.primaryAxis == 2 ? 1 : 2;
     // First plane: normal from the other axis most perpendicular to the ray (for a line
     // drawn on a slice, that slice's own normal); second: perpendicular to both.

@@ -10,8 +10,12 @@
 
 namespace cbr {
 
+// A line and its reverse are the same query: the profile runs in the canonical direction of
+// its primary axis (towards L, P or S, as KB rays do), and `reversed` says the user drew it
+// the other way.
 struct QueryRay {
-    int primaryAxis = 0;              // the volume axis closest to the ray direction
+    int primaryAxis = 0;              // the volume (patient) axis closest to the ray direction
+    bool reversed = false;            // drawn against the canonical direction
     RayProfile profile;               // labels filled only when a label volume was given
     std::array<SliceImage, 2> images;  // paired with KB images: [0] by the lower normal axis
 };

@@ -87,6 +87,13 @@ bool trimToRuns(RayProfile& p, const std::vector<bool>& inside, int minRun) {
     return true;
 }
 
+void reverseProfile(RayProfile& p) {
+    std::swap(p.entryMm, p.exitMm);
+    std::swap(p.entryVoxel, p.exitVoxel);
+    std::reverse(p.intensity.begin(), p.intensity.end());
+    std::reverse(p.labels.begin(), p.labels.end());
+}
+
 bool trimToBody(RayProfile& p, int minRun) {
     std::vector<bool> inside(p.labels.size());
     for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = p.labels[i] != SoiVocabulary::kBackground;

@@ -21,6 +21,9 @@ RayProfile sampleSegment(const CtVolume& ct, const LabelVolume* labels, Vec3 fro
 // Keeps the samples from the first to the last run of `minRun` samples marked `inside`
 // (labels too, when present); returns false (and leaves `p` alone) if there is no such run.
 bool trimToRuns(RayProfile& p, const std::vector<bool>& inside, int minRun);
+// The same samples walked from the other end (entry and exit swapped).
+void reverseProfile(RayProfile& p);
+
 // trimToRuns on non-background labels: a KB ray trimmed to the body.
 bool trimToBody(RayProfile& p, int minRun);
 

@@ -1,10 +1,12 @@
 // The query pipeline.
 #include "retrieval/query.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "core/error.h"
 #include "features/band_features.h"
+#include "rays/profile_sampling.h"
 
 namespace cbr {
 
@@ -46,6 +48,10 @@ QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, co
     r.retrieveMs = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
     r.sois = retrievedSois(retriever.kb(), r.matches, votes);
     r.sampleLabels = transferLabels(r.ray.profile.intensity, retriever.kb().rays[r.matches.front().ray], retriever.dtwOptions());
+    if (r.ray.reversed) {
+        reverseProfile(r.ray.profile);
+        std::reverse(r.sampleLabels.begin(), r.sampleLabels.end());
+    }
     return r;
 }
 

@@ -11,6 +11,8 @@
 
 namespace cbr {
 
+// The profile and the per-sample labels run in the user's order (from the first point to
+// the second), though retrieval compared the line in its canonical direction.
 struct QueryResult {
     QueryRay ray;
     std::vector<Match> matches;

@@ -19,6 +19,7 @@
 #include "core/paths.h"
 #include "volume/dicom_series.h"
 #include "volume/nifti_check.h"
+#include "volume/patient_frame.h"
 
 namespace fs = std::filesystem;
 
@@ -199,7 +200,7 @@ CtVolume readCtVolume(const fs::path& path) {
     }
     checkVolumeShape(v.geom, path);
     checkFinite(v, path);
-    return v;
+    return toPatientFrame(std::move(v), path.string());
 }
 
 LabelVolume readLabelVolume(const fs::path& path) {
@@ -215,7 +216,7 @@ LabelVolume readLabelVolume(const fs::path& path) {
             throw Error("label value " + std::to_string(x) + " is not an integer in 0..255", path.string());
         v.voxels[i] = std::uint8_t(x);
     }
-    return v;
+    return toPatientFrame(std::move(v), path.string());
 }
 
 void writeVolume(const CtVolume& v, const fs::path& path, CtPixel pixel) {

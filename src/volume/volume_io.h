@@ -10,6 +10,8 @@
 namespace cbr {
 
 // A file in any ITK format, or a folder holding one DICOM series. Intensities as float.
+// Both readers return the volume re-stored in the patient frame (patient_frame.h), and
+// reject a degenerate or non-orthonormal direction matrix.
 // Rejects 2-D or 4-D images, volumes under 2 voxels along an axis, and NaN/Inf values.
 CtVolume readCtVolume(const std::filesystem::path& path);
 
