@@ -39,6 +39,7 @@ add_library(cbrtf_lib STATIC
   src/core/paths.cpp
   src/volume/volume.cpp
   src/volume/patient_frame.cpp
+  src/volume/contrast_phase.cpp
   src/volume/soi.cpp
   src/volume/structures.cpp
   src/volume/intensity_stats.cpp

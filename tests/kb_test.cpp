@@ -29,7 +29,7 @@ namespace {
 const fs::path& population() {
     static ScratchDir dir;
     static const fs::path p = [] {
-        writePhantomPopulation(dir / "pop", {4, 11, PhantomLayout::Nifti, false, false});
+        writePhantomPopulation(dir / "pop", {4, 11, PhantomLayout::Nifti, false, false, {}});
         return dir / "pop";
     }();
     return p;

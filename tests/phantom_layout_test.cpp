@@ -31,7 +31,7 @@ TEST(PhantomLayout, IrcadbRoundTripGivesIdenticalLabels) {
 
 TEST(PhantomLayout, NiftiPopulationReadsBackWithSummary) {
     ScratchDir tmp;
-    writePhantomPopulation(tmp / "pop", {2, 9, PhantomLayout::Nifti, false, false});
+    writePhantomPopulation(tmp / "pop", {2, 9, PhantomLayout::Nifti, false, false, {}});
     EXPECT_TRUE(fs::exists(tmp / "pop" / "population.md"));
     const auto cases = discoverCases(tmp / "pop");
     ASSERT_EQ(cases.size(), 2u);
@@ -49,7 +49,7 @@ TEST(PhantomLayout, ExistingOutputIsRefusedAndLeftAlone) {
     fs::create_directories(tmp / "pop");
     std::ofstream(tmp / "pop" / "mine.txt") << "mine";
     try {
-        writePhantomPopulation(tmp / "pop", {1, 1, PhantomLayout::Nifti, false, false});
+        writePhantomPopulation(tmp / "pop", {1, 1, PhantomLayout::Nifti, false, false, {}});
         FAIL() << "an existing output folder must be refused";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos);

@@ -52,7 +52,7 @@ struct Histogram {
 struct PatientSummary {
     std::string id, description;
     Geometry geom;
-    bool arterial = false;
+    ContrastPhase phase = ContrastPhase::PortalVenous;
     double noiseSigma = 0;
     std::vector<Histogram> perLabel;        // by SoiVocabulary::defaults() value
     std::size_t labelMismatches = 0;        // labels != structureTable[structures]
@@ -65,7 +65,7 @@ PatientSummary summarize(const PhantomCase& c) {
     s.id = c.id;
     s.description = c.info.description;
     s.geom = c.ct.geom;
-    s.arterial = c.info.arterialPhase;
+    s.phase = c.info.phase;
     s.noiseSigma = c.info.noiseSigmaHu;
     s.perLabel.resize(SoiVocabulary::defaults().size());
     const auto& d = c.ct.geom.dims;
@@ -153,8 +153,8 @@ TEST(Phantom, BytesMatchTheRecordedFingerprint) {
     const std::uint64_t labels = fnv1a(c.labels.voxels.data(), c.labels.voxels.size());
     std::printf("fingerprint of phantom (1, 5): ct %016llx labels %016llx\n", (unsigned long long)ct,
                 (unsigned long long)labels);
-    EXPECT_EQ(ct, 0x8565fa8166652a31ull);
-    EXPECT_EQ(labels, 0xbcb22c91481b4548ull);
+    EXPECT_EQ(ct, 0x6711f6a759f100cfull);
+    EXPECT_EQ(labels, 0xcf840c619228d6deull);
 }
 
 TEST(Phantom, DifferentSeedsAndIndicesGiveDifferentPatients) {
@@ -244,18 +244,19 @@ TEST_F(PhantomPopulation, EverySoiOccursWithPaperLikeFrequencies) {
 }
 
 TEST_F(PhantomPopulation, PatientsVaryInPhaseAndSize) {
-    int arterial = 0;
+    std::map<ContrastPhase, int> phases;
     std::uint64_t minLiver = ~0ull, maxLiver = 0;
     for (const PatientSummary& p : patients()) {
-        arterial += p.arterial;
+        ++phases[p.phase];
         const std::uint64_t liver = p.count(label("liver"));
         if (liver > 0) {
             minLiver = std::min(minLiver, liver);
             maxLiver = std::max(maxLiver, liver);
         }
     }
-    EXPECT_GE(arterial, 3) << "both contrast phases occur";
-    EXPECT_LE(arterial, kPopulation - 3) << "both contrast phases occur";
+    for (ContrastPhase ph : {ContrastPhase::NonContrast, ContrastPhase::Arterial, ContrastPhase::PortalVenous, ContrastPhase::Delayed})
+        EXPECT_GE(phases[ph], 2) << contrastPhaseName(ph) << " scans occur";
+    EXPECT_GE(phases[ContrastPhase::NonContrast], kPopulation / 4) << "non-contrast scans are common in practice";
     EXPECT_GT(maxLiver, 3 * minLiver) << "liver coverage varies with the scan range";
 }
 
@@ -288,36 +289,45 @@ TEST_F(PhantomPopulation, LabelsAgreeWithIntensities) {
     EXPECT_LT(median("background"), -900);
     EXPECT_LT(median("lung"), -600);
     EXPECT_GT(median("bone"), 150);
-    EXPECT_GT(median("artery"), 130);
     for (const char* organ : {"liver", "spleen"}) {
-        EXPECT_GT(median(organ), 40) << organ;
+        EXPECT_GT(median(organ), 35) << organ;
         EXPECT_LT(median(organ), 135) << organ;
     }
-    EXPECT_GT(median("kidney"), 60);
-    EXPECT_LT(median("kidney"), 230);
     EXPECT_GT(median("other"), -150) << "other is soft tissue and fat, not air";
     EXPECT_LT(median("other"), 100);
     for (const PatientSummary& p : patients()) {
         if (p.count(label("liver")) < 5000) continue;
         const double liver = p.perLabel[label("liver")].percentile(50);
-        EXPECT_GT(liver, 40) << p.id;
+        EXPECT_GT(liver, 35) << p.id;
         EXPECT_LT(liver, 135) << p.id;
+        if (p.count(label("artery")) < 2000) continue;
+        const double artery = p.perLabel[label("artery")].percentile(50);
+        if (p.phase == ContrastPhase::NonContrast) {
+            EXPECT_GT(artery, 20) << p.id << ": unenhanced blood";
+            EXPECT_LT(artery, 65) << p.id << ": unenhanced blood";
+        } else {
+            EXPECT_GT(artery, 90) << p.id << ": contrast-filled artery";
+        }
     }
 }
 
 TEST_F(PhantomPopulation, ContrastPhaseShiftsOrganIntensities) {
     // Mean over patients of the per-patient median HU, by phase.
-    auto phaseMean = [&](const std::string& n, bool arterial) {
+    auto phaseMean = [&](const std::string& n, ContrastPhase phase) {
         double sum = 0;
         int count = 0;
         for (const PatientSummary& p : patients()) {
-            if (p.arterial != arterial || p.count(label(n)) < 5000) continue;
+            if (p.phase != phase || p.count(label(n)) < 5000) continue;
             sum += p.perLabel[label(n)].percentile(50);
             ++count;
         }
-        EXPECT_GT(count, 0) << n << (arterial ? " in arterial phase" : " in portal venous phase");
+        EXPECT_GT(count, 0) << n << " in the " << contrastPhaseName(phase) << " phase";
         return count ? sum / count : 0.0;
     };
-    EXPECT_GT(phaseMean("artery", true), phaseMean("artery", false) + 50) << "arteries are brightest in the arterial phase";
-    EXPECT_GT(phaseMean("liver", false), phaseMean("liver", true) + 15) << "the liver enhances in the portal venous phase";
+    using P = ContrastPhase;
+    EXPECT_GT(phaseMean("artery", P::Arterial), phaseMean("artery", P::PortalVenous) + 50) << "arteries are brightest in the arterial phase";
+    EXPECT_GT(phaseMean("artery", P::PortalVenous), phaseMean("artery", P::NonContrast) + 80) << "unenhanced blood is dark";
+    EXPECT_GT(phaseMean("liver", P::PortalVenous), phaseMean("liver", P::Arterial) + 15) << "the liver enhances in the portal venous phase";
+    EXPECT_GT(phaseMean("liver", P::PortalVenous), phaseMean("liver", P::NonContrast) + 30) << "by 50 HU or so over the native scan";
+    EXPECT_GT(phaseMean("liver", P::NonContrast), phaseMean("spleen", P::NonContrast)) << "native liver is brighter than spleen";
 }

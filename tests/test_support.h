@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -63,9 +64,10 @@ Volume<T> storedAs(const Volume<T>& v, const std::string& order) {
     Geometry g;
     Vec3 corner{0, 0, 0};
     for (int a = 0; a < 3; ++a) {
-        const std::string pos = "LPS", neg = "RAI";
-        const bool negative = neg.find(order.at(a)) != std::string::npos;
-        const int p = int(negative ? neg.find(order[a]) : pos.find(order.at(a)));
+        const std::size_t pos = std::string("LPS").find(order.at(a)), neg = std::string("RAI").find(order.at(a));
+        if (pos == std::string::npos && neg == std::string::npos) throw std::invalid_argument("storage order " + order);
+        const bool negative = neg != std::string::npos;
+        const int p = int(negative ? neg : pos) % 3;
         g.dims[a] = v.geom.dims[p];
         g.spacing[a] = v.geom.spacing[p];
         for (int r = 0; r < 3; ++r) g.direction[r * 3 + a] = r == p ? (negative ? -1 : 1) : 0;

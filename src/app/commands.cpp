@@ -229,6 +229,9 @@ int runCli(int argc, char** argv) {
     phantom->add_option("--layout", layout, "nifti or ircadb")->check(CLI::IsMember({"nifti", "ircadb"}))->capture_default_str();
     phantom->add_flag("--force", ph.force, "replace an existing output folder");
     phantom->add_flag("--quiet", quiet, "no progress output");
+    phantom->add_option("--calibrate-with", ph.calibrateWith,
+                        "labelled real CTs (folder or label-map JSON): compare their HU with the population's, per phase, "
+                        "in population.md");
 
     auto* kb = app.add_subcommand("kb", "build, extend or inspect a knowledge database");
     kb->require_subcommand(1);

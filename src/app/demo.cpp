@@ -87,7 +87,7 @@ void runDemo(const DemoOptions& o) {
     StagedFolder folder(o.out, o.force);
     const fs::path phantoms = folder.path() / "phantoms";
     std::fprintf(stderr, "demo: generating %d phantom patients (seed %llu)\n", o.count, (unsigned long long)o.seed);
-    writePhantomPopulation(phantoms, {o.count, o.seed, PhantomLayout::Nifti, false, true});
+    writePhantomPopulation(phantoms, {o.count, o.seed, PhantomLayout::Nifti, false, true, {}});
     const fs::path kbPath = folder.path() / "kb.sqlite";
     std::fprintf(stderr, "demo: building the knowledge database\n");
     buildKb({phantoms}, kbPath, {});
@@ -107,7 +107,7 @@ void runDemo(const DemoOptions& o) {
     }
     const std::uint64_t querySeed = o.seed + 1000;
     std::fprintf(stderr, "demo: querying an unseen phantom (seed %llu)\n", (unsigned long long)querySeed);
-    writePhantomPopulation(folder.path() / "query", {1, querySeed, PhantomLayout::Nifti, false, false});
+    writePhantomPopulation(folder.path() / "query", {1, querySeed, PhantomLayout::Nifti, false, false, {}});
     const LabelledVolume q = loadCase(discoverCases(folder.path() / "query").at(0), SoiVocabulary::defaults(),
                                       StructureTable::defaults());
     const DemoLine line = pickLine(q);

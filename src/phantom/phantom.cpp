@@ -534,13 +534,44 @@ const char* protocolName(Protocol p) {
     }
 }
 
+// Contrast phases in the proportions of an abdominal CT workload: portal venous is the
+// routine scan, non-contrast scans (stones, haemorrhage, follow-up, renal failure) are
+// common, arterial and delayed phases belong to multiphase protocols. Each block of ten
+// consecutive indices deals this deck, so any population of 20 holds every phase.
+constexpr std::array<ContrastPhase, 10> kPhaseDeck{
+    ContrastPhase::NonContrast,  ContrastPhase::NonContrast,  ContrastPhase::NonContrast,  ContrastPhase::Arterial,
+    ContrastPhase::Arterial,     ContrastPhase::PortalVenous, ContrastPhase::PortalVenous, ContrastPhase::PortalVenous,
+    ContrastPhase::PortalVenous, ContrastPhase::Delayed};
+
+ContrastPhase phaseFor(std::uint64_t populationSeed, int index) {
+    Rng rng(hashPair(hashTag(populationSeed, "phase-deck"), std::uint64_t(index / 10)));
+    std::array<int, 10> order{0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+    for (int i = 9; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
+    return kPhaseDeck[order[index % 10]];
+}
+
+// The scanner: reconstruction kernel and slice thickness. A sharp kernel keeps edges and
+// doubles the noise; a thick slice averages tissues along z (the partial-volume effect).
+enum class Kernel { Smooth, Standard, Sharp };
+
+const char* kernelName(Kernel k) {
+    switch (k) {
+        case Kernel::Smooth: return "smooth";
+        case Kernel::Sharp: return "sharp";
+        default: return "standard";
+    }
+}
+
 struct Patient {
     std::uint64_t seed = 0;
     Protocol protocol = Protocol::UpperAbdomen;
     double ws = 1, hs = 1;          // body frame width and height scales
     double fat = 20, belly = 0, muscularity = 1;
-    bool arterial = false, oralContrast = false;
+    ContrastPhase phase = ContrastPhase::PortalVenous;
+    bool oralContrast = false;
     double contrast = 1;            // injection strength
+    Kernel kernel = Kernel::Standard;
+    double sliceThickness = 2.5;    // mm, reconstructed (may exceed the slice spacing)
     double noiseSigma = 12, blurXY = 0.6, blurZ = 0.5;  // HU; voxels
     double zLo = 0, zHi = 250;      // anatomical scan range, mm
     double spacingZ = 2.5;          // in-plane spacing follows the body size in chooseGeometry
@@ -558,12 +589,15 @@ Patient drawPatient(std::uint64_t populationSeed, int index, std::uint64_t seed)
     p.fat = 6 + 38 * f * f;
     p.belly = p.fat * rng.range(0.0, 0.6);
     p.muscularity = rng.range(0.75, 1.25);
-    p.arterial = rng.chance(0.4);
-    p.oralContrast = rng.chance(0.4);
+    p.phase = phaseFor(populationSeed, index);
+    // Oral contrast goes with contrast-enhanced protocols, not with a native scan.
+    p.oralContrast = p.phase != ContrastPhase::NonContrast && rng.chance(0.4);
     p.contrast = rng.range(0.85, 1.2);
-    p.noiseSigma = std::clamp(8 + 0.25 * p.fat + rng.range(0.0, 8.0), 8.0, 25.0);
-    p.blurXY = rng.range(0.45, 0.8);
-    p.blurZ = rng.range(0.3, 0.6);
+    const double kernelDraw = rng.uniform();
+    p.kernel = kernelDraw < 0.25 ? Kernel::Smooth : (kernelDraw < 0.8 ? Kernel::Standard : Kernel::Sharp);
+    const double kernelNoise = p.kernel == Kernel::Smooth ? 0.75 : (p.kernel == Kernel::Sharp ? 1.6 : 1.0);
+    p.noiseSigma = std::clamp((8 + 0.25 * p.fat + rng.range(0.0, 8.0)) * kernelNoise, 8.0, 25.0);
+    p.blurXY = p.kernel == Kernel::Smooth ? rng.range(0.7, 0.95) : (p.kernel == Kernel::Sharp ? rng.range(0.3, 0.45) : rng.range(0.45, 0.8));
     p.angles = {rng.jitter(0.015, 0.035), rng.jitter(0.015, 0.035), rng.jitter(0.04, 0.09)};
 
     double lo = 0, hi = 0;
@@ -578,6 +612,12 @@ Patient drawPatient(std::uint64_t populationSeed, int index, std::uint64_t seed)
     const double coverage = p.zHi - p.zLo;
     const double sMin = std::max(1.5, coverage / 200), sMax = std::min(4.0, coverage / 80);
     p.spacingZ = rng.range(sMin, std::max(sMin, sMax));
+    // Thickness 0.6-5 mm: thin slices are reconstructed overlapping (thickness < spacing
+    // samples the slab), thick ones average over up to twice the spacing.
+    p.sliceThickness = std::clamp(p.spacingZ * rng.range(0.4, 1.6), 0.6, 5.0);
+    // A slab profile of full width `thickness` has the standard deviation of a box of that
+    // width, thickness / sqrt(12), in voxels of the slice spacing; the 5-tap blur caps it.
+    p.blurZ = std::clamp(p.sliceThickness / std::sqrt(12.0) / p.spacingZ, 0.25, 0.9);
     return p;
 }
 
@@ -597,7 +637,9 @@ TissueHu drawTissueHu(const Patient& p) {
     h.skin = rng.range(10, 40);
     const double density = rng.range(0.75, 1.15);
     h.cortex = 800 * density;
-    h.cancellous = 225 * density;
+    // Trabecular bone spans 50-300 HU across adults and falls with age and osteoporosis
+    // (Pickhardt et al., Ann Intern Med 2013: L1 under 110 HU osteoporotic, over 160 normal).
+    h.cancellous = rng.range(90, 260);
     h.disc = rng.range(70, 95);
     h.csf = rng.range(10, 30);
     h.cartilage = rng.range(90, 170);
@@ -610,40 +652,95 @@ TissueHu drawTissueHu(const Patient& p) {
     h.myocardium = rng.range(80, 110);
     const double c = p.contrast;
     const double steatosis = rng.range(-12, 6);
-    if (p.arterial) {
-        h.aorta = 285 * c;
-        h.portal = 125 * c;
-        h.hepaticVein = 95 * c;
-        h.ivcLow = 95 * c;
-        h.ivcHigh = 125 * c;
-        h.renalVein = 165 * c;
-        h.lungVessel = 210 * c;
-        h.liver = 50 + 18 * c + steatosis;
-        h.spleen = 85 * c;
-        h.spleenMottle = 32;
-        h.kidneyCortex = 185 * c;
-        h.kidneyMedulla = 75 * c;
-        h.pancreas = 105 * c;
-        h.bowelWall = 85 * c;
-        h.heartLeft = h.aorta;
-        h.heartRight = 165 * c;
-    } else {
-        h.aorta = 175 * c;
-        h.portal = 175 * c;
-        h.hepaticVein = 160 * c;
-        h.ivcLow = 130 * c;
-        h.ivcHigh = 150 * c;
-        h.renalVein = 165 * c;
-        h.lungVessel = 160 * c;
-        h.liver = 55 + 50 * c + steatosis;
-        h.spleen = 60 + 50 * c;
-        h.spleenMottle = 6;
-        h.kidneyCortex = 175 * c;
-        h.kidneyMedulla = 148 * c;
-        h.pancreas = 95 * c;
-        h.bowelWall = 95 * c;
-        h.heartLeft = 165 * c;
-        h.heartRight = 165 * c;
+    // Organ and blood HU per phase, from published CT values:
+    // - non-contrast: blood 35-50 HU, rising with the haematocrit (New & Aronow, Radiology
+    //   1976); liver 50-65 HU and spleen about 8-10 HU below it (Boll & Merkle, RadioGraphics
+    //   2009; Kodama et al., AJR 2007); renal parenchyma 30-45 HU; pancreas 40-50 HU.
+    // - arterial (late arterial, about 35 s): aorta 250-350 HU, renal cortex 150-200 HU over a
+    //   darker medulla (corticomedullary phase), liver 60-80 HU, spleen heterogeneous.
+    // - portal venous (about 70 s): aorta and portal vein 150-200 HU, liver enhancing by at
+    //   least 50 HU (Heiken et al., Radiology 1995), spleen 110-130 HU, kidney homogeneous.
+    // - delayed (3-5 min): blood 100-130 HU, liver and spleen 80-100 HU, renal parenchyma
+    //   fading, urine in the collecting system enhancing (excretory).
+    switch (p.phase) {
+        case ContrastPhase::NonContrast: {
+            const double blood = rng.range(33, 50);
+            h.aorta = blood;
+            h.portal = blood;
+            h.hepaticVein = blood;
+            h.ivcLow = blood;
+            h.ivcHigh = blood;
+            h.renalVein = blood;
+            h.lungVessel = blood;
+            h.liver = rng.range(50, 64) + steatosis;
+            h.spleen = h.liver - rng.range(4, 14);
+            h.spleenMottle = 4;
+            h.kidneyCortex = rng.range(30, 42);
+            h.kidneyMedulla = h.kidneyCortex - rng.range(2, 8);
+            h.pancreas = rng.range(38, 50);
+            h.bowelWall = rng.range(35, 48);
+            h.myocardium = rng.range(40, 55);
+            h.heartLeft = blood;
+            h.heartRight = blood;
+            break;
+        }
+        case ContrastPhase::Arterial:
+            h.aorta = 285 * c;
+            h.portal = 125 * c;
+            h.hepaticVein = 95 * c;
+            h.ivcLow = 95 * c;
+            h.ivcHigh = 125 * c;
+            h.renalVein = 165 * c;
+            h.lungVessel = 210 * c;
+            h.liver = 50 + 18 * c + steatosis;
+            h.spleen = 85 * c;
+            h.spleenMottle = 32;
+            h.kidneyCortex = 185 * c;
+            h.kidneyMedulla = 75 * c;
+            h.pancreas = 105 * c;
+            h.bowelWall = 85 * c;
+            h.heartLeft = h.aorta;
+            h.heartRight = 165 * c;
+            break;
+        case ContrastPhase::PortalVenous:
+            h.aorta = 175 * c;
+            h.portal = 175 * c;
+            h.hepaticVein = 160 * c;
+            h.ivcLow = 130 * c;
+            h.ivcHigh = 150 * c;
+            h.renalVein = 165 * c;
+            h.lungVessel = 160 * c;
+            h.liver = 55 + 50 * c + steatosis;
+            h.spleen = 60 + 50 * c;
+            h.spleenMottle = 6;
+            h.kidneyCortex = 175 * c;
+            h.kidneyMedulla = 148 * c;
+            h.pancreas = 95 * c;
+            h.bowelWall = 95 * c;
+            h.heartLeft = 165 * c;
+            h.heartRight = 165 * c;
+            break;
+        case ContrastPhase::Delayed: {
+            const double blood = 115 * c;
+            h.aorta = blood;
+            h.portal = blood;
+            h.hepaticVein = blood;
+            h.ivcLow = blood;
+            h.ivcHigh = blood;
+            h.renalVein = blood;
+            h.lungVessel = blood;
+            h.liver = 50 + 35 * c + steatosis;
+            h.spleen = 45 + 40 * c;
+            h.spleenMottle = 4;
+            h.kidneyCortex = 130 * c;
+            h.kidneyMedulla = 135 * c;
+            h.urine = rng.range(120, 320);
+            h.pancreas = 75 * c;
+            h.bowelWall = 75 * c;
+            h.heartLeft = blood;
+            h.heartRight = blood;
+            break;
+        }
     }
     return h;
 }
@@ -2420,10 +2517,10 @@ std::string describe(const Anatomy& a, const Geometry& g) {
     char buf[400];
     std::snprintf(buf, sizeof buf,
                   "%s, z %.0f..%.0f mm, %s phase%s, body scale %.2f, fat %.0f mm, liver with %d lesion(s), "
-                  "%dx%dx%d voxels of %.2fx%.2fx%.2f mm, noise %.1f HU",
-                  protocolName(p.protocol), p.zLo, p.zHi, p.arterial ? "arterial" : "portal venous",
-                  p.oralContrast ? ", oral contrast" : "", p.ws, p.fat, int(a.liver.lesions.size()), g.dims[0], g.dims[1], g.dims[2],
-                  g.spacing.x, g.spacing.y, g.spacing.z, p.noiseSigma);
+                  "%dx%dx%d voxels of %.2fx%.2fx%.2f mm, %.1f mm slices, %s kernel, noise %.1f HU",
+                  protocolName(p.protocol), p.zLo, p.zHi, contrastPhaseName(p.phase), p.oralContrast ? ", oral contrast" : "",
+                  p.ws, p.fat, int(a.liver.lesions.size()), g.dims[0], g.dims[1], g.dims[2], g.spacing.x, g.spacing.y,
+                  g.spacing.z, p.sliceThickness, kernelName(p.kernel), p.noiseSigma);
     return buf;
 }
 
@@ -2455,7 +2552,7 @@ PhantomCase generatePhantom(std::uint64_t populationSeed, int index) {
     for (std::size_t i = 0; i < out.labels.voxels.size(); ++i)
         out.labels.voxels[i] = out.structureTable[out.structures.voxels[i]].soiLabel;
     out.info.seed = seed;
-    out.info.arterialPhase = patient.arterial;
+    out.info.phase = patient.phase;
     out.info.noiseSigmaHu = patient.noiseSigma;
     out.info.description = describe(anatomy, geom);
     return out;

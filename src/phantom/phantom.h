@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "volume/contrast_phase.h"
 #include "volume/volume.h"
 
 namespace cbr {
@@ -20,7 +21,7 @@ struct PhantomStructure {
 
 struct PhantomInfo {
     std::uint64_t seed = 0;          // this patient's own seed
-    bool arterialPhase = false;      // contrast phase
+    ContrastPhase phase = ContrastPhase::PortalVenous;
     double noiseSigmaHu = 0;
     std::string description;         // one line: size, phase, scan range, lesions...
 };

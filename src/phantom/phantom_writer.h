@@ -1,6 +1,7 @@
 // Writing a phantom population to disk: NIfTI pairs with a label-map JSON (the form of
 // ../shared/data/realct/), or the 3D-IRCADb-01 layout; plus population.md, a per-SOI
-// intensity summary with a three-slice preview PNG per patient. The output folder
+// intensity summary (overall and per contrast phase, optionally beside real scans) with a
+// three-slice preview PNG per patient. The output folder
 // appears only when complete.
 #pragma once
 
@@ -20,6 +21,10 @@ struct PhantomPopulationOptions {
     PhantomLayout layout = PhantomLayout::Nifti;
     bool force = false;
     bool progress = true;
+    // Labelled real CTs (a folder or label-map JSON, as `kb build` takes) to calibrate
+    // against: population.md then compares each real scan's per-SOI HU percentiles with
+    // the population's in the scan's contrast phase.
+    std::filesystem::path calibrateWith;
 };
 
 void writePhantomPopulation(const std::filesystem::path& out, const PhantomPopulationOptions& options);

@@ -6,6 +6,35 @@
 
 namespace cbr {
 
+void HuHistogram::add(double hu) {
+    ++bins[std::clamp(int(std::lround(hu)), kLo, kHi) - kLo];
+    ++total;
+}
+
+void HuHistogram::merge(const HuHistogram& o) {
+    for (std::size_t b = 0; b < bins.size(); ++b) bins[b] += o.bins[b];
+    total += o.total;
+}
+
+double HuHistogram::percentile(double q) const {
+    if (!total) return 0;
+    const double target = q * double(total - 1);
+    std::uint64_t seen = 0;
+    for (std::size_t b = 0; b < bins.size(); ++b) {
+        seen += bins[b];
+        if (double(seen) > target) return double(int(b) + kLo);
+    }
+    return kHi;
+}
+
+std::vector<HuHistogram> huHistogramsByLabel(const CtVolume& ct, const LabelVolume& labels) {
+    std::uint8_t top = 0;
+    for (auto l : labels.voxels) top = std::max(top, l);
+    std::vector<HuHistogram> out(std::size_t(top) + 1);
+    for (std::size_t i = 0; i < ct.voxels.size(); ++i) out[labels.voxels[i]].add(ct.voxels[i]);
+    return out;
+}
+
 std::vector<LabelIntensityStats> intensityStatsByLabel(const CtVolume& ct, const LabelVolume& labels) {
     constexpr int kLo = -4096, kHi = 8191;  // histogram range in HU; outliers clamp to the ends
     constexpr int kBins = kHi - kLo + 1;

@@ -16,6 +16,20 @@ struct LabelIntensityStats {
     double p02 = 0, p50 = 0, p98 = 0;
 };
 
+// A 1 HU histogram over -1024..3071 HU (values outside clamp to the ends), to pool voxels of
+// many volumes and read percentiles off the pool.
+struct HuHistogram {
+    static constexpr int kLo = -1024, kHi = 3071;
+    std::vector<std::uint64_t> bins = std::vector<std::uint64_t>(kHi - kLo + 1, 0);
+    std::uint64_t total = 0;
+    void add(double hu);
+    void merge(const HuHistogram& o);
+    double percentile(double q) const;  // q in [0, 1]; 0 when empty
+};
+
+// One histogram per label value (index = label); labels absent are empty.
+std::vector<HuHistogram> huHistogramsByLabel(const CtVolume& ct, const LabelVolume& labels);
+
 // One entry per label value present, in increasing label order.
 std::vector<LabelIntensityStats> intensityStatsByLabel(const CtVolume& ct, const LabelVolume& labels);
 
