@@ -85,15 +85,20 @@ add_library(cbrtf_lib STATIC
   src/retrieval/ray_location.cpp
   src/retrieval/retrieval_kb.cpp
   src/retrieval/retrieval.cpp
+  src/retrieval/confidence.cpp
   src/retrieval/evaluation.cpp
   src/retrieval/eval_report.cpp
   src/retrieval/query.cpp
+  src/retrieval/query_trust.cpp
+  src/retrieval/line_evaluation.cpp
   src/kb/kb_build.cpp
   src/kb/kb_info.cpp
   src/app/commands.cpp
   src/app/demo.cpp
   src/app/tf_design.cpp
   src/app/tf_commands.cpp
+  src/app/line_commands.cpp
+  src/app/volume_commands.cpp
   src/app/cli_args.cpp
   src/app/server_api.cpp
   src/app/server.cpp

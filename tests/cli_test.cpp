@@ -127,3 +127,25 @@ TEST(Cli, DemoBuildsTheKbAndQueriesAnUnseenPatient) {
         EXPECT_TRUE(fs::exists(tmp / "demo" / f)) << f;
     expectOneErrorLine(runCbrtf("demo --count 3 --out " + (tmp / "demo").string()), "--force");
 }
+
+TEST(Cli, EvaluateLinesScoresUserStyleLines) {
+    ScratchDir tmp;
+    ASSERT_EQ(runCbrtf("phantom --count 3 --seed 6 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
+    const std::string kb = (tmp / "kb.sqlite").string();
+    ASSERT_EQ(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()).exitCode, 0);
+    ASSERT_EQ(runCbrtf("kb features --quiet --builtin --kb " + kb).exitCode, 0);
+    ASSERT_EQ(runCbrtf("phantom --count 1 --seed 9 --quiet --out " + (tmp / "unseen").string()).exitCode, 0);
+    const RunResult r =
+        runCbrtf("evaluate-lines --quiet --lines 6 --kb " + kb + " --out " + (tmp / "lines").string() + " " + (tmp / "unseen").string());
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.out.find("| phantom_000 | 6 |"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("per-sample agreement"), std::string::npos);
+    EXPECT_TRUE(fs::exists(tmp / "lines" / "lines.md"));
+    expectOneErrorLine(runCbrtf("evaluate-lines --method cosine --kb " + kb + " --out " + (tmp / "l2").string() + " " +
+                                (tmp / "unseen").string()),
+                       "--method");
+    expectOneErrorLine(runCbrtf("evaluate-lines --kb " + kb + " --out " + (tmp / "l3").string() + " " + (tmp / "nothing").string()),
+                       "nothing");
+    EXPECT_FALSE(fs::exists(tmp / "l2"));
+    EXPECT_FALSE(fs::exists(tmp / "l3"));
+}

@@ -52,7 +52,7 @@ void expectJsonNear(const nlohmann::json& a, const nlohmann::json& b, double tol
 TEST(PatientFrame, ReStoringKeepsEveryVoxelWhereItIs) {
     const CtVolume lps = labelledRamp();
     for (const char* order : {"RAS", "PIL", "SRA", "LPI"}) {
-        const CtVolume stored = storedAs(lps, order);
+        const CtVolume stored = storedAs(lps, order, "test");
         EXPECT_EQ(storageOrder(stored.geom), order);
         const CtVolume back = toPatientFrame(stored, order);
         EXPECT_EQ(storageOrder(back.geom), "LPS") << order;
@@ -137,7 +137,7 @@ TEST(PatientFrame, DicomSeriesHeadFirstAndFeetFirstReadTheSame) {
     fs::create_directories(tmp / "feet_first");
     writeDicomSeries(ct, tmp / "head_first", {"P", "P", 1, "head first"});
     // Feet first: image rows flipped left-right and slices stacked towards the feet.
-    writeDicomSeries(storedAs(ct, "RPI"), tmp / "feet_first", {"P", "P", 2, "feet first"});
+    writeDicomSeries(storedAs(ct, "RPI", "test"), tmp / "feet_first", {"P", "P", 2, "feet first"});
     const CtVolume a = readCtVolume(tmp / "head_first"), b = readCtVolume(tmp / "feet_first");
     EXPECT_TRUE(a.geom.sameGrid(ct.geom, 1e-5));
     EXPECT_TRUE(b.geom.sameGrid(ct.geom, 1e-5));
@@ -155,8 +155,8 @@ TEST(PatientFrame, StorageOrderChangesNoRayNoResultNoTf) {
     const char* orders[] = {"RAS", "PIL", "LPI"};
     for (int i = 0; i < 3; ++i) {
         const std::string id = "phantom_00" + std::to_string(i);
-        writeVolume(storedAs(readCtVolume(tmp / "lps" / (id + "_ct.nii.gz")), orders[i]), tmp / "mixed" / (id + "_ct.nii.gz"));
-        writeVolume(storedAs(readLabelVolume(tmp / "lps" / (id + "_labels.nii.gz")), orders[(i + 1) % 3]),
+        writeVolume(storedAs(readCtVolume(tmp / "lps" / (id + "_ct.nii.gz")), orders[i], "test"), tmp / "mixed" / (id + "_ct.nii.gz"));
+        writeVolume(storedAs(readLabelVolume(tmp / "lps" / (id + "_labels.nii.gz")), orders[(i + 1) % 3], "test"),
                     tmp / "mixed" / (id + "_labels.nii.gz"));
     }
     for (const char* set : {"lps", "mixed"}) {
@@ -217,4 +217,24 @@ TEST(PatientFrame, LabelsThatCannotBeMatchedToTheirImageAreRefused) {
     const std::string kb = (tmp / "kb.sqlite").string();
     expectOneErrorLine(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()), "phantom_000_labels.nii.gz");
     EXPECT_FALSE(fs::exists(kb));
+}
+
+TEST(PatientFrame, ConvertReStoresAVolumeAndRefusesABadOrder) {
+    ScratchDir tmp;
+    ASSERT_EQ(runCbrtf("phantom --count 1 --seed 8 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
+    const fs::path ct = tmp / "pop" / "phantom_000_ct.nii.gz", labels = tmp / "pop" / "phantom_000_labels.nii.gz";
+    const RunResult r = runCbrtf("convert --in " + ct.string() + " --out " + (tmp / "pil.nii.gz").string() + " --order PIL");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    ASSERT_EQ(runCbrtf("convert --labels --in " + labels.string() + " --out " + (tmp / "pil_labels.nii.gz").string() +
+                       " --order ras")
+                  .exitCode,
+              0);
+    const CtVolume original = readCtVolume(ct), restored = readCtVolume(tmp / "pil.nii.gz");
+    EXPECT_TRUE(restored.geom.sameGrid(original.geom, 1e-4));
+    EXPECT_EQ(restored.voxels, original.voxels);
+    EXPECT_EQ(readLabelVolume(tmp / "pil_labels.nii.gz").voxels, readLabelVolume(labels).voxels);
+    expectOneErrorLine(runCbrtf("convert --in " + ct.string() + " --out " + (tmp / "bad.nii.gz").string() + " --order LPL"),
+                       "--order");
+    EXPECT_FALSE(fs::exists(tmp / "bad.nii.gz"));
+    expectOneErrorLine(runCbrtf("convert --in " + ct.string() + " --out " + (tmp / "pil.nii.gz").string()), "pil.nii.gz");
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "retrieval/confidence.h"
 #include "retrieval/eval_report.h"
 #include "retrieval/evaluation.h"
 #include "retrieval/retrieval.h"
@@ -196,4 +197,46 @@ TEST(Retrieval, FusedReRankingWeighsImagesProfilesAndLocation) {
     EXPECT_EQ(r.retrieve(q, o, otherVolume)[0].ray, 3u);
     EXPECT_NE(errorOf([&] { r.retrieve(q, o, [](std::size_t) { return false; }); }).find("no KB ray is allowed"),
               std::string::npos);
+}
+
+TEST(Confidence, SoiConfidenceIsTheShareOfTheBestMatchesHoldingIt) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    const RetrievalKb kb = loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), "");
+    // Rays: 0 liver, 1 bone, 2 liver, 3 bone+lung.
+    const std::vector<Match> matches{{3, -1, 0}, {1, -1, 0}, {2, -1, 0}, {0, -1, 0}};
+    const auto c = soiConfidences(kb, matches, {soi("bone"), soi("lung")});
+    ASSERT_EQ(c.size(), 2u);
+    EXPECT_EQ(c[0].soi, soi("bone"));
+    EXPECT_DOUBLE_EQ(c[0].confidence, 0.5);
+    EXPECT_DOUBLE_EQ(c[1].confidence, 0.25);
+    EXPECT_TRUE(soiConfidences(kb, {}, {soi("bone")})[0].confidence == 0);
+}
+
+TEST(Confidence, FarFromTheKbIsBeyondItsOwnNearestDistances) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    RetrievalKb kb = loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), "");
+    kb.dim = 1;
+    kb.featuresA = {0, 10, 1, 13};  // A's rays at 0 and 10, B's at 1 and 13
+    kb.featuresB = {0, 0, 0, 0};
+    // Leave one volume out: 0 -> 1 (1), 1 -> 13 (3), 2 -> 0 (1), 3 -> 10 (3).
+    const DistanceReference ref = imageDistanceReference(kb, false, 4);
+    EXPECT_EQ(ref.samples, 4u);
+    EXPECT_DOUBLE_EQ(ref.median, 3);
+    EXPECT_DOUBLE_EQ(ref.p99, 3);
+    const Familiarity near = assessFamiliarity(ref, 2.5);
+    EXPECT_TRUE(near.assessed);
+    EXPECT_FALSE(near.far);
+    EXPECT_TRUE(near.message.empty());
+    const Familiarity far = assessFamiliarity(ref, 6);
+    EXPECT_TRUE(far.far);
+    EXPECT_DOUBLE_EQ(far.ratio, 2);
+    EXPECT_EQ(far.message.rfind("far from the knowledge base: ", 0), 0u) << far.message;
+    EXPECT_FALSE(assessFamiliarity(ref, -1).assessed) << "no image distance: not assessed";
+    EXPECT_FALSE(assessFamiliarity(DistanceReference{}, 6).assessed) << "a one-volume KB has no yardstick";
+    // The retriever computes the same yardstick once and keeps it.
+    const Retriever r(std::move(kb));
+    EXPECT_DOUBLE_EQ(r.imageReference(false).median, 3);
+    EXPECT_EQ(&r.imageReference(false), &r.imageReference(false));
 }

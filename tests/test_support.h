@@ -2,10 +2,8 @@
 // scratch folders, running the cbrtf binary, and small synthetic volumes.
 #pragma once
 
-#include <cmath>
 #include <filesystem>
 #include <functional>
-#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -55,33 +53,5 @@ std::string errorOf(const std::function<void()>& f);
 CtVolume rampVolume(const Geometry& g, Vec3 gradient, double offset);
 Geometry makeGeometry(std::array<int, 3> dims, Vec3 spacing, Vec3 origin = {0, 0, 0});
 
-// The same voxels at the same physical positions, stored in another order: `order` names
-// where each index axis increases towards ("RAS", "PIL", ...). `v` must be stored LPS
-// with an identity direction (as phantoms are). Written from the geometry alone, not
-// through the reader's own re-storing, so the two check each other.
-template <class T>
-Volume<T> storedAs(const Volume<T>& v, const std::string& order) {
-    Geometry g;
-    Vec3 corner{0, 0, 0};
-    for (int a = 0; a < 3; ++a) {
-        const std::size_t pos = std::string("LPS").find(order.at(a)), neg = std::string("RAI").find(order.at(a));
-        if (pos == std::string::npos && neg == std::string::npos) throw std::invalid_argument("storage order " + order);
-        const bool negative = neg != std::string::npos;
-        const int p = int(negative ? neg : pos) % 3;
-        g.dims[a] = v.geom.dims[p];
-        g.spacing[a] = v.geom.spacing[p];
-        for (int r = 0; r < 3; ++r) g.direction[r * 3 + a] = r == p ? (negative ? -1 : 1) : 0;
-        if (negative) corner[p] = v.geom.dims[p] - 1;
-    }
-    g.origin = v.geom.indexToPhysical(corner);
-    Volume<T> out(g);
-    for (int k = 0; k < g.dims[2]; ++k)
-        for (int j = 0; j < g.dims[1]; ++j)
-            for (int i = 0; i < g.dims[0]; ++i) {
-                const Vec3 src = v.geom.physicalToIndex(g.indexToPhysical({double(i), double(j), double(k)}));
-                out.at(i, j, k) = v.at(int(std::lround(src.x)), int(std::lround(src.y)), int(std::lround(src.z)));
-            }
-    return out;
-}
 
 }  // namespace cbr::test

@@ -222,9 +222,25 @@ function showResult(r) {
   for (const s of r.sois) {
     const chip = document.createElement('span');
     chip.className = 'chip soi-found';
+    chip.dataset.soi = s;
     chip.textContent = s;
+    const confidence = r.soi_confidence?.[s];
+    if (confidence !== undefined) {
+      const c = document.createElement('small');
+      c.className = 'confidence';
+      c.textContent = ` ${confidence.toFixed(1)}`;
+      chip.append(c);
+      chip.title = `confidence ${confidence.toFixed(2)}: the share of the 10 best KB matches that contain ${s}`;
+    }
     chip.style.borderColor = colourOfName(s);
     found.append(chip);
+  }
+  if (r.far_from_kb?.far) {
+    const far = document.createElement('p');
+    far.id = 'far';
+    far.className = 'far';
+    far.textContent = r.far_from_kb.message;
+    found.append(far);
   }
   $('found')?.remove();
   $('sois').before(found);

@@ -14,8 +14,10 @@
 
 #include "app/cli_args.h"
 #include "app/demo.h"
+#include "app/line_commands.h"
 #include "app/server.h"
 #include "app/tf_commands.h"
+#include "app/volume_commands.h"
 #include "core/error.h"
 #include "core/paths.h"
 #include "kb/kb_build.h"
@@ -26,6 +28,8 @@
 #include "features/kb_features.h"
 #include "report/bar_chart.h"
 #include "retrieval/query.h"
+#include "core/progress.h"
+#include "retrieval/query_trust.h"
 #include "volume/volume_io.h"
 #include "retrieval/eval_report.h"
 #include "retrieval/evaluation.h"
@@ -172,7 +176,7 @@ void runRetrieve(const RetrieveOptions& o) {
         std::vector<std::string> sois, labels;
         for (auto s : r.sois) sois.push_back(rk.vocab.names[s]);
         for (auto l : r.sampleLabels) labels.push_back(rk.vocab.names[l]);
-        const nlohmann::json out = {{"method", methodName(method)},
+        nlohmann::json out = {{"method", methodName(method)},
                                     {"extractor", info ? info->id : ""},
                                     {"sois", sois},
                                     {"query", {{"entry_mm", {r.ray.profile.entryMm.x, r.ray.profile.entryMm.y, r.ray.profile.entryMm.z}},
@@ -184,12 +188,12 @@ void runRetrieve(const RetrieveOptions& o) {
                                     {"sample_labels", labels},
                                     {"feature_ms", r.featureMs},
                                     {"retrieve_ms", r.retrieveMs}};
+        out.update(queryTrustJson(r, rk.vocab));
         std::cout << out.dump(2) << "\n";
         return;
     }
-    std::string soiText;
-    for (auto s : r.sois) soiText += (soiText.empty() ? "" : ", ") + rk.vocab.names[s];
-    std::cout << "SOIs: " << (soiText.empty() ? "none" : soiText) << "\n";
+    std::cout << "SOIs: " << soisWithConfidence(r, rk.vocab) << "\n";
+    if (r.familiarity.far) warn(r.familiarity.message);
     std::cout << "query: " << r.ray.profile.intensity.size() << " samples every " << step << " mm along axis "
               << "xyz"[r.ray.primaryAxis] << ", " << formatVec(r.ray.profile.entryMm) << " to " << formatVec(r.ray.profile.exitMm)
               << " mm\n";
@@ -364,6 +368,27 @@ int runCli(int argc, char** argv) {
     evalCmd->add_option("--queries", ev.queries, "query with every ray of this KB instead of folds (e.g. real CTs against phantoms)");
     evalCmd->add_flag("--force", ev.force, "replace an existing report folder");
 
+    ConvertOptions cv;
+    auto* convertCmd = app.add_subcommand("convert", "write a volume (any format, or a DICOM folder) as NIfTI, NRRD or MetaImage");
+    convertCmd->add_option("--in", cv.in, "input volume file or DICOM series folder")->required();
+    convertCmd->add_option("--out", cv.out, "output file (.nii.gz, .nrrd, .mha)")->required();
+    convertCmd->add_option("--order", cv.order, "storage order of the output, e.g. LPS (the patient frame), RAS, PIL")->capture_default_str();
+    convertCmd->add_flag("--labels", cv.labels, "the input is a label map (integer values 0..255)");
+    convertCmd->add_flag("--force", cv.force, "replace an existing output file");
+
+    LineEvalCommandOptions le;
+    auto* linesCmd = app.add_subcommand("evaluate-lines", "retrieval on seeded random lines through labelled volumes, as users draw them");
+    linesCmd->add_option("--kb", le.kb, "KB file")->required();
+    linesCmd->add_option("--out", le.out, "report folder (must not exist)")->required();
+    linesCmd->add_option("data", le.data, "labelled volumes: folders or label-map JSON files")->required();
+    linesCmd->add_option("--lines", le.lines, "lines per volume")->capture_default_str()->check(CLI::Range(1, 100000));
+    linesCmd->add_option("--seed", le.seed, "line seed")->capture_default_str();
+    linesCmd->add_option("--method", le.method, "ed, dtw, cnn, two-stage or fused")->capture_default_str();
+    linesCmd->add_option("--extractor", le.extractor, "image feature extractor id (default: the KB's first)");
+    linesCmd->add_flag("--force", le.force, "replace an existing report folder");
+    bool linesQuiet = false;
+    linesCmd->add_flag("--quiet", linesQuiet, "no progress output");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -418,6 +443,11 @@ int runCli(int argc, char** argv) {
         } else if (*evalCmd) {
             ev.extractors = splitList(extractorList);
             runEvaluate(ev);
+        } else if (*convertCmd) {
+            runConvert(cv);
+        } else if (*linesCmd) {
+            le.progress = !linesQuiet;
+            runLineEvaluation(le);
         } else if (*serveCmd) {
             runServe(serve);
         } else if (*demoCmd) {

@@ -13,6 +13,7 @@
 #include "render/camera.h"
 #include "render/plane_image.h"
 #include "render/raycaster.h"
+#include "retrieval/query_trust.h"
 #include "tf/soi_colours.h"
 #include "tf/targets.h"
 #include "tf/tf_exchange.h"
@@ -392,6 +393,7 @@ std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, con
              {"matches", matches},
              {"tf_initial", transferFunctionToJson(d.initial)}};
     out.update(optimisedJson(d.optimised));
+    out.update(queryTrustJson(d.query, kb.vocab));
     return out.dump();
 }
 

@@ -10,6 +10,8 @@
 #include "app/tf_design.h"
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/progress.h"
+#include "retrieval/query_trust.h"
 #include "tf/targets.h"
 #include "features/extractor.h"
 #include "tf/tf_exchange.h"
@@ -33,7 +35,7 @@ nlohmann::json designJson(const TfDesign& d, const SoiVocabulary& vocab) {
     for (auto s : d.query.sois) sois.push_back(vocab.names.at(s));
     for (auto l : d.query.sampleLabels) labels.push_back(vocab.names.at(l));
     const auto& p = d.query.ray.profile;
-    return {{"sois", sois},
+    nlohmann::json out = {{"sois", sois},
             {"query", {{"entry_mm", {p.entryMm.x, p.entryMm.y, p.entryMm.z}},
                        {"exit_mm", {p.exitMm.x, p.exitMm.y, p.exitMm.z}},
                        {"step_mm", p.stepMm},
@@ -49,6 +51,8 @@ nlohmann::json designJson(const TfDesign& d, const SoiVocabulary& vocab) {
             {"residual", d.optimised.residual},
             {"evaluations", d.optimised.evaluations},
             {"stop", d.optimised.stopReason}};
+    out.update(queryTrustJson(d.query, vocab));
+    return out;
 }
 
 }  // namespace
@@ -82,9 +86,8 @@ void runQueryCommand(const QueryCommandOptions& o) {
     if (!o.report.empty()) writeTextFileAtomically(o.report, designJson(r, kb.vocab()).dump(2) + "\n", o.force);
 
     const SoiVocabulary& vocab = kb.vocab();
-    std::string soiText;
-    for (auto s : r.query.sois) soiText += (soiText.empty() ? "" : ", ") + vocab.names[s];
-    std::cout << "SOIs: " << soiText << "\n";
+    std::cout << "SOIs: " << soisWithConfidence(r.query, vocab) << "\n";
+    if (r.query.familiarity.far) warn(r.query.familiarity.message);
     std::cout << "labels along the query:";
     const double step = r.query.ray.profile.stepMm;
     for (std::size_t i = 0; i < r.query.sampleLabels.size();) {

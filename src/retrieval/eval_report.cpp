@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "retrieval/confidence.h"
+
 namespace cbr {
 namespace {
 
@@ -54,6 +56,38 @@ void runLengthTable(std::ostringstream& md, const EvalReport& run, const MethodR
     md << "\n";
 }
 
+// Per-sample label agreement, the far-from-KB flag and the calibration of SOI confidences.
+void trustTables(std::ostringstream& md, const EvalReport& run, const std::string& ex) {
+    md << "## Labels along the query and trust, image features: " << ex << "\n\n"
+       << "*Per-sample agreement*: query samples (background excluded) whose label, transferred along the best "
+          "match's DTW warping path, equals the query's own. *Far*: queries whose best image distance is above the "
+          "99th percentile of the KB's own leave-one-volume-out nearest distances (image methods only), with the All "
+          "recall of those and of the rest.\n\n"
+          "| method | per-sample agreement | far queries | All recall, not far | All recall, far |\n|---|---|---|---|---|\n";
+    for (const MethodResult& r : run.results) {
+        const bool image = usesImages(r.method.method) && !run.extractorId.empty();
+        md << "| " << r.method.label << " | " << fmt("%.3f", r.sampleAgreement()) << " | "
+           << (image ? fmt("%.1f%%", run.queries ? 100.0 * double(r.farQueries) / double(run.queries) : 0) : "-") << " | "
+           << (image && r.nearAll.queries ? fmt("%.3f", r.nearAll.recall()) : "-") << " | "
+           << (image && r.farAll.queries ? fmt("%.3f", r.farAll.recall()) : "-") << " |\n";
+    }
+    md << "\nCalibration: each retrieved SOI's confidence (the share of the " << kConfidenceMatches
+       << " best matches that contain it), binned; each cell: the share of those SOIs truly on the query (SOIs).\n\n"
+          "| method |";
+    for (std::size_t b = 0; b < kConfidenceBins; ++b)
+        md << " " << fmt("%.1f", double(b) / kConfidenceBins) << "-" << fmt("%.1f", double(b + 1) / kConfidenceBins) << " |";
+    md << "\n|---|";
+    for (std::size_t b = 0; b < kConfidenceBins; ++b) md << "---|";
+    md << "\n";
+    for (const MethodResult& r : run.results) {
+        md << "| " << r.method.label << " |";
+        for (const ConfidenceBin& bin : r.calibration)
+            md << " " << (bin.retrieved ? fmt("%.3f", bin.hitRate()) : std::string("-")) << " (" << bin.retrieved << ") |";
+        md << "\n";
+    }
+    md << "\n";
+}
+
 }  // namespace
 
 std::string evalMarkdown(const EvalSuite& suite) {
@@ -83,6 +117,7 @@ std::string evalMarkdown(const EvalSuite& suite) {
         for (const MethodResult& r : run.results)
             md << "| " << r.method.label << " | " << fmt("%.3f", r.medianMs()) << " | " << fmt("%.3f", r.p95Ms()) << " |\n";
         md << "\n";
+        trustTables(md, run, ex);
     }
     for (const EvalReport& run : suite.runs)
         for (const MethodResult& r : run.results)
@@ -137,6 +172,12 @@ nlohmann::json evalJson(const EvalSuite& suite) {
                     byRun[suite.vocab.names[s]].push_back({{"min_run", kRunBucketStarts[b]},
                                                            {"queries", r.perSoiByRun[s][b].queries},
                                                            {"hits", r.perSoiByRun[s][b].hits}});
+            nlohmann::json calibration = nlohmann::json::array();
+            for (std::size_t b = 0; b < kConfidenceBins; ++b)
+                calibration.push_back({{"from", double(b) / kConfidenceBins},
+                                       {"to", double(b + 1) / kConfidenceBins},
+                                       {"retrieved", r.calibration[b].retrieved},
+                                       {"correct", r.calibration[b].correct}});
             methods.push_back({{"label", r.method.label},
                                {"recall_by_run", byRun},
                                {"method", methodName(r.method.method)},
@@ -146,7 +187,13 @@ nlohmann::json evalJson(const EvalSuite& suite) {
                                {"all_recall", r.all.recall()},
                                {"all_precision", r.all.precision()},
                                {"median_ms", r.medianMs()},
-                               {"p95_ms", r.p95Ms()}});
+                               {"p95_ms", r.p95Ms()},
+                               {"sample_agreement", r.sampleAgreement()},
+                               {"labelled_samples", r.labelledSamples},
+                               {"far_queries", r.farQueries},
+                               {"all_recall_far", r.farAll.recall()},
+                               {"all_recall_not_far", r.nearAll.recall()},
+                               {"calibration", calibration}});
         }
         runs.push_back({{"extractor", run.extractorId},
                         {"volumes", run.volumes},

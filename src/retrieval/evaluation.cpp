@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "retrieval/confidence.h"
 #include "core/progress.h"
 
 namespace cbr {
@@ -90,6 +91,13 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
         result.perSoi.assign(kb.vocab.size(), {});
         result.queryMs.assign(qk.size(), 0);
         std::vector<std::vector<std::uint8_t>> retrieved(qk.size());
+        std::vector<std::vector<SoiConfidence>> confidence(qk.size());
+        std::vector<std::uint8_t> far(qk.size(), 0);
+        std::vector<std::array<std::uint64_t, 2>> agreement(qk.size(), {0, 0});  // labelled, agreeing
+        const bool image = usesImages(m.method) && kb.hasFeatures();
+        const DistanceReference* reference =
+            image ? &retriever.imageReference(m.method == RetrievalMethod::fused && kb.hasBandFeatures() && qk.hasBandFeatures())
+                  : nullptr;
         Progress bar("evaluate " + m.label, qk.size(), o.progress);
         std::atomic<std::size_t> next{0};
         std::mutex barMutex;
@@ -105,11 +113,21 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
                                   qk.hasBandFeatures() ? qk.bandFeatureA(q) : nullptr,
                                   qk.hasBandFeatures() ? qk.bandFeatureB(q) : nullptr,
                                   qk.locations[q]};
-                    const RetrievalOptions ro{m.method, m.topN, std::max<std::size_t>(1, m.votes), false, m.fusion};
+                    const RetrievalOptions ro{m.method, m.topN, std::max({std::size_t(1), m.votes, kConfidenceMatches}), false,
+                                              m.fusion};
                     const auto t0 = std::chrono::steady_clock::now();
                     const auto matches = retriever.retrieve(tiq, ro, [&](std::size_t id) { return foldOfRay[id] != fold; });
                     result.queryMs[q] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
                     retrieved[q] = retrievedSois(kb, matches, m.votes);
+                    confidence[q] = soiConfidences(kb, matches, retrieved[q]);
+                    if (reference) far[q] = assessFamiliarity(*reference, matches.front().imageDistance).far;
+                    const auto& truth = qk.rays[q].ray.profile.labels;
+                    const auto labels = transferLabels(qk.profiles[q], kb.rays[matches.front().ray], retriever.dtwOptions());
+                    for (std::size_t i = 0; i < truth.size() && i < labels.size(); ++i)
+                        if (truth[i] != SoiVocabulary::kBackground) {
+                            ++agreement[q][0];
+                            agreement[q][1] += labels[i] == truth[i];
+                        }
                 } catch (...) {
                     std::lock_guard lock(barMutex);
                     if (!failure) failure = std::current_exception();
@@ -127,6 +145,22 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
         result.perSoiByRun.assign(kb.vocab.size(), {});
         for (std::size_t q = 0; q < qk.size(); ++q) {
             const auto& truth = qk.rays[q].ray.sois;
+            result.labelledSamples += agreement[q][0];
+            result.agreeingSamples += agreement[q][1];
+            result.farQueries += far[q];
+            for (const SoiConfidence& c : confidence[q]) {
+                ConfidenceBin& bin = result.calibration[std::min(kConfidenceBins - 1, std::size_t(c.confidence * kConfidenceBins))];
+                ++bin.retrieved;
+                bin.correct += std::count(truth.begin(), truth.end(), c.soi) > 0;
+            }
+            SoiTally& split = far[q] ? result.farAll : result.nearAll;
+            for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
+                const bool has = std::count(truth.begin(), truth.end(), s) > 0;
+                const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
+                split.queries += has;
+                split.hits += has && got;
+                split.retrieved += got;
+            }
             for (auto s : truth) {
                 const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
                 SoiTally& t = result.perSoiByRun[s][runBucket(longestRun(qk.rays[q].ray.profile.labels, s))];

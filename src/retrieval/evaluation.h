@@ -35,8 +35,24 @@ struct SoiTally {
 // kRunBucketStarts[b] samples, and fewer than the next start.
 inline constexpr std::array<int, 4> kRunBucketStarts{3, 6, 10, 20};  // 3: the default minRun
 
+// Retrieved SOIs binned by their confidence (retrieval/confidence.h): bin b holds
+// confidences in [b / kConfidenceBins, (b + 1) / kConfidenceBins), the last bin closed.
+inline constexpr std::size_t kConfidenceBins = 5;
+struct ConfidenceBin {
+    std::uint64_t retrieved = 0, correct = 0;  // SOIs said to be there, and truly there
+    double hitRate() const { return retrieved ? double(correct) / retrieved : 0; }
+};
+
 struct MethodResult {
     EvalMethod method;
+    // Per-sample label agreement: query samples (background excluded) whose label from
+    // the best match's warping path equals the query's own label.
+    std::uint64_t labelledSamples = 0, agreeingSamples = 0;
+    double sampleAgreement() const { return labelledSamples ? double(agreeingSamples) / labelledSamples : 0; }
+    std::array<ConfidenceBin, kConfidenceBins> calibration{};
+    // Image methods: queries flagged far from the KB, and recall over those and the rest.
+    std::uint64_t farQueries = 0;
+    SoiTally farAll, nearAll;
     std::vector<SoiTally> perSoi;  // by label value; only SOI values are filled
     std::vector<std::array<SoiTally, kRunBucketStarts.size()>> perSoiByRun;  // recall only (no `retrieved`)
     SoiTally all;                  // micro: sums over SOIs

@@ -42,11 +42,16 @@ QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, co
     if (fused)
         tiq.location = locateRay(body ? *body : bodyBoxOfVolume(ct), r.ray.profile.entryVoxel, r.ray.profile.exitVoxel);
     RetrievalOptions o = options;
-    o.keep = std::max(o.keep, votes);
+    const std::size_t reported = std::max(o.keep, votes);
+    o.keep = std::max(reported, kConfidenceMatches);
     const auto t1 = Clock::now();
     r.matches = retriever.retrieve(tiq, o);
     r.retrieveMs = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
     r.sois = retrievedSois(retriever.kb(), r.matches, votes);
+    r.confidence = soiConfidences(retriever.kb(), r.matches, r.sois);
+    if (image)
+        r.familiarity = assessFamiliarity(retriever.imageReference(fused && tiq.bandA), r.matches.front().imageDistance);
+    if (r.matches.size() > reported) r.matches.resize(reported);
     r.sampleLabels = transferLabels(r.ray.profile.intensity, retriever.kb().rays[r.matches.front().ray], retriever.dtwOptions());
     if (r.ray.reversed) {
         reverseProfile(r.ray.profile);

@@ -6,6 +6,7 @@
 
 #include "features/extractor.h"
 #include "rays/oblique_ray.h"
+#include "retrieval/confidence.h"
 #include "retrieval/ray_location.h"
 #include "retrieval/retrieval.h"
 
@@ -18,6 +19,8 @@ struct QueryResult {
     std::vector<Match> matches;
     std::vector<std::uint8_t> sois;
     std::vector<std::uint8_t> sampleLabels;  // label transfer along the best match's warping path
+    std::vector<SoiConfidence> confidence;   // per SOI of `sois`, from the best kConfidenceMatches
+    Familiarity familiarity;                 // far from the KB? (image methods only)
     double featureMs = 0, retrieveMs = 0;
 };
 

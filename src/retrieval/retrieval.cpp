@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "retrieval/confidence.h"
 
 namespace cbr {
 namespace {
@@ -122,6 +123,12 @@ Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, int threads)
       threads_(std::max(1, threads)),
       ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads),
       dtw_(kb_.profiles, dtw, threads) {}
+
+const DistanceReference& Retriever::imageReference(bool withBands) const {
+    const int k = withBands ? 1 : 0;
+    std::call_once(referenceOnce_[k], [&] { reference_[k] = imageDistanceReference(kb_, withBands); });
+    return reference_[k];
+}
 
 std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, const IdFilter& allow) const {
     const RetrievalKb& kb = kb_;

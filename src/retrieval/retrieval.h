@@ -5,7 +5,9 @@
 // top-k voting as an extension.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -76,6 +78,9 @@ public:
 
     const RetrievalKb& kb() const { return kb_; }
     const DtwOptions& dtwOptions() const { return dtwOptions_; }
+    // The KB's nearest-distance yardstick for the image stage with or without ray bands,
+    // computed on first use (about a second on a 3840-ray KB) and kept; thread-safe.
+    const DistanceReference& imageReference(bool withBands) const;
     // Best match first. `allow` keeps rays out (e.g. the query volumes during evaluation).
     std::vector<Match> retrieve(const Tiq& q, const RetrievalOptions& o, const IdFilter& allow = {}) const;
 
@@ -83,6 +88,8 @@ private:
     RetrievalKb kb_;
     DtwOptions dtwOptions_;
     int threads_;
+    mutable std::array<std::once_flag, 2> referenceOnce_;
+    mutable std::array<DistanceReference, 2> reference_;
     ExhaustiveSearch ed_;
     PrunedDtwSearch dtw_;
 };

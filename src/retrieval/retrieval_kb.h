@@ -14,6 +14,13 @@
 
 namespace cbr {
 
+// The KB's own nearest image distances (retrieval/confidence.h computes them): the
+// yardstick a query's best distance is read against.
+struct DistanceReference {
+    std::size_t samples = 0;
+    double median = 0, p99 = 0;
+};
+
 struct RetrievalKb {
     SoiVocabulary vocab;
     RayParams params;

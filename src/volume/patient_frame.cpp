@@ -2,6 +2,7 @@
 #include "volume/patient_frame.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 
@@ -82,6 +83,40 @@ Volume<T> toPatientFrame(Volume<T> v, const std::string& where) {
 
 template CtVolume toPatientFrame(CtVolume, const std::string&);
 template LabelVolume toPatientFrame(LabelVolume, const std::string&);
+
+template <class T>
+Volume<T> storedAs(const Volume<T>& v, const std::string& order, const std::string& where) {
+    if (v.geom.direction != std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1})
+        throw Error("only a volume stored LPS with an identity direction can be re-stored", where);
+    Geometry g;
+    Vec3 corner{0, 0, 0};
+    std::array<bool, 3> used{false, false, false};
+    for (int a = 0; a < 3; ++a) {
+        const char c = a < int(order.size()) ? char(std::toupper(static_cast<unsigned char>(order[a]))) : '?';
+        const std::size_t pos = std::string("LPS").find(c), neg = std::string("RAI").find(c);
+        const std::size_t p = pos != std::string::npos ? pos : neg;
+        if (order.size() != 3 || p == std::string::npos || used[p])
+            throw Error("storage order '" + order + "' must name each patient axis once (e.g. RAS, LPS, PIL)", where);
+        used[p] = true;
+        const bool negative = neg != std::string::npos;
+        g.dims[a] = v.geom.dims[p];
+        g.spacing[a] = v.geom.spacing[p];
+        for (int r = 0; r < 3; ++r) g.direction[r * 3 + a] = r == int(p) ? (negative ? -1 : 1) : 0;
+        if (negative) corner[p] = v.geom.dims[p] - 1;
+    }
+    g.origin = v.geom.indexToPhysical(corner);
+    Volume<T> out(g);
+    for (int k = 0; k < g.dims[2]; ++k)
+        for (int j = 0; j < g.dims[1]; ++j)
+            for (int i = 0; i < g.dims[0]; ++i) {
+                const Vec3 src = v.geom.physicalToIndex(g.indexToPhysical({double(i), double(j), double(k)}));
+                out.at(i, j, k) = v.at(int(std::lround(src.x)), int(std::lround(src.y)), int(std::lround(src.z)));
+            }
+    return out;
+}
+
+template CtVolume storedAs(const CtVolume&, const std::string&, const std::string&);
+template LabelVolume storedAs(const LabelVolume&, const std::string&, const std::string&);
 
 std::string storageOrder(const Geometry& g) {
     static const char kTowards[3][2] = {{'L', 'R'}, {'P', 'A'}, {'S', 'I'}};

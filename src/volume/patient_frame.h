@@ -31,6 +31,13 @@ Geometry patientFrameGeometry(const Geometry& g, const PatientAxes& axes);
 template <class T>
 Volume<T> toPatientFrame(Volume<T> v, const std::string& where);
 
+// The inverse, for writing: the same voxels at the same physical positions stored in
+// `order` ("RAS", "PIL", ...: where each index axis increases towards). `v` must be in the
+// patient frame with an identity direction; Error naming `where` otherwise, or for an
+// order that does not name each patient axis once.
+template <class T>
+Volume<T> storedAs(const Volume<T>& v, const std::string& order, const std::string& where);
+
 // Short storage-order name of a geometry, e.g. "RAS", "LPS", "PIL" (letters name where each
 // index axis increases towards); for reports and messages.
 std::string storageOrder(const Geometry& g);

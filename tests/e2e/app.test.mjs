@@ -98,7 +98,10 @@ try {
   await page.waitForSelector('#found .soi-found');
   await page.waitForFunction((n) => Number(document.querySelector('#dvr').dataset.frames) > n && dvrIdle(), framesBefore);
 
-  const shown = await page.locator('#found .soi-found').allInnerTexts();
+  const shown = await page.locator('#found .soi-found').evaluateAll((chips) => chips.map((c) => c.dataset.soi));
+  const confidences = await page.locator('#found .soi-found .confidence').allInnerTexts();
+  assert.equal(confidences.length, shown.length, 'every SOI found shows its confidence');
+  for (const c of confidences) assert.ok(Number(c) >= 0 && Number(c) <= 1, `a confidence in [0, 1] (${c})`);
   console.log(`e2e: along the line (truth, runs >= ${MIN_RUN} voxels): ${truth.join(', ')}; shown: ${shown.join(', ')}`);
   // Retrieval is not perfect (see the evaluation), so: the SOI with the longest run is
   // found, and at least one more of those crossed; nothing is shown that the line does not
@@ -181,7 +184,7 @@ try {
   const dvrBox = await page.locator('#dvr').boundingBox();
   await page.mouse.click(dvrBox.x + dvrBox.width / 2, dvrBox.y + dvrBox.height / 2);
   await page.waitForFunction((html) => document.querySelector('#matches').innerHTML !== html && dvrIdle(), matchesBefore);
-  const picked = await page.locator('#found .soi-found').allInnerTexts();
+  const picked = await page.locator('#found .soi-found').evaluateAll((chips) => chips.map((c) => c.dataset.soi));
   console.log(`e2e: picked ray: ${picked.join(', ')}`);
   assert.ok(picked.length >= 1, 'the picked ray found SOIs');
   await page.screenshot({ path: `${outDir}/04-after-dvr-pick.png`, fullPage: true });
