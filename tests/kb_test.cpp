@@ -116,6 +116,11 @@ TEST(Kb, RefusesFilesThatAreNotKbs) {
     const std::string e = errorOf([&] { KbStore::open(tmp / "old.sqlite", false); });
     EXPECT_NE(e.find("schema version 99"), std::string::npos) << e;
     EXPECT_NE(e.find("old.sqlite"), std::string::npos) << e;
+    // A KB of schema 2 holds rays in voxel order: it must be rebuilt, and the message says how.
+    sql(tmp / "old.sqlite", "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+    const std::string v2 = errorOf([&] { KbStore::open(tmp / "old.sqlite", false); });
+    EXPECT_NE(v2.find("schema version 2"), std::string::npos) << v2;
+    EXPECT_NE(v2.find("cbrtf kb build --force"), std::string::npos) << v2;
 }
 
 TEST(Kb, BuildRefusesAnExistingOutputUnlessForced) {

@@ -49,6 +49,7 @@ struct EvaluateOptions {
     std::size_t votes = 1;
     fs::path queries;
     int band = -1;
+    std::vector<std::string> fusions;  // "image:location" weight pairs, for choosing the fused method's weights
     bool force = false;
 };
 
@@ -69,6 +70,19 @@ void runEvaluate(const EvaluateOptions& o) {
         if (o.votes > 1) methods.push_back({name + " (vote " + std::to_string(o.votes) + ")", m, 40, o.votes, {}, false});
     }
     for (std::size_t n : o.topNs) methods.push_back({"two-stage (N=" + std::to_string(n) + ")", RetrievalMethod::twoStage, n, 1, {}, true});
+    for (const std::string& f : o.fusions) {
+        const auto colon = f.find(':');
+        FusionWeights w;
+        try {
+            if (colon == std::string::npos) throw std::invalid_argument(f);
+            w = {std::stod(f.substr(0, colon)), std::stod(f.substr(colon + 1))};
+        } catch (const std::exception&) {
+            throw Error("fusion weights must be image:location pairs of numbers, got '" + f + "'", "--fusion");
+        }
+        methods.push_back({"fused (image " + f.substr(0, colon) + ", location " + f.substr(colon + 1) + ")",
+                           RetrievalMethod::fused, 40, 1, w, true});
+        needsFeatures = true;
+    }
     needsFeatures |= !o.topNs.empty();
     if (methods.empty()) throw Error("no methods to evaluate", "--methods");
     StagedFolder folder(o.out, o.force);
@@ -366,6 +380,7 @@ int runCli(int argc, char** argv) {
     evalCmd->add_option("--votes", ev.votes, "also top-k voting with k = this")->capture_default_str();
     evalCmd->add_option("--band", ev.band, "Sakoe-Chiba band radius for DTW (an approximation; default: none)")->check(CLI::Range(0, 100000));
     evalCmd->add_option("--queries", ev.queries, "query with every ray of this KB instead of folds (e.g. real CTs against phantoms)");
+    evalCmd->add_option("--fusion", ev.fusions, "also fused with these image:location weights, e.g. 1:2.5,2:5")->delimiter(',');
     evalCmd->add_flag("--force", ev.force, "replace an existing report folder");
 
     ConvertOptions cv;

@@ -24,6 +24,7 @@
 #include "render/raycaster.h"
 #include "tf/tf_json.h"
 #include "retrieval/query.h"
+#include "retrieval/query_trust.h"
 #include "volume/dataset.h"
 
 namespace fs = std::filesystem;
@@ -144,7 +145,10 @@ void runDemo(const DemoOptions& o) {
           "fused re-ranking and a location prior) with " << extractor->info().id << ".\n\n";
     if (!featureNote.empty()) md << featureNote << "\n\n";
     md << "- SOIs along the line (from the patient's own labels, which retrieval never sees): " << names(truthSois, kb.vocab())
-       << "\n- SOIs retrieved: " << names(r.sois, kb.vocab()) << "\n"
+       << "\n- SOIs retrieved, with their confidence (the share of the 10 best matches holding each): "
+       << soisWithConfidence(r, kb.vocab()) << "\n- far from the knowledge base: "
+       << (r.familiarity.far ? r.familiarity.message : "no") << " (best image distance " << r.familiarity.distance << ", "
+       << r.familiarity.ratio << "x the KB's own median nearest distance)\n"
        << "- time: image features " << r.featureMs << " ms, retrieval " << r.retrieveMs << " ms\n\n"
        << "![query](query.png)\n\nThe line drawn twice on the slice: true labels above, labels transferred from the "
           "best match along the DTW warping path below (grey: other).\n\n"

@@ -629,6 +629,21 @@ struct TissueHu {
     double bowelWall, fluid, oral, bile, myocardium, heartLeft, heartRight, lung, lungGradient;
 };
 
+// Contrast-enhanced HU per phase, each scaled by the patient's injection strength c (the
+// liver and spleen as base + gain * c); the values cited in drawTissueHu.
+struct Enhancement {
+    double aorta, portal, hepaticVein, ivcLow, ivcHigh, renalVein, lungVessel;
+    std::array<double, 2> liver, spleen;
+    double spleenMottle, kidneyCortex, kidneyMedulla, pancreas, bowelWall, heartLeft, heartRight;
+};
+
+const Enhancement& enhancementOf(ContrastPhase phase) {
+    static const Enhancement kArterial{285, 125, 95, 95, 125, 165, 210, {50, 18}, {0, 85}, 32, 185, 75, 105, 85, 285, 165};
+    static const Enhancement kPortalVenous{175, 175, 160, 130, 150, 165, 160, {55, 50}, {60, 50}, 6, 175, 148, 95, 95, 165, 165};
+    static const Enhancement kDelayed{115, 115, 115, 115, 115, 115, 115, {50, 35}, {45, 40}, 4, 130, 135, 75, 75, 115, 115};
+    return phase == ContrastPhase::Arterial ? kArterial : (phase == ContrastPhase::Delayed ? kDelayed : kPortalVenous);
+}
+
 TissueHu drawTissueHu(const Patient& p) {
     Rng rng(hashTag(p.seed, "tissue-hu"));
     TissueHu h;
@@ -685,60 +700,26 @@ TissueHu drawTissueHu(const Patient& p) {
             break;
         }
         case ContrastPhase::Arterial:
-            h.aorta = 285 * c;
-            h.portal = 125 * c;
-            h.hepaticVein = 95 * c;
-            h.ivcLow = 95 * c;
-            h.ivcHigh = 125 * c;
-            h.renalVein = 165 * c;
-            h.lungVessel = 210 * c;
-            h.liver = 50 + 18 * c + steatosis;
-            h.spleen = 85 * c;
-            h.spleenMottle = 32;
-            h.kidneyCortex = 185 * c;
-            h.kidneyMedulla = 75 * c;
-            h.pancreas = 105 * c;
-            h.bowelWall = 85 * c;
-            h.heartLeft = h.aorta;
-            h.heartRight = 165 * c;
-            break;
         case ContrastPhase::PortalVenous:
-            h.aorta = 175 * c;
-            h.portal = 175 * c;
-            h.hepaticVein = 160 * c;
-            h.ivcLow = 130 * c;
-            h.ivcHigh = 150 * c;
-            h.renalVein = 165 * c;
-            h.lungVessel = 160 * c;
-            h.liver = 55 + 50 * c + steatosis;
-            h.spleen = 60 + 50 * c;
-            h.spleenMottle = 6;
-            h.kidneyCortex = 175 * c;
-            h.kidneyMedulla = 148 * c;
-            h.pancreas = 95 * c;
-            h.bowelWall = 95 * c;
-            h.heartLeft = 165 * c;
-            h.heartRight = 165 * c;
-            break;
         case ContrastPhase::Delayed: {
-            const double blood = 115 * c;
-            h.aorta = blood;
-            h.portal = blood;
-            h.hepaticVein = blood;
-            h.ivcLow = blood;
-            h.ivcHigh = blood;
-            h.renalVein = blood;
-            h.lungVessel = blood;
-            h.liver = 50 + 35 * c + steatosis;
-            h.spleen = 45 + 40 * c;
-            h.spleenMottle = 4;
-            h.kidneyCortex = 130 * c;
-            h.kidneyMedulla = 135 * c;
-            h.urine = rng.range(120, 320);
-            h.pancreas = 75 * c;
-            h.bowelWall = 75 * c;
-            h.heartLeft = blood;
-            h.heartRight = blood;
+            const Enhancement& e = enhancementOf(p.phase);
+            h.aorta = e.aorta * c;
+            h.portal = e.portal * c;
+            h.hepaticVein = e.hepaticVein * c;
+            h.ivcLow = e.ivcLow * c;
+            h.ivcHigh = e.ivcHigh * c;
+            h.renalVein = e.renalVein * c;
+            h.lungVessel = e.lungVessel * c;
+            h.liver = e.liver[0] + e.liver[1] * c + steatosis;
+            h.spleen = e.spleen[0] + e.spleen[1] * c;
+            h.spleenMottle = e.spleenMottle;
+            h.kidneyCortex = e.kidneyCortex * c;
+            h.kidneyMedulla = e.kidneyMedulla * c;
+            if (p.phase == ContrastPhase::Delayed) h.urine = rng.range(120, 320);
+            h.pancreas = e.pancreas * c;
+            h.bowelWall = e.bowelWall * c;
+            h.heartLeft = e.heartLeft * c;
+            h.heartRight = e.heartRight * c;
             break;
         }
     }
