@@ -120,7 +120,8 @@ TEST(Cli, DemoBuildsTheKbAndQueriesAnUnseenPatient) {
     EXPECT_TRUE(fs::exists(tmp / "demo" / "query.png"));
     std::ifstream in(tmp / "demo" / "README.md");
     const std::string md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    EXPECT_NE(md.find("- SOIs retrieved: "), std::string::npos) << md;
+    EXPECT_NE(md.find("- SOIs retrieved, with their confidence"), std::string::npos) << md;
+    EXPECT_NE(md.find("- far from the knowledge base: "), std::string::npos) << md;
     EXPECT_NE(md.find("| 1 | phantom_00"), std::string::npos) << md;
     EXPECT_NE(md.find("## The transfer function"), std::string::npos) << md;
     for (const char* f : {"tf_initial.json", "tf_optimised.json", "quarter_initial.png", "quarter_optimised.png"})

@@ -7,6 +7,7 @@
 #include "phantom/phantom.h"
 #include "render/quarter_view.h"
 #include "render/raycaster.h"
+#include "tf/optimise.h"
 #include "tf/targets.h"
 #include "test_support.h"
 #include "volume/intensity_stats.h"
@@ -48,6 +49,33 @@ TEST(TfOptimise, ReachesGivenVisibilityTargetsOnAPhantom) {
         EXPECT_GT(r.evaluations, 1);
     }
     EXPECT_NE(errorOf([&] { optimiseVisibility(tf, {0.5, 0.5}, shares); }).find("2 values for 3"), std::string::npos);
+}
+
+// Overlapping tents give each sample to the tent with the larger opacity: an SOI whose
+// opacity is far below its rival's owns nothing, and no small step changes that. The
+// restart from the initial opacities gets it out of that plateau.
+TEST(TfOptimise, RestartsFromThePlateauOfAnSoiThatOwnsNoSamples) {
+    TransferFunction tf = tentTransferFunction({{2, "artery", 100, 200, 300, TentSource::kb, 0},
+                                                {4, "liver", 100, 200, 300, TentSource::kb, 0},
+                                                {3, "kidney", 100, 200, 300, TentSource::kb, 0}});
+    setApexOpacities(tf, {1e-4, 0.5, 0.5});
+    const VisibilityShares ownership = [](const TransferFunction& t) {
+        const std::vector<double> o = apexOpacities(t);
+        const std::vector<double> raw = o[0] > o[1] ? std::vector<double>{o[0], 0, o[2]} : std::vector<double>{0, o[1], o[2]};
+        const double sum = raw[0] + raw[1] + raw[2];
+        return std::vector<double>{raw[0] / sum, raw[1] / sum, raw[2] / sum};
+    };
+    const std::vector<double> targets{0.8, 0.1, 0.1};
+    OptimiseOptions once;
+    once.restartAbove = 1e9;
+    const OptimiseResult stuck = optimiseVisibility(tf, targets, ownership, once);
+    EXPECT_FALSE(stuck.restarted);
+    EXPECT_LT(stuck.shares[0], 0.01) << "without the restart the artery stays at no share";
+    const OptimiseResult r = optimiseVisibility(tf, targets, ownership);
+    EXPECT_TRUE(r.restarted);
+    EXPECT_GT(r.shares[0], 0.7) << "the restart reaches the artery's target";
+    EXPECT_LT(r.residual, stuck.residual);
+    EXPECT_NE(r.stopReason.find("after a restart"), std::string::npos) << r.stopReason;
 }
 
 TEST(TfQuarterView, ShowsThreeSlicesWithTheLineAndTheDvr) {

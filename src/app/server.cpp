@@ -9,6 +9,7 @@
 #include "app/server_api.h"
 #include "app/web_assets.h"
 #include "core/error.h"
+#include "kb/kb_store.h"
 
 namespace cbr {
 
@@ -93,6 +94,20 @@ void HttpServer::run() { impl_->server.listen_after_bind(); }
 
 void HttpServer::stop() { impl_->server.stop(); }
 
+namespace {
+
+bool demoKbIsOutdated(const std::filesystem::path& kb) {
+    try {
+        KbStore::open(kb, false);
+        return false;
+    } catch (const Error& e) {
+        if (e.reason().rfind("KB schema version", 0) == 0) return true;
+        throw;
+    }
+}
+
+}  // namespace
+
 void runServe(const ServeOptions& options) {
     ServeOptions o = options;
     if (o.kb.empty() != o.data.empty()) throw Error("give both --kb and --data, or neither for the demo", "serve");
@@ -102,6 +117,10 @@ void runServe(const ServeOptions& options) {
         if (!std::filesystem::exists(o.kb)) {
             std::cerr << "cbrtf: no demo at " << o.demo << " yet; making it first\n";
             runDemo(DemoOptions{o.demo});
+        } else if (demoKbIsOutdated(o.kb)) {
+            // The demo is generated data: an older cbrtf's demo is simply made again.
+            std::cerr << "cbrtf: the demo at " << o.demo << " was made by an older cbrtf; making it again\n";
+            runDemo(DemoOptions{o.demo, 20, 1, true});
         }
     }
     ServerApi api(o.kb, o.data);

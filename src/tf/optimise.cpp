@@ -73,29 +73,43 @@ OptimiseResult optimiseVisibility(const TransferFunction& tf, const std::vector<
     out.initialResidual = residual(targets, out.initialShares);
 
     Problem p{tf, &targets, &shares, 0, out.initialResidual, apexOpacities(tf), out.initialShares};
+    auto run = [&](std::vector<double> x) {
+        nlopt::opt opt(nlopt::LN_NELDERMEAD, unsigned(n));
+        opt.set_lower_bounds(kMinLogOpacity);
+        opt.set_upper_bounds(0.0);
+        opt.set_initial_step(o.initialStep);
+        opt.set_maxeval(o.maxEvaluations);
+        opt.set_xtol_abs(o.logTolerance);
+        opt.set_stopval(o.goodEnough);
+        opt.set_min_objective(objective, &p);
+        double e = 0;
+        try {
+            return opt.optimize(x, e);
+        } catch (const std::exception& ex) {
+            throw Error(std::string("the optimiser failed: ") + ex.what());
+        }
+    };
     std::vector<double> x;
     for (double v : apexOpacities(tf)) x.push_back(std::log10(std::max(v, std::pow(10.0, kMinLogOpacity))));
-    nlopt::opt opt(nlopt::LN_NELDERMEAD, unsigned(n));
-    opt.set_lower_bounds(kMinLogOpacity);
-    opt.set_upper_bounds(0.0);
-    opt.set_initial_step(o.initialStep);
-    opt.set_maxeval(o.maxEvaluations);
-    opt.set_xtol_abs(o.logTolerance);
-    opt.set_stopval(o.goodEnough);
-    opt.set_min_objective(objective, &p);
-    double e = 0;
-    nlopt::result r;
-    try {
-        r = opt.optimize(x, e);
-    } catch (const std::exception& ex) {
-        throw Error(std::string("the optimiser failed: ") + ex.what());
+    nlopt::result r = run(x);
+    std::string note;
+    if (p.best > o.restartAbove) {
+        const double before = p.best;
+        const nlopt::result again = run(std::vector<double>(n, std::log10(kInitialApexOpacity)));
+        out.restarted = true;
+        if (p.best < before) {
+            r = again;
+            note = ", after a restart from the initial opacities";
+        } else {
+            note = "; a restart from the initial opacities found nothing better";
+        }
     }
     out.tf = tf;
     setApexOpacities(out.tf, p.bestX);
     out.shares = p.bestShares;
     out.residual = p.best;
     out.evaluations = p.evaluations + 1;
-    out.stopReason = stopText(r);
+    out.stopReason = stopText(r) + note;
     return out;
 }
 

@@ -25,6 +25,12 @@ struct OptimiseOptions {
     // its target, finer than anyone sees in a rendering.
     double goodEnough = 1e-5;
     double logTolerance = 1e-3;  // or once a step changes no opacity by more than 0.23%
+    // A simplex started where an SOI's opacity is tiny can sit on a plateau: overlapping
+    // tents give each sample to the tent with the larger opacity, so that SOI owns no
+    // samples and no small step changes its share. When E is still above this after the
+    // first run, the simplex starts again from every apex at the tents' initial 0.3, with
+    // the same evaluation budget, and the better of the two runs is kept.
+    double restartAbove = 1e-3;
 };
 
 struct OptimiseResult {
@@ -33,7 +39,8 @@ struct OptimiseResult {
     std::vector<double> initialShares, shares;
     double initialResidual = 0, residual = 0;  // E before and after
     int evaluations = 0;
-    std::string stopReason;               // NLopt's, in words
+    std::string stopReason;               // NLopt's, in words (of the run that found the best TF)
+    bool restarted = false;               // a second run from the initial opacities was needed
 };
 
 // Throws Error when the targets do not have one value per component.
