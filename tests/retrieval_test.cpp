@@ -240,3 +240,17 @@ TEST(Confidence, FarFromTheKbIsBeyondItsOwnNearestDistances) {
     EXPECT_DOUBLE_EQ(r.imageReference(false).median, 3);
     EXPECT_EQ(&r.imageReference(false), &r.imageReference(false));
 }
+
+TEST(Retrieval, VotedLabelTransferTakesTheMajorityOfTheBestMatches) {
+    ScratchDir tmp;
+    makeKb(tmp / "kb.sqlite");
+    const RetrievalKb kb = loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), "");
+    const std::vector<float> q{0, 100, 100, 100, 0};
+    const auto fromRay0 = transferLabels(q, kb.rays[0], {}), fromRay1 = transferLabels(q, kb.rays[1], {});
+    ASSERT_NE(fromRay0, fromRay1) << "the two rays must label the query differently for this test";
+    EXPECT_EQ(transferLabelsVoted(q, kb, {{1, -1, 0}}, 1, {}), fromRay1) << "k = 1 is the best match's transfer";
+    EXPECT_EQ(transferLabelsVoted(q, kb, {{1, -1, 0}, {0, -1, 0}}, 2, {}), fromRay1) << "a tie goes to the better rank";
+    EXPECT_EQ(transferLabelsVoted(q, kb, {{1, -1, 0}, {0, -1, 0}, {0, -1, 0}}, 3, {}), fromRay0) << "two votes beat one";
+    EXPECT_EQ(transferLabelsVoted(q, kb, {{1, -1, 0}, {0, -1, 0}, {0, -1, 0}}, 9, {}), fromRay0) << "k beyond the matches";
+    EXPECT_NE(errorOf([&] { transferLabelsVoted(q, kb, {}, 3, {}); }).find("at least one match"), std::string::npos);
+}

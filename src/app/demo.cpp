@@ -150,8 +150,8 @@ void runDemo(const DemoOptions& o) {
        << (r.familiarity.far ? r.familiarity.message : "no") << " (best image distance " << r.familiarity.distance << ", "
        << r.familiarity.ratio << "x the KB's own median nearest distance)\n"
        << "- time: image features " << r.featureMs << " ms, retrieval " << r.retrieveMs << " ms\n\n"
-       << "![query](query.png)\n\nThe line drawn twice on the slice: true labels above, labels transferred from the "
-          "best match along the DTW warping path below (grey: other).\n\n"
+       << "![query](query.png)\n\nThe line drawn twice on the slice: true labels above, labels transferred along the DTW "
+          "warping paths of the 5 best matches, by majority, below (grey: other).\n\n"
        << "| rank | KB patient | ray | image distance | profile distance | SOIs of the ray |\n|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < r.matches.size(); ++i) {
         const KbRay& k = retriever.kb().rays[r.matches[i].ray];

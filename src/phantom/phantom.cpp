@@ -518,12 +518,16 @@ constexpr std::array<Protocol, 10> kProtocolDeck{
     Protocol::UpperAbdomen,  Protocol::UpperAbdomen,  Protocol::AbdomenPelvis, Protocol::AbdomenPelvis,
     Protocol::ChestAbdomen,  Protocol::LowerAbdomen};
 
-Protocol protocolFor(std::uint64_t populationSeed, int index) {
-    Rng rng(hashPair(hashTag(populationSeed, "protocol-deck"), std::uint64_t(index / 10)));
+// Patient `index`'s card: block index / 10 shuffles the deck with its own seed (from `tag`).
+template <class T>
+T dealt(const std::array<T, 10>& deck, std::uint64_t populationSeed, const char* tag, int index) {
+    Rng rng(hashPair(hashTag(populationSeed, tag), std::uint64_t(index / 10)));
     std::array<int, 10> order{0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
     for (int i = 9; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
-    return kProtocolDeck[order[index % 10]];
+    return deck[order[index % 10]];
 }
+
+Protocol protocolFor(std::uint64_t populationSeed, int index) { return dealt(kProtocolDeck, populationSeed, "protocol-deck", index); }
 
 const char* protocolName(Protocol p) {
     switch (p) {
@@ -543,12 +547,7 @@ constexpr std::array<ContrastPhase, 10> kPhaseDeck{
     ContrastPhase::Arterial,     ContrastPhase::PortalVenous, ContrastPhase::PortalVenous, ContrastPhase::PortalVenous,
     ContrastPhase::PortalVenous, ContrastPhase::Delayed};
 
-ContrastPhase phaseFor(std::uint64_t populationSeed, int index) {
-    Rng rng(hashPair(hashTag(populationSeed, "phase-deck"), std::uint64_t(index / 10)));
-    std::array<int, 10> order{0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
-    for (int i = 9; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
-    return kPhaseDeck[order[index % 10]];
-}
+ContrastPhase phaseFor(std::uint64_t populationSeed, int index) { return dealt(kPhaseDeck, populationSeed, "phase-deck", index); }
 
 // The scanner: reconstruction kernel and slice thickness. A sharp kernel keeps edges and
 // doubles the noise; a thick slice averages tissues along z (the partial-volume effect).

@@ -122,7 +122,7 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
                     confidence[q] = soiConfidences(kb, matches, retrieved[q]);
                     if (reference) far[q] = assessFamiliarity(*reference, matches.front().imageDistance).far;
                     const auto& truth = qk.rays[q].ray.profile.labels;
-                    const auto labels = transferLabels(qk.profiles[q], kb.rays[matches.front().ray], retriever.dtwOptions());
+                    const auto labels = transferLabelsVoted(qk.profiles[q], kb, matches, kLabelVotes, retriever.dtwOptions());
                     for (std::size_t i = 0; i < truth.size() && i < labels.size(); ++i)
                         if (truth[i] != SoiVocabulary::kBackground) {
                             ++agreement[q][0];

@@ -51,8 +51,8 @@ QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, co
     r.confidence = soiConfidences(retriever.kb(), r.matches, r.sois);
     if (image)
         r.familiarity = assessFamiliarity(retriever.imageReference(fused && tiq.bandA), r.matches.front().imageDistance);
+    r.sampleLabels = transferLabelsVoted(r.ray.profile.intensity, retriever.kb(), r.matches, kLabelVotes, retriever.dtwOptions());
     if (r.matches.size() > reported) r.matches.resize(reported);
-    r.sampleLabels = transferLabels(r.ray.profile.intensity, retriever.kb().rays[r.matches.front().ray], retriever.dtwOptions());
     if (r.ray.reversed) {
         reverseProfile(r.ray.profile);
         std::reverse(r.sampleLabels.begin(), r.sampleLabels.end());

@@ -189,4 +189,23 @@ std::vector<std::uint8_t> transferLabels(std::span<const float> query, const KbR
     return labels;
 }
 
+std::vector<std::uint8_t> transferLabelsVoted(std::span<const float> query, const RetrievalKb& kb,
+                                              const std::vector<Match>& matches, std::size_t k, const DtwOptions& dtw) {
+    k = std::min(k, matches.size());
+    if (k == 0) throw Error("label transfer needs at least one match");
+    std::vector<std::vector<std::uint8_t>> each;
+    for (std::size_t i = 0; i < k; ++i) each.push_back(transferLabels(query, kb.rays[matches[i].ray], dtw));
+    std::vector<std::uint8_t> out(query.size());
+    std::array<std::uint16_t, 256> votes{};
+    for (std::size_t s = 0; s < query.size(); ++s) {
+        for (const auto& labels : each) ++votes[labels[s]];
+        std::uint8_t best = each[0][s];
+        for (const auto& labels : each)
+            if (votes[labels[s]] > votes[best]) best = labels[s];
+        out[s] = best;
+        for (const auto& labels : each) votes[labels[s]] = 0;
+    }
+    return out;
+}
+
 }  // namespace cbr

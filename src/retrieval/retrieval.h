@@ -106,4 +106,13 @@ std::vector<std::uint8_t> retrievedSois(const RetrievalKb& kb, const std::vector
 // path maps it to (the first, where several are).
 std::vector<std::uint8_t> transferLabels(std::span<const float> query, const KbRay& match, const DtwOptions& dtw);
 
+// Matches whose warping paths vote on each query sample's label (chosen on phantoms).
+inline constexpr std::size_t kLabelVotes = 5;
+
+// Label transfer from the best `k` matches: each sample takes the label most of them give
+// it along their own warping paths (ties: the better-ranked match's). k = 1 is
+// transferLabels of the best match.
+std::vector<std::uint8_t> transferLabelsVoted(std::span<const float> query, const RetrievalKb& kb,
+                                              const std::vector<Match>& matches, std::size_t k, const DtwOptions& dtw);
+
 }  // namespace cbr
