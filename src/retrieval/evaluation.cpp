@@ -153,14 +153,6 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
                 ++bin.retrieved;
                 bin.correct += std::count(truth.begin(), truth.end(), c.soi) > 0;
             }
-            SoiTally& split = far[q] ? result.farAll : result.nearAll;
-            for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
-                const bool has = std::count(truth.begin(), truth.end(), s) > 0;
-                const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
-                split.queries += has;
-                split.hits += has && got;
-                split.retrieved += got;
-            }
             for (auto s : truth) {
                 const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
                 SoiTally& t = result.perSoiByRun[s][runBucket(longestRun(qk.rays[q].ray.profile.labels, s))];
@@ -170,10 +162,8 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
             for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
                 const bool has = std::count(truth.begin(), truth.end(), s) > 0;
                 const bool got = std::count(retrieved[q].begin(), retrieved[q].end(), s) > 0;
-                SoiTally& t = result.perSoi[s];
-                t.queries += has;
-                t.hits += has && got;
-                t.retrieved += got;
+                result.perSoi[s].count(has, got);
+                (far[q] ? result.farAll : result.nearAll).count(has, got);
             }
         }
         for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {

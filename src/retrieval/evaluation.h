@@ -26,6 +26,12 @@ struct SoiTally {
     std::uint64_t queries = 0;    // queries containing the SOI
     std::uint64_t hits = 0;       // ... whose retrieved ray contains it too
     std::uint64_t retrieved = 0;  // queries whose retrieved ray contains it
+    // One query: the SOI is on it (`has`), and it was retrieved (`got`).
+    void count(bool has, bool got) {
+        queries += has;
+        hits += has && got;
+        retrieved += got;
+    }
     double recall() const { return queries ? double(hits) / queries : 0; }
     double precision() const { return retrieved ? double(hits) / retrieved : 0; }
 };

@@ -72,10 +72,7 @@ LineEvalResult evaluateLines(const Retriever& retriever, FeatureExtractor* extra
         const auto onLine = soisAlong(truth.labels, kb.vocab, kb.params.minRun);
         auto has = [](const std::vector<std::uint8_t>& set, std::uint8_t s) { return std::count(set.begin(), set.end(), s) > 0; };
         for (std::uint8_t s = 2; s < kb.vocab.size(); ++s) {
-            SoiTally& t = r.perSoi[s];
-            t.queries += has(onLine, s);
-            t.hits += has(onLine, s) && has(q.sois, s);
-            t.retrieved += has(q.sois, s);
+            r.perSoi[s].count(has(onLine, s), has(q.sois, s));
         }
         for (const SoiConfidence& c : q.confidence) {
             ConfidenceBin& bin = r.calibration[std::min(kConfidenceBins - 1, std::size_t(c.confidence * kConfidenceBins))];
