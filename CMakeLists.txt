@@ -23,6 +23,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
+set(CBRTF_PHANTOM_SOURCES src/phantom/phantom.cpp)
+
 # The web page, embedded: regenerated whenever a file under web/ changes.
 file(GLOB_RECURSE CBRTF_WEB_FILES CONFIGURE_DEPENDS web/*.html web/*.js web/*.css web/*.svg)
 add_custom_command(
@@ -32,78 +34,80 @@ add_custom_command(
   DEPENDS ${CBRTF_WEB_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_web.cmake
   COMMENT "Embedding the web page")
 
-add_library(cbrtf_lib STATIC
-  src/volume/volume_io.cpp
-  src/volume/dicom_series.cpp
-  src/core/progress.cpp
-  src/core/paths.cpp
-  src/volume/volume.cpp
-  src/volume/patient_frame.cpp
-  src/volume/contrast_phase.cpp
-  src/volume/soi.cpp
-  src/volume/structures.cpp
-  src/volume/intensity_stats.cpp
-  src/volume/label_map.cpp
-  src/volume/nifti_check.cpp
-  src/volume/ircadb.cpp
-  src/volume/dataset.cpp
-  src/phantom/phantom.cpp
-  src/phantom/phantom_writer.cpp
-  src/rays/ray_grid.cpp
-  src/rays/profile_sampling.cpp
-  src/rays/coplanar_images.cpp
-  src/rays/oblique_ray.cpp
-  src/rays/ray_band.cpp
-  src/render/png_image.cpp
-  src/report/bar_chart.cpp
-  src/render/mpr.cpp
-  src/render/quarter_view.cpp
-  src/render/plane_image.cpp
-  src/render/camera.cpp
-  src/render/ray_march.cpp
-  src/render/raycaster.cpp
-  src/render/visibility.cpp
-  src/kb/kb_store.cpp
-  src/tf/transfer_function.cpp
-  src/tf/tents.cpp
-  src/tf/tf_json.cpp
-  src/tf/targets.cpp
-  src/tf/tf_exchange.cpp
-  src/tf/optimise.cpp
-  src/profile/bounds.cpp
-  src/profile/distances.cpp
-  src/profile/dtw_kernel.cpp
-  src/profile/search.cpp
-  src/features/extractor.cpp
-  src/features/cnn_extractor.cpp
-  src/features/builtin_extractor.cpp
-  src/features/preprocess.cpp
-  src/features/model_path.cpp
-  src/features/file_hash.cpp
-  src/features/kb_features.cpp
-  src/features/band_features.cpp
-  src/retrieval/ray_location.cpp
-  src/retrieval/retrieval_kb.cpp
-  src/retrieval/retrieval.cpp
-  src/retrieval/confidence.cpp
-  src/retrieval/evaluation.cpp
-  src/retrieval/eval_report.cpp
-  src/retrieval/query.cpp
-  src/retrieval/query_trust.cpp
-  src/retrieval/line_evaluation.cpp
-  src/kb/kb_build.cpp
-  src/kb/kb_info.cpp
-  src/app/commands.cpp
-  src/app/demo.cpp
-  src/app/tf_design.cpp
-  src/app/tf_commands.cpp
-  src/app/line_commands.cpp
-  src/app/volume_commands.cpp
-  src/app/cli_args.cpp
-  src/app/server_api.cpp
-  src/app/server.cpp
-  ${CMAKE_BINARY_DIR}/generated/web_assets.cpp
-)
+# One static library per module of src/, each seeing only the headers of the modules it
+# names: a module's include root (build/include/<module>) holds a link to src/<module>
+# alone, and include roots travel only along PUBLIC links, so an upward or undeclared
+# #include is a build error. Third-party libraries are PRIVATE unless a module's headers
+# expose them (nlohmann::json in the JSON-writing modules, std::thread in core).
+function(cbrtf_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(cbrtf_${name} STATIC ${M_SOURCES})
+  set(root ${CMAKE_BINARY_DIR}/include/${name})
+  file(MAKE_DIRECTORY ${root})
+  file(CREATE_LINK ${CMAKE_SOURCE_DIR}/src/${name} ${root}/${name} SYMBOLIC)
+  target_include_directories(cbrtf_${name} PUBLIC ${root})
+  target_link_libraries(cbrtf_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+endfunction()
+
+cbrtf_module(core
+  SOURCES src/core/progress.cpp src/core/paths.cpp src/core/parallel.cpp
+  PUBLIC Threads::Threads)
+cbrtf_module(volume
+  SOURCES src/volume/volume_io.cpp src/volume/dicom_series.cpp src/volume/volume.cpp src/volume/patient_frame.cpp
+          src/volume/contrast_phase.cpp src/volume/soi.cpp src/volume/structures.cpp src/volume/intensity_stats.cpp
+          src/volume/label_map.cpp src/volume/nifti_check.cpp src/volume/ircadb.cpp src/volume/dataset.cpp
+  PUBLIC cbrtf_core
+  PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json)
+cbrtf_module(profile
+  SOURCES src/profile/bounds.cpp src/profile/distances.cpp src/profile/dtw_kernel.cpp src/profile/search.cpp
+  PUBLIC cbrtf_core)
+cbrtf_module(report
+  SOURCES src/report/bar_chart.cpp
+  PUBLIC cbrtf_core
+  PRIVATE ${OpenCV_LIBS})
+cbrtf_module(rays
+  SOURCES src/rays/ray_grid.cpp src/rays/profile_sampling.cpp src/rays/coplanar_images.cpp src/rays/oblique_ray.cpp
+          src/rays/ray_band.cpp
+  PUBLIC cbrtf_volume)
+cbrtf_module(features
+  SOURCES src/features/extractor.cpp src/features/cnn_extractor.cpp src/features/builtin_extractor.cpp
+          src/features/preprocess.cpp src/features/model_path.cpp src/features/file_hash.cpp src/features/band_features.cpp
+  PUBLIC cbrtf_rays
+  PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+cbrtf_module(kb
+  SOURCES src/kb/kb_store.cpp src/kb/kb_build.cpp src/kb/kb_info.cpp
+  PUBLIC cbrtf_rays cbrtf_features nlohmann_json::nlohmann_json
+  PRIVATE SQLite::SQLite3)
+cbrtf_module(tf
+  SOURCES src/tf/transfer_function.cpp src/tf/tents.cpp src/tf/tf_json.cpp src/tf/targets.cpp src/tf/tf_exchange.cpp
+          src/tf/optimise.cpp
+  PUBLIC cbrtf_volume nlohmann_json::nlohmann_json
+  PRIVATE NLopt::nlopt)
+cbrtf_module(render
+  SOURCES src/render/png_image.cpp src/render/mpr.cpp src/render/quarter_view.cpp src/render/plane_image.cpp
+          src/render/camera.cpp src/render/ray_march.cpp src/render/raycaster.cpp src/render/visibility.cpp
+  PUBLIC cbrtf_rays cbrtf_tf
+  PRIVATE PNG::PNG)
+cbrtf_module(retrieval
+  SOURCES src/retrieval/ray_location.cpp src/retrieval/retrieval_kb.cpp src/retrieval/retrieval.cpp
+          src/retrieval/confidence.cpp src/retrieval/evaluation.cpp src/retrieval/eval_report.cpp src/retrieval/query.cpp
+          src/retrieval/query_trust.cpp src/retrieval/line_evaluation.cpp
+  PUBLIC cbrtf_profile cbrtf_kb cbrtf_report nlohmann_json::nlohmann_json)
+cbrtf_module(phantom
+  SOURCES ${CBRTF_PHANTOM_SOURCES}
+  PUBLIC cbrtf_volume)
+cbrtf_module(design
+  SOURCES src/design/query_context.cpp src/design/tf_design.cpp src/design/design_json.cpp src/design/kb_features.cpp
+          src/design/phantom_population.cpp src/design/demo.cpp src/design/evaluation_runs.cpp
+  PUBLIC cbrtf_retrieval cbrtf_render cbrtf_phantom nlohmann_json::nlohmann_json)
+cbrtf_module(app
+  SOURCES src/app/cli_args.cpp src/app/commands.cpp src/app/data_commands.cpp src/app/kb_commands.cpp
+          src/app/query_commands.cpp src/app/tf_commands.cpp src/app/eval_commands.cpp src/app/server_api.cpp
+          src/app/server.cpp ${CMAKE_BINARY_DIR}/generated/web_assets.cpp
+  PUBLIC cbrtf_design
+  PRIVATE CLI11::CLI11 PkgConfig::HTTPLIB)
+target_compile_definitions(cbrtf_app PRIVATE CBRTF_VERSION="${PROJECT_VERSION}")
+
 # ITK headers stay inside the two files that wrap it, so the rest builds fast.
 # (/usr/include as a plain -I would break the compiler's #include_next.)
 set(ITK_PRIVATE_INCLUDES ${ITK_INCLUDE_DIRS})
@@ -118,14 +122,9 @@ foreach(dir ${OpenCV_INCLUDE_DIRS})
   list(APPEND OPENCV_ISYSTEM "-isystem" "${dir}")
 endforeach()
 set_source_files_properties(${CBRTF_OPENCV_SOURCES} PROPERTIES COMPILE_OPTIONS "${OPENCV_ISYSTEM}")
-target_include_directories(cbrtf_lib PUBLIC src)
-target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES} ${OpenCV_LIBS})
-target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG
-  nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads NLopt::nlopt)
-target_link_libraries(cbrtf_lib PUBLIC PkgConfig::HTTPLIB)
 
 add_executable(cbrtf src/app/main.cpp)
-target_link_libraries(cbrtf PRIVATE cbrtf_lib)
+target_link_libraries(cbrtf PRIVATE cbrtf_app)
 
 option(CBRTF_TESTS "Build the tests" ON)
 if(CBRTF_TESTS)

@@ -4,7 +4,7 @@
 // the same process as the baseline. Counters: visibility passes and the residual reached.
 #include <benchmark/benchmark.h>
 
-#include "app/tf_design.h"
+#include "design/tf_design.h"
 #include "render_fixture.h"
 #include "tf/targets.h"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "profile/search.h"
-#include "profile/synthetic_profiles.h"
+#include "support/synthetic_profiles.h"
 
 using namespace cbr;
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/parallel.h"
 #include "phantom/phantom.h"
 #include "render/ray_march.h"
 
@@ -16,7 +17,7 @@ CtVolume benchVolume(std::array<int, 3> dims) {
     g.dims = dims;
     CtVolume out(g);
     const VoxelSampler sample(src);
-    parallelJobs(std::size_t(dims[2]), 0, [&](std::size_t k) {
+    parallelFor(std::size_t(dims[2]), 0, [&](std::size_t k) {
         for (int j = 0; j < dims[1]; ++j)
             for (int i = 0; i < dims[0]; ++i) {
                 const Vec3 idx = src.geom.physicalToIndex(g.indexToPhysical({double(i), double(j), double(k)}));

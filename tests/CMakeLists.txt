@@ -24,9 +24,12 @@ add_executable(cbrtf_tests
   tf_test.cpp
   tf_exchange_test.cpp
   server_test.cpp
-  ${PROJECT_SOURCE_DIR}/src/profile/synthetic_profiles.cpp
+  ${PROJECT_SOURCE_DIR}/tests/support/synthetic_profiles.cpp
 )
-target_link_libraries(cbrtf_tests PRIVATE cbrtf_lib GTest::gtest_main ${OpenCV_LIBS})
+# The tests reach into SQLite (to corrupt KBs), httplib (as the server's client) and OpenCV
+# (to check preprocessing) themselves: no module passes them on.
+target_link_libraries(cbrtf_tests PRIVATE cbrtf_app GTest::gtest_main SQLite::SQLite3 PkgConfig::HTTPLIB ${OpenCV_LIBS})
+target_include_directories(cbrtf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(TEST_OPENCV_ISYSTEM "")
 foreach(dir ${OpenCV_INCLUDE_DIRS})
   list(APPEND TEST_OPENCV_ISYSTEM "-isystem" "${dir}")
@@ -41,3 +44,14 @@ gtest_discover_tests(cbrtf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_test(NAME WebApp.EndToEndInChromium
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/e2e/run.sh $<TARGET_FILE:cbrtf> ${CMAKE_BINARY_DIR}/e2e)
 set_tests_properties(WebApp.EndToEndInChromium PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 LABELS e2e)
+# The layering the build enforces: a file linked as part of the volume module cannot include
+# the renderer's headers, and can include core's (the control that the probe itself builds).
+foreach(probe upward downward)
+  add_library(cbrtf_layering_${probe} OBJECT EXCLUDE_FROM_ALL layering/${probe}_include.cpp)
+  target_link_libraries(cbrtf_layering_${probe} PRIVATE cbrtf_volume)
+endforeach()
+add_test(NAME Layering.UpwardIncludeIsABuildError
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target cbrtf_layering_upward)
+set_tests_properties(Layering.UpwardIncludeIsABuildError PROPERTIES PASS_REGULAR_EXPRESSION "render/mpr.h: No such file")
+add_test(NAME Layering.DownwardIncludeBuilds
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target cbrtf_layering_downward)

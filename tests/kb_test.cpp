@@ -10,10 +10,12 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "design/kb_features.h"
 #include "features/band_features.h"
+#include "retrieval/retrieval_kb.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
-#include "phantom/phantom_writer.h"
+#include "design/phantom_population.h"
 #include "rays/ray_grid.h"
 #include "test_support.h"
 #include "volume/dataset.h"

@@ -193,14 +193,14 @@ TEST(PatientFrame, StorageOrderChangesNoRayNoResultNoTf) {
     const nlohmann::json lps = query("lps", "-120", "120", "lps"), mixed = query("mixed", "-120", "120", "mixed");
     EXPECT_EQ(lps["sois"], mixed["sois"]);
     EXPECT_EQ(lps["sample_labels"], mixed["sample_labels"]);
-    expectJsonNear(lps["tf_optimised"], mixed["tf_optimised"], 0.01);
+    expectJsonNear(lps["tf"], mixed["tf"], 0.01);
     expectJsonNear(readJson(tmp / "lps.json"), readJson(tmp / "mixed.json"), 0.01);
     ASSERT_FALSE(lps["sois"].empty());
 
     // Drawn from the other end: the same SOIs and TF, the labels in the user's order.
     const nlohmann::json reversed = query("mixed", "120", "-120", "reversed");
     EXPECT_EQ(reversed["sois"], lps["sois"]);
-    expectJsonNear(reversed["tf_optimised"], lps["tf_optimised"], 0.01);
+    expectJsonNear(reversed["tf"], lps["tf"], 0.01);
     auto labels = lps["sample_labels"].get<std::vector<std::string>>();
     std::reverse(labels.begin(), labels.end());
     EXPECT_EQ(reversed["sample_labels"].get<std::vector<std::string>>(), labels);

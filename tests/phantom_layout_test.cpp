@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
-#include "phantom/phantom_writer.h"
+#include "design/phantom_population.h"
 #include "test_support.h"
 #include "volume/dataset.h"
 

@@ -14,7 +14,7 @@
 #include "profile/distances.h"
 #include "profile/dtw_kernel.h"
 #include "profile/search.h"
-#include "profile/synthetic_profiles.h"
+#include "support/synthetic_profiles.h"
 
 using namespace cbr;
 

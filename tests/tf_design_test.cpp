@@ -3,7 +3,10 @@
 
 #include <fstream>
 
-#include "app/tf_design.h"
+#include <nlohmann/json.hpp>
+
+#include "core/paths.h"
+#include "design/tf_design.h"
 #include "phantom/phantom.h"
 #include "render/quarter_view.h"
 #include "render/raycaster.h"
@@ -114,8 +117,15 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
     EXPECT_NE(q.out.find("residual "), std::string::npos) << q.out;
     std::ifstream report(tmp / "r.json");
     const std::string text((std::istreambuf_iterator<char>(report)), {});
-    for (const char* key : {"\"tf_initial\"", "\"tf_optimised\"", "\"sample_labels\"", "\"shares_optimised\""})
-        EXPECT_NE(text.find(key), std::string::npos) << key;
+    // The keys of the web API's /api/query (design/design_json.h), but for the pictures.
+    const nlohmann::json j = nlohmann::json::parse(text);
+    for (const char* key : {"tf_initial", "tf", "sample_labels", "shares", "shares_initial", "targets", "tents", "matches",
+                            "soi_confidence", "far_from_kb", "residual", "stop"})
+        EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_EQ(j["tf"], nlohmann::json::parse(readTextFile(tf))) << "the report's TF is the one written";
+    ASSERT_FALSE(j["matches"].empty());
+    EXPECT_TRUE(j["matches"][0].contains("profile"));
+    EXPECT_FALSE(j["query"].contains("images")) << "slice pictures are the web app's";
 
     const std::string png = (tmp / "dvr.png").string();
     const RunResult r = runCbrtf("render --volume " + ct + " --tf " + tf + " --size 96 --azimuth 30 --out " + png);

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/paths.h"
 #include "test_support.h"
 #include "tf/tents.h"
 #include "tf/tf_exchange.h"

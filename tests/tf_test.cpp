@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/paths.h"
 #include "render/mpr.h"
 #include "test_support.h"
 #include "tf/targets.h"
@@ -315,10 +316,9 @@ TEST(TfTents, BadInputIsAnError) {
 }
 
 TEST(TfTents, KbStatisticsAreVoxelWeighted) {
-    KbVolumeRecord v1, v2;
-    v1.stats = {{5, 100, 50, 5, 0, 200, 10, 50, 90}, {3, 0, 999, 0, 0, 0, 999, 999, 999}};
-    v2.stats = {{3, 50, 800, 1, 0, 0, 300, 800, 1300}, {5, 300, 70, 5, 0, 200, 30, 70, 110}};
-    const auto agg = aggregateKbStats({v1, v2});
+    const std::vector<LabelIntensityStats> v1{{5, 100, 50, 5, 0, 200, 10, 50, 90}, {3, 0, 999, 0, 0, 0, 999, 999, 999}};
+    const std::vector<LabelIntensityStats> v2{{3, 50, 800, 1, 0, 0, 300, 800, 1300}, {5, 300, 70, 5, 0, 200, 30, 70, 110}};
+    const auto agg = poolIntensityStats({v1, v2});
     ASSERT_EQ(agg.size(), 2u) << "labels in increasing order; empty entries skipped";
     EXPECT_EQ(agg[0].label, 3);
     EXPECT_EQ(agg[0].voxels, 50u);
@@ -442,7 +442,7 @@ TEST(TfTargets, NamedTargetsAndZeroForTheRest) {
     EXPECT_NO_THROW(parseTargets("bone=0.7,lung=0.3000009", tf)) << "within the 1e-6 tolerance";
     auto reason = [&](const std::string& spec) {
         const std::string e = errorOf([&] { parseTargets(spec, tf); });
-        EXPECT_TRUE(contains(e, "(--targets)")) << e;
+        EXPECT_TRUE(contains(e, "(targets)")) << e;
         return e;
     };
     EXPECT_TRUE(contains(reason("bone=0.7,lnug=0.3"), "unknown SOI 'lnug'"));
@@ -457,5 +457,4 @@ TEST(TfTargets, NamedTargetsAndZeroForTheRest) {
     EXPECT_TRUE(contains(reason("bone=0.5,bone=0.5"), "more than one"));
     EXPECT_TRUE(contains(reason("bone=0.7,lung=0.3,"), "empty"));
     EXPECT_TRUE(contains(reason("bone=inf,lung=0"), "not a number"));
-    EXPECT_TRUE(contains(errorOf([&] { parseTargets("bone=2", tf, "targets"); }), "(targets)"));
 }

@@ -3,9 +3,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <sstream>
-
-#include "core/error.h"
 
 namespace cbr {
 
@@ -26,13 +25,17 @@ Vec3 parsePoint(const std::string& text, const std::string& option) {
     return p;
 }
 
-ExtractorInfo kbExtractor(const KbStore& kb, const std::string& wanted) {
-    const auto all = kb.extractors();
-    for (const auto& e : all)
-        if (wanted.empty() || e.id == wanted) return e;
-    throw Error(wanted.empty() ? "the KB has no image features; run `cbrtf kb features`"
-                               : "the KB has no features for extractor '" + wanted + "'",
-                kb.path().string());
+Error forCli(const Error& e, const std::string& volume) {
+    static const std::map<std::string, std::string> kOptions{
+        {"method", "--method"},     {"targets", "--target"},   {"folds", "--folds"},
+        {"sois", "--soi"},          {"count", "--count"},      {"width", "--size"},
+        {"height", "--size"},       {"azimuth", "--azimuth"},  {"elevation", "--elevation"},
+        {"roll", "--roll"},         {"zoom", "--zoom"},        {"order", "--order"},
+        {"methods", "--methods"},   {"fusions", "--fusion"}};
+    if (e.where() == "from/to") return Error(e.reason(), volume.empty() ? "--from/--to" : "--from/--to in " + volume);
+    if (e.where() == "volume" && !volume.empty()) return Error(e.reason(), volume);
+    const auto it = kOptions.find(e.where());
+    return it == kOptions.end() ? e : Error(e.reason(), it->second);
 }
 
 }  // namespace cbr

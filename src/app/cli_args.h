@@ -1,11 +1,12 @@
-// Argument parsing shared by the CLI commands; errors name the option.
+// Argument parsing shared by the CLI commands, and the CLI's names for the places library
+// errors give; errors name the option.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "core/error.h"
 #include "core/vec3.h"
-#include "kb/kb_store.h"
 
 namespace cbr {
 
@@ -14,7 +15,9 @@ std::vector<std::string> splitList(const std::string& csv);  // "a,b,,c" -> a, b
 // "x,y,z" in mm; throws Error naming `option` otherwise.
 Vec3 parsePoint(const std::string& text, const std::string& option);
 
-// The KB's image extractor with id `wanted`, or its first one; throws naming the KB.
-ExtractorInfo kbExtractor(const KbStore& kb, const std::string& wanted);
+// `e` with its place as the CLI spells it: the library names parameters ("targets",
+// "method", "width"), the CLI its options ("--target", "--method", "--size"). A file name
+// or an unknown place is kept; `volume` names the file a line was drawn through.
+Error forCli(const Error& e, const std::string& volume = {});
 
 }  // namespace cbr

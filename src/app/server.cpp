@@ -3,12 +3,14 @@
 
 #include <iostream>
 
+#include <CLI/CLI.hpp>
 #include <httplib.h>
 
-#include "app/demo.h"
+#include "app/commands.h"
 #include "app/server_api.h"
 #include "app/web_assets.h"
 #include "core/error.h"
+#include "design/demo.h"
 #include "kb/kb_store.h"
 
 namespace cbr {
@@ -130,6 +132,25 @@ void runServe(const ServeOptions& options) {
     std::cerr << "cbrtf: " << api.volumeIds().size() << " volumes; serving the page at http://" << o.host << ":"
               << server.port() << "/ (Ctrl-C stops)\n";
     server.run();
+}
+
+void addServeCommands(CLI::App& app) {
+    auto serve = std::make_shared<ServeOptions>();
+    auto* serveCmd = app.add_subcommand(
+        "serve", "serve the web app over a KB and folders of CTs (neither given: the demo's, made first if missing)");
+    serveCmd->add_option("--kb", serve->kb, "KB file (with image features)");
+    serveCmd->add_option("--data", serve->data, "folder(s) of CT volumes (.nii.gz, .nii, .nrrd, .mha, .mhd)");
+    serveCmd->add_option("--port", serve->port, "TCP port (0: any free one)")->capture_default_str()->check(CLI::Range(0, 65535));
+    serveCmd->add_option("--host", serve->host, "address to bind")->capture_default_str();
+    serveCmd->callback([serve] { runServe(*serve); });
+
+    auto demo = std::make_shared<DemoOptions>();
+    auto* demoCmd = app.add_subcommand("demo", "generate phantoms, build the KB and report");
+    demoCmd->add_option("--out", demo->out, "output folder")->capture_default_str();
+    demoCmd->add_option("--count", demo->count, "number of phantom patients")->capture_default_str()->check(CLI::Range(2, 200));
+    demoCmd->add_option("--seed", demo->seed, "population seed")->capture_default_str();
+    demoCmd->add_flag("--force", demo->force, "replace an existing output folder");
+    demoCmd->callback([demo] { runDemo(*demo); });
 }
 
 }  // namespace cbr

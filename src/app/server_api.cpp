@@ -8,13 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "app/cli_args.h"
-#include "app/tf_design.h"
+#include "design/design_json.h"
+#include "design/tf_design.h"
 #include "render/camera.h"
 #include "render/plane_image.h"
+#include "render/png_image.h"
 #include "render/raycaster.h"
-#include "retrieval/query_trust.h"
-#include "tf/soi_colours.h"
+#include "volume/soi_colours.h"
 #include "tf/targets.h"
 #include "tf/tf_exchange.h"
 #include "tf/tf_json.h"
@@ -35,9 +35,6 @@ constexpr int kHistogramBins = 256;  // -1024..3071 HU, the range of 12-bit CT
 // The match figures' slice pictures: soft-tissue window, small enough to send ten inline.
 constexpr Window kPlaneWindow{40, 400};
 constexpr int kPlaneSide = 192;
-
-// The optimiser's view, as `cbrtf query` and `tf optimise` use it.
-const CameraSpec kOptimisedView{Projection::orthographic, 0, 0, 0, 1, 30, 256, 256};
 
 bool isCtFile(const fs::path& p) {
     const std::string name = p.filename().string();
@@ -140,16 +137,6 @@ TransferFunction transferFunction(const json& j) {
 
 ApiResponse jsonResponse(const json& j) { return {200, "application/json", j.dump(), {}}; }
 
-// What /api/query, /api/pick and /api/optimise all answer about the tuned TF.
-json optimisedJson(const OptimiseResult& r) {
-    return {{"tf", transferFunctionToJson(r.tf)},
-            {"shares_initial", r.initialShares},
-            {"shares", r.shares},
-            {"targets", r.targets},
-            {"residual_initial", r.initialResidual},
-            {"residual", r.residual}};
-}
-
 // Maps what an endpoint throws to a status: ApiError its own, a cbr::Error (bad input) 400,
 // a JSON access error 400, anything else 500.
 template <class F>
@@ -175,15 +162,8 @@ ApiResponse errorResponse(int status, const std::string& message) {
     return {status, "application/json", json{{"error", message}}.dump(), {}};
 }
 
-ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs)
-    : kb_(std::make_unique<KbStore>(KbStore::open(kbPath, false))) {
-    const KbStore& kb = *kb_;
-    const ExtractorInfo info = kbExtractor(kb, "");
-    extractor_ = extractorForKb(info);
-    retriever_ = std::make_unique<Retriever>(loadRetrievalKb(kb, info.id), DtwOptions{}, 2);
-    const auto records = kb.volumes();
-    kbStats_ = aggregateKbStats(records);
-    for (const KbVolumeRecord& r : records) kbVolumeNames_[r.id] = r.name;
+ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs) : context_(openQueryContext(kbPath)) {
+    const KbStore& kb = context_.kb;
 
     for (const fs::path& dir : dataDirs) {
         std::error_code ec;
@@ -219,9 +199,9 @@ ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDi
     }
     // Tents from the KB's statistics alone, for SOIs a user adds by hand.
     std::vector<std::uint8_t> known;
-    for (const SoiIntensityStats& st : kbStats_)
+    for (const SoiIntensityStats& st : context_.kbStats)
         if (kb.vocab().isSoi(st.label) && st.voxels > 0) known.push_back(st.label);
-    kbTents_ = tentsFromLabelledSamples({}, {}, known, kb.vocab(), kbStats_);
+    kbTents_ = tentsFromLabelledSamples({}, {}, known, kb.vocab(), context_.kbStats);
 }
 
 // Only ids from the discovered list reach the file system, so "..", absolute paths and
@@ -275,15 +255,16 @@ std::string commaList(const json& array) {  // [1,2,3] -> "1,2,3", for headers
 
 ApiResponse ServerApi::kbInfo() const {
     return answer([&] {
-        const SoiVocabulary& vocab = retriever_->kb().vocab;
+        const RetrievalKb& kb = context_.retriever->kb();
+        const SoiVocabulary& vocab = kb.vocab;
         json colours = json::object();
         for (std::size_t l = 0; l < vocab.size(); ++l)
             if (vocab.isSoi(std::uint8_t(l))) colours[vocab.names[l]] = soiColour(std::uint8_t(l));
         return jsonResponse({{"vocabulary", vocab.names},
                              {"colours", colours},
                              {"kb_tents", tentsToJson(kbTents_)},
-                             {"rays", retriever_->kb().size()},
-                             {"extractor", retriever_->kb().extractorId}});
+                             {"rays", kb.size()},
+                             {"extractor", kb.extractorId}});
     });
 }
 
@@ -336,64 +317,36 @@ ApiResponse ServerApi::voxels(const std::string& id) {
     });
 }
 
+// The design with the slice pictures the match panel shows: the query's co-planar images and
+// each match's, with their rays drawn in.
 std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets) {
-    TfDesignOptions o;  // fused retrieval, uniform or given targets, the anterior 256 x 256 view
+    TfDesignOptions o;  // fused retrieval, uniform or given targets, the optimiser's view
     o.targets = targets;
     TfDesign d;
     {
         const std::lock_guard lock(extractorMutex_);
-        try {
-            d = designTransferFunction(*retriever_, extractor_.get(), kbStats_, v.ct, from, to, o, &v.body);
-        } catch (const Error& e) {
-            if (!e.where().empty()) throw Error(e.reason(), e.where() == "--target" ? "targets" : e.where());
-            throw Error(e.reason(), "from/to");
-        }
+        d = designTransferFunction(context_, v.ct, from, to, o, &v.body);
     }
-    const RetrievalKb& kb = retriever_->kb();
-    const auto names = [&](const std::vector<std::uint8_t>& labels) {
-        std::vector<std::string> out;
-        for (auto l : labels) out.push_back(kb.vocab.names.at(l));
-        return out;
-    };
-    const auto& p = d.query.ray.profile;
-    const QueryLine queryLine{p.entryMm, p.exitMm, p.stepMm, d.query.sampleLabels};
-    json matches = json::array();
-    for (const Match& m : d.query.matches) {
-        const KbRay& ray = kb.rays.at(m.ray);
-        const auto name = kbVolumeNames_.find(ray.volumeId);
+    json out = cbr::designJson(context_, d);
+    const RetrievalKb& kb = context_.retriever->kb();
+    for (std::size_t i = 0; i < d.query.matches.size(); ++i) {
+        const KbRay& ray = kb.rays.at(d.query.matches[i].ray);
         const RayProfile& rp = ray.ray.profile;
         const QueryLine line{rp.entryMm, rp.exitMm, rp.stepMm, rp.labels};
         json images = json::array();
         {
             const std::lock_guard lock(kbMutex_);
             for (const int image : {ray.ray.imageA, ray.ray.imageB})
-                images.push_back(pngDataUrl(planeImage(kb_->image(image), kPlaneWindow, kPlaneSide, line)));
+                images.push_back(pngDataUrl(planeImage(context_.kb.image(image), kPlaneWindow, kPlaneSide, line)));
         }
-        matches.push_back({{"volume", name == kbVolumeNames_.end() ? std::to_string(ray.volumeId) : name->second},
-                           {"ray_id", ray.id},
-                           {"image_distance", m.imageDistance},
-                           {"profile_distance", m.profileDistance},
-                           {"sois", names(ray.ray.sois)},
-                           {"profile", rp.intensity},
-                           {"labels", rp.labels},
-                           {"images", images}});
+        out["matches"][i]["images"] = images;
     }
+    const auto& p = d.query.ray.profile;
+    const QueryLine queryLine{p.entryMm, p.exitMm, p.stepMm, d.query.sampleLabels};
     json queryImages = json::array();
     for (const SliceImage& plane : d.query.ray.images)
         queryImages.push_back(pngDataUrl(planeImage(plane, kPlaneWindow, kPlaneSide, queryLine)));
-    json out{{"sois", names(d.query.sois)},
-             {"sample_labels", names(d.query.sampleLabels)},
-             {"query",
-              {{"entry_mm", vec(p.entryMm)},
-               {"exit_mm", vec(p.exitMm)},
-               {"step_mm", p.stepMm},
-               {"profile", p.intensity},
-               {"images", queryImages}}},
-             {"tents", tentsToJson(d.tents)},
-             {"matches", matches},
-             {"tf_initial", transferFunctionToJson(d.initial)}};
-    out.update(optimisedJson(d.optimised));
-    out.update(queryTrustJson(d.query, kb.vocab));
+    out["query"]["images"] = queryImages;
     return out.dump();
 }
 
@@ -447,9 +400,8 @@ ApiResponse ServerApi::optimise(const std::string& body) {
         const json j = parseBody(body);
         const auto v = volume(text(j, "volume"));
         const TransferFunction tf = transferFunction(j);
-        const std::vector<double> targets = parseTargets(textOr(j, "targets"), tf, "targets");
-        const Camera view = makeCamera(v->ct.geom, kOptimisedView);
-        return jsonResponse(optimisedJson(optimiseVisibility(tf, targets, visibilitySharesFor(v->ct, tf, view, {}))));
+        const std::vector<double> targets = parseTargets(textOr(j, "targets"), tf);
+        return jsonResponse(optimisedJson(optimiseForView(v->ct, tf, targets)));
     });
 }
 

@@ -15,11 +15,9 @@
 #include <vector>
 
 #include "core/error.h"
-#include "features/extractor.h"
-#include "kb/kb_store.h"
+#include "design/query_context.h"
 #include "render/ray_march.h"
 #include "retrieval/ray_location.h"
-#include "retrieval/retrieval.h"
 #include "tf/tents.h"
 #include "volume/volume.h"
 
@@ -82,14 +80,10 @@ private:
     std::shared_ptr<const ServedVolume> volume(const std::string& id);
     std::string designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets);
 
-    std::unique_ptr<KbStore> kb_;  // for the match figures' slice images
-    mutable std::mutex kbMutex_;   // one SQLite connection, one reader at a time
-    std::unique_ptr<FeatureExtractor> extractor_;
-    std::unique_ptr<Retriever> retriever_;
-    std::vector<SoiIntensityStats> kbStats_;
+    QueryContext context_;
+    mutable std::mutex kbMutex_;  // one SQLite connection (the match figures' slice images), one reader at a time
+    std::mutex extractorMutex_;   // FeatureExtractor::extract is not const: one query embeds at a time
     std::vector<Tent> kbTents_;
-    std::map<std::int64_t, std::string> kbVolumeNames_;
-    std::mutex extractorMutex_;  // FeatureExtractor::extract is not const: one query embeds at a time
 
     std::vector<std::string> ids_;  // folder by folder as given, sorted within each
     std::map<std::string, std::filesystem::path> paths_;

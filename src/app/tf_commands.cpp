@@ -1,19 +1,20 @@
-// TF command implementations: argument checks, the pipeline call, and the output files.
-#include "app/tf_commands.h"
-
+// `cbrtf render` (a DVR PNG of a volume with a TF), `cbrtf tf optimise` (visibility tuning
+// of any TF) and `cbrtf tf export` (Slicer / ParaView files).
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <optional>
 
-#include <nlohmann/json.hpp>
+#include <CLI/CLI.hpp>
 
 #include "app/cli_args.h"
-#include "app/tf_design.h"
+#include "app/commands.h"
 #include "core/error.h"
 #include "core/paths.h"
-#include "core/progress.h"
-#include "retrieval/query_trust.h"
+#include "design/tf_design.h"
+#include "render/png_image.h"
+#include "render/raycaster.h"
 #include "tf/targets.h"
-#include "features/extractor.h"
 #include "tf/tf_exchange.h"
 #include "tf/tf_json.h"
 #include "volume/volume_io.h"
@@ -21,7 +22,6 @@
 namespace fs = std::filesystem;
 
 namespace cbr {
-
 namespace {
 
 std::string percent(double v) {
@@ -30,113 +30,46 @@ std::string percent(double v) {
     return b;
 }
 
-nlohmann::json designJson(const TfDesign& d, const SoiVocabulary& vocab) {
-    std::vector<std::string> sois, labels;
-    for (auto s : d.query.sois) sois.push_back(vocab.names.at(s));
-    for (auto l : d.query.sampleLabels) labels.push_back(vocab.names.at(l));
-    const auto& p = d.query.ray.profile;
-    nlohmann::json out = {{"sois", sois},
-            {"query", {{"entry_mm", {p.entryMm.x, p.entryMm.y, p.entryMm.z}},
-                       {"exit_mm", {p.exitMm.x, p.exitMm.y, p.exitMm.z}},
-                       {"step_mm", p.stepMm},
-                       {"samples", p.intensity.size()}}},
-            {"sample_labels", labels},
-            {"tents", tentsToJson(d.tents)},
-            {"tf_initial", transferFunctionToJson(d.initial)},
-            {"tf_optimised", transferFunctionToJson(d.optimised.tf)},
-            {"targets", d.optimised.targets},
-            {"shares_initial", d.optimised.initialShares},
-            {"shares_optimised", d.optimised.shares},
-            {"residual_initial", d.optimised.initialResidual},
-            {"residual", d.optimised.residual},
-            {"evaluations", d.optimised.evaluations},
-            {"stop", d.optimised.stopReason}};
-    out.update(queryTrustJson(d.query, vocab));
-    return out;
-}
+struct RenderCommandOptions {
+    fs::path volume, tf, out;
+    std::string tfFormat;
+    CameraSpec camera;
+    RenderOptions render;
+    int size = 512;
+    bool perspective = false, noShading = false, force = false;
+};
 
-}  // namespace
-
-void runQueryCommand(const QueryCommandOptions& o) {
-    TfDesignOptions d;
-    d.retrieval.method = parseMethod(o.method);
-    d.targets = o.targets;
-    d.optimise = o.optimise;
-    d.ray.extendToVolume = o.extend;
-    const Vec3 from = parsePoint(o.from, "--from"), to = parsePoint(o.to, "--to");
+void runRender(const RenderCommandOptions& o) {
     requireNewOutput(o.out, o.force);
-    if (!o.report.empty()) requireNewOutput(o.report, o.force);
-    const KbStore kb = KbStore::open(o.kb, false);
-    std::optional<ExtractorInfo> info;
-    std::unique_ptr<FeatureExtractor> extractor;
-    if (usesImages(d.retrieval.method)) {
-        info = kbExtractor(kb, o.extractor);
-        extractor = extractorForKb(*info);
-    }
-    const Retriever retriever(loadRetrievalKb(kb, info ? info->id : ""), {}, 2);
+    const TransferFunction tf = importTransferFunction(
+        o.tf, o.tfFormat.empty() ? std::nullopt : std::optional<TfFormat>(parseTfFormat(o.tfFormat)));
     const CtVolume ct = readCtVolume(o.volume);
-    TfDesign r;
-    try {
-        r = designTransferFunction(retriever, extractor.get(), aggregateKbStats(kb.volumes()), ct, from, to, d);
-    } catch (const Error& e) {
-        if (!e.where().empty()) throw;
-        throw Error(e.reason(), "--from/--to in " + o.volume.string());
-    }
-    writeTransferFunctionJson(r.optimised.tf, o.out, o.force);
-    if (!o.report.empty()) writeTextFileAtomically(o.report, designJson(r, kb.vocab()).dump(2) + "\n", o.force);
-
-    const SoiVocabulary& vocab = kb.vocab();
-    std::cout << "SOIs: " << soisWithConfidence(r.query, vocab) << "\n";
-    if (r.query.familiarity.far) warn(r.query.familiarity.message);
-    std::cout << "labels along the query:";
-    const double step = r.query.ray.profile.stepMm;
-    for (std::size_t i = 0; i < r.query.sampleLabels.size();) {
-        std::size_t j = i;
-        while (j < r.query.sampleLabels.size() && r.query.sampleLabels[j] == r.query.sampleLabels[i]) ++j;
-        std::cout << " " << vocab.names[r.query.sampleLabels[i]] << " " << i * step << "-" << (j - 1) * step << " mm;";
-        i = j;
-    }
-    std::cout << "\n";
-    for (std::size_t m = 0; m < r.tents.size(); ++m) {
-        const Tent& t = r.tents[m];
-        char line[256];
-        std::snprintf(line, sizeof line,
-                      "  %-8s tent %7.1f / %7.1f / %7.1f HU (%s, %zu samples)  opacity %.3f -> %.3f  visibility %s -> %s "
-                      "(target %s)\n",
-                      t.name.c_str(), t.low, t.mean, t.high, tentSourceName(t.source).c_str(), t.samples,
-                      apexOpacities(r.initial)[m], apexOpacities(r.optimised.tf)[m],
-                      o.optimise ? percent(r.optimised.initialShares[m]).c_str() : "-",
-                      o.optimise ? percent(r.optimised.shares[m]).c_str() : "-", percent(r.optimised.targets[m]).c_str());
-        std::cout << line;
-    }
-    if (o.optimise)
-        std::cout << "residual " << r.optimised.initialResidual << " -> " << r.optimised.residual << " after "
-                  << r.optimised.evaluations << " visibility passes (" << r.optimised.stopReason << ")\n";
-    std::cout << "TF written to " << o.out.string() << "\n";
-}
-
-void runRenderCommand(const RenderCommandOptions& o) {
-    requireNewOutput(o.out, o.force);
-    const TransferFunction tf =
-        importTransferFunction(o.tf, o.tfFormat ? std::optional<TfFormat>(parseTfFormat(*o.tfFormat)) : std::nullopt);
-    const CtVolume ct = readCtVolume(o.volume);
+    CameraSpec spec = o.camera;
+    spec.width = spec.height = o.size;
+    spec.projection = o.perspective ? Projection::perspective : Projection::orthographic;
+    RenderOptions render = o.render;
+    render.shading = !o.noShading;
     Camera camera;
     try {
-        camera = makeCamera(ct.geom, o.camera);
-    } catch (const Error& e) {  // name the CLI option, not the CameraSpec field
-        const std::string& w = e.where();
-        throw Error(e.reason(), w == "volume" ? o.volume.string() : w == "width" || w == "height" ? "--size" : "--" + w);
+        camera = makeCamera(ct.geom, spec);
+    } catch (const Error& e) {
+        throw forCli(e, o.volume.string());
     }
-    writePng(renderDvr(ct, toLut(tf), camera, o.render), o.out);
+    writePng(renderDvr(ct, toLut(tf), camera, render), o.out);
 }
+
+struct TfOptimiseOptions {
+    fs::path volume, tf, out;
+    std::string targets;
+    bool force = false;
+};
 
 void runTfOptimise(const TfOptimiseOptions& o) {
     requireNewOutput(o.out, o.force);
     const TransferFunction tf = importTransferFunction(o.tf);
-    const std::vector<double> targets = parseTargets(o.targets, tf, "--target");
+    const std::vector<double> targets = parseTargets(o.targets, tf);
     const CtVolume ct = readCtVolume(o.volume);
-    const Camera view = makeCamera(ct.geom, o.view);
-    const OptimiseResult r = optimiseVisibility(tf, targets, visibilitySharesFor(ct, tf, view, {}));
+    const OptimiseResult r = optimiseForView(ct, tf, targets);
     writeTransferFunctionJson(r.tf, o.out, o.force);
     for (std::size_t m = 0; m < tf.components.size(); ++m)
         std::cout << "  " << tf.components[m].name << ": opacity " << apexOpacities(tf)[m] << " -> " << apexOpacities(r.tf)[m]
@@ -146,9 +79,52 @@ void runTfOptimise(const TfOptimiseOptions& o) {
               << " visibility passes (" << r.stopReason << ")\nTF written to " << o.out.string() << "\n";
 }
 
-void runTfExport(const TfExportOptions& o) {
-    const TransferFunction tf = importTransferFunction(o.tf);
-    exportTransferFunction(tf, o.out, o.format.empty() ? tfFormatForPath(o.out) : parseTfFormat(o.format), o.force);
+struct TfExportOptions {
+    fs::path tf, out;
+    std::string format;  // slicer-vp, slicer-vp-json, paraview, cbrtf; empty: from the file name
+    bool force = false;
+};
+
+}  // namespace
+
+void addTfCommands(CLI::App& app) {
+    auto rc = std::make_shared<RenderCommandOptions>();
+    auto* render = app.add_subcommand("render", "render a volume with a transfer function (DVR) to PNG");
+    render->add_option("--volume", rc->volume, "the CT")->required();
+    render->add_option("--tf", rc->tf, "TF file: cbrtf JSON, Slicer .vp / .vp.json or ParaView JSON")->required();
+    render->add_option("--tf-format", rc->tfFormat, "cbrtf, slicer-vp, slicer-vp-json or paraview (default: detected)");
+    render->add_option("--azimuth", rc->camera.azimuthDeg, "degrees about the superior axis (90: from the patient's left)")->capture_default_str();
+    render->add_option("--elevation", rc->camera.elevationDeg, "degrees, -90..90 (90: from above the head)")->capture_default_str();
+    render->add_option("--roll", rc->camera.rollDeg, "degrees about the viewing direction")->capture_default_str();
+    render->add_option("--zoom", rc->camera.zoom, "1: the volume just fits")->capture_default_str();
+    render->add_option("--size", rc->size, "image width and height in pixels (16..4096)")->capture_default_str();
+    render->add_option("--step", rc->render.stepMm, "sample step in mm (0: half the smallest spacing)")->capture_default_str();
+    render->add_flag("--perspective", rc->perspective, "perspective instead of orthographic projection");
+    render->add_flag("--no-shading", rc->noShading, "no gradient (Phong) shading");
+    render->add_option("--out", rc->out, "PNG to write")->required();
+    render->add_flag("--force", rc->force, "replace an existing PNG");
+    render->callback([rc] { runRender(*rc); });
+
+    auto* tf = app.add_subcommand("tf", "transfer-function files");
+    tf->require_subcommand(1);
+    auto te = std::make_shared<TfExportOptions>();
+    auto* exportCmd = tf->add_subcommand("export", "convert a TF to 3D Slicer (.vp, .vp.json) or ParaView JSON");
+    exportCmd->add_option("--tf", te->tf, "TF file (any supported format)")->required();
+    exportCmd->add_option("--out", te->out, "file to write")->required();
+    exportCmd->add_option("--format", te->format, "slicer-vp, slicer-vp-json, paraview or cbrtf (default: from --out's name)");
+    exportCmd->add_flag("--force", te->force, "replace an existing file");
+    exportCmd->callback([te] {
+        exportTransferFunction(importTransferFunction(te->tf), te->out,
+                               te->format.empty() ? tfFormatForPath(te->out) : parseTfFormat(te->format), te->force);
+    });
+    auto to = std::make_shared<TfOptimiseOptions>();
+    auto* optimise = tf->add_subcommand("optimise", "tune a TF's apex opacities to visibility targets (anterior view)");
+    optimise->add_option("--volume", to->volume, "the CT")->required();
+    optimise->add_option("--tf", to->tf, "starting TF (any supported format)")->required();
+    optimise->add_option("--target", to->targets, "e.g. bone=0.7,lung=0.3 (default: uniform)");
+    optimise->add_option("--out", to->out, "TF JSON to write")->required();
+    optimise->add_flag("--force", to->force, "replace an existing file");
+    optimise->callback([to] { runTfOptimise(*to); });
 }
 
 }  // namespace cbr

@@ -1,6 +1,9 @@
 // Atomic file and folder outputs.
 #include "core/paths.h"
 
+#include <fstream>
+#include <sstream>
+
 #include <unistd.h>
 
 #include "core/error.h"
@@ -58,6 +61,32 @@ void StagedFolder::commit() {
     }
     committed_ = true;
     if (!old.empty()) fs::remove_all(old, ec);
+}
+
+std::string readTextFile(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) throw Error("file not found", path.string());
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error("cannot read the file", path.string());
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+void writeTextFileAtomically(const fs::path& path, const std::string& text, bool force) {
+    requireNewOutput(path, force);
+    const fs::path tmp = temporarySibling(path);
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out << text;
+        out.close();
+        if (!out) {
+            std::error_code ec;
+            fs::remove(tmp, ec);
+            throw Error("cannot write the file", path.string());
+        }
+    }
+    commitTemporary(tmp, path);
 }
 
 }  // namespace cbr

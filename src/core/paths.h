@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 namespace cbr {
 
@@ -14,6 +15,11 @@ void requireNewOutput(const std::filesystem::path& out, bool force);
 std::filesystem::path temporarySibling(const std::filesystem::path& path);
 // Renames `tmp` over `path` (atomic on one file system).
 void commitTemporary(const std::filesystem::path& tmp, const std::filesystem::path& path);
+
+// The whole file; throws Error naming the file when it is missing or unreadable.
+std::string readTextFile(const std::filesystem::path& path);
+// Atomic text output: requireNewOutput, a temporary sibling, commitTemporary.
+void writeTextFileAtomically(const std::filesystem::path& path, const std::string& text, bool force);
 
 // A folder output built under a staging name and moved into place by commit();
 // destroyed uncommitted (an error, an exception), it removes what it wrote.

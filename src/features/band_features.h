@@ -2,14 +2,14 @@
 // descriptor of the ray's band in each of its two co-planar images. A one-off check on the
 // 20 phantoms of seed 1 found MobileNet on the same bands no better than builtin-v1 (image
 // stage alone, All recall 0.792 vs 0.797) at 15x the cost, so bands always use builtin-v1
-// and work with no model file. Computed once per KB (`kb features`), never per query.
+// and work with no model file. Computed once per KB (design/kb_features.h), never per query.
 #pragma once
 
 #include <array>
 #include <vector>
 
 #include "features/builtin_extractor.h"
-#include "kb/kb_store.h"
+#include "features/extractor_info.h"
 #include "rays/ray_band.h"
 
 namespace cbr {
@@ -26,12 +26,5 @@ private:
     BuiltinExtractor builtin_;
     ExtractorInfo info_;
 };
-
-// Every KB ray's band features, stored under the band extractor's id (replacing earlier
-// ones). Returns the number of rays.
-std::size_t computeKbBandFeatures(KbStore& kb, bool progress);
-
-// The KB's band extractor id when its band features are stored, else "".
-std::string storedBandExtractor(const KbStore& kb);
 
 }  // namespace cbr

@@ -1,7 +1,7 @@
 // Image feature extractors for the image stage of retrieval (METHOD.md, "Two-stage
 // retrieval"): the interface, the spec that selects and configures one, the presets for
-// the shared MobileNets and the paper's backbones, and the factory. Owns no KB storage
-// (kb_store.h's ExtractorInfo is only reused) and keeps OpenCV out of every header.
+// the shared MobileNets and the paper's backbones, and the factory. Knows nothing of the KB
+// store and keeps OpenCV out of every header.
 #pragma once
 
 #include <array>
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "features/preprocess.h"
-#include "kb/kb_store.h"
+#include "features/extractor_info.h"
 #include "rays/ray_types.h"
 
 namespace cbr {

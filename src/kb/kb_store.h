@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "features/extractor_info.h"
 #include "rays/ray_types.h"
 #include "volume/intensity_stats.h"
 #include "volume/soi.h"
@@ -37,14 +38,6 @@ struct KbSummary {
     std::map<std::string, std::int64_t> raysPerSoi;      // rays containing each SOI
     std::map<std::string, std::int64_t> featuresPerExtractor;
     std::uint64_t fileBytes = 0;
-};
-
-// An image feature extractor as the KB records it; `id` keys its feature vectors.
-struct ExtractorInfo {
-    std::string id;           // e.g. "mobilenet_v1_1.0_224_embedding" or "builtin-v1"
-    int dim = 0;
-    std::string description;  // one line for people
-    std::string params;       // JSON: model file hash, input size, window, ...
 };
 
 struct RayFeatureRow {

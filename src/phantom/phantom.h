@@ -1,6 +1,6 @@
 // The phantom population: CT-like abdominal volumes with voxel labels, standing in for
 // 3D-IRCADb-01 (../shared/PHANTOM.md). Pure generation in memory; writing the NIfTI or
-// 3D-IRCADb layouts is phantom_writer.h's job.
+// 3D-IRCADb layouts is design/phantom_population.h's job.
 #pragma once
 
 #include <cstdint>

@@ -5,10 +5,10 @@
 #include <atomic>
 #include <limits>
 #include <string>
-#include <thread>
 #include <utility>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace cbr {
 namespace {
@@ -54,14 +54,6 @@ std::vector<Neighbour> merged(const std::vector<TopK>& parts, std::size_t k) {
     return all;
 }
 
-// work(t) for t in [0, threads), the calling thread doing t = 0.
-template <class Work>
-void onThreads(int threads, const Work& work) {
-    std::vector<std::jthread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-    work(0);
-}
-
 std::vector<std::size_t> allowedIds(std::size_t count, const IdFilter& allow) {
     std::vector<std::size_t> ids;
     ids.reserve(count);
@@ -74,9 +66,8 @@ void checkQuery(std::span<const float> query) {
     if (query.empty()) throw Error("cannot search with an empty query profile", "profile search");
 }
 
-// Distances throw on empty profiles, and must not from a worker thread.
-void checkSetup(const ProfileStore& store, int threads) {
-    if (threads < 1) throw Error("profile search needs at least one thread", "profile search");
+// Distances throw on empty profiles; better at set-up than in the middle of a search.
+void checkSetup(const ProfileStore& store) {
     for (std::size_t id = 0; id < store.size(); ++id)
         if (store[id].empty()) throw Error("profile " + std::to_string(id) + " is empty", "ProfileStore");
 }
@@ -100,9 +91,9 @@ double ProfileSpace::distance(std::span<const float> query, std::span<const floa
     return metric == ProfileMetric::ed ? edDistance(query, candidate, edLength) : dtwDistance(query, candidate, dtw);
 }
 
-ExhaustiveSearch::ExhaustiveSearch(const ProfileStore& store, ProfileSpace space, int threads)
-    : store_(store), space_(space), threads_(threads) {
-    checkSetup(store, threads);
+ExhaustiveSearch::ExhaustiveSearch(const ProfileStore& store, ProfileSpace space, unsigned threads)
+    : store_(store), space_(space), threads_(threadCount(threads, store.size())) {
+    checkSetup(store);
 }
 
 std::vector<Neighbour> ExhaustiveSearch::searchKnn(std::span<const float> query, std::size_t k,
@@ -110,18 +101,18 @@ std::vector<Neighbour> ExhaustiveSearch::searchKnn(std::span<const float> query,
     checkQuery(query);
     const std::vector<std::size_t> ids = allowedIds(store_.size(), allow);
     std::vector<TopK> parts(threads_, TopK(k));
-    onThreads(threads_, [&](int t) {
+    parallelFor(threads_, threads_, [&](std::size_t t) {
         for (std::size_t p = t; p < ids.size(); p += threads_)
             parts[t].offer({ids[p], space_.distance(query, store_[ids[p]])});
     });
     return merged(parts, k);
 }
 
-PrunedDtwSearch::PrunedDtwSearch(const ProfileStore& store, DtwOptions options, int threads)
-    : store_(store), options_(options), threads_(threads) {
+PrunedDtwSearch::PrunedDtwSearch(const ProfileStore& store, DtwOptions options, unsigned threads)
+    : store_(store), options_(options), threads_(threadCount(threads, store.size())) {
     if (options.objective != DtwObjective::exact)
         throw Error("the pruned search's bounds hold for the exact DTW objective only", "PrunedDtwSearch");
-    checkSetup(store, threads);
+    checkSetup(store);
     binning_ = ValueBinning::spanning(store.samples, kValueBins);
     sorted_.reserve(store.size());
     histograms_.reserve(store.size());
@@ -146,7 +137,7 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
     // Histogram bounds first, so that the scan meets the likely neighbours early and can
     // stop at the first bound beyond the k-th distance.
     std::vector<std::pair<double, std::size_t>> order(ids.size());
-    onThreads(threads_, [&](int t) {
+    parallelFor(threads_, threads_, [&](std::size_t t) {
         for (std::size_t p = t; p < ids.size(); p += threads_) {
             const std::size_t id = ids[p];
             order[p] = {leastDistance(valueBound(query, store_[id], queryBins, histograms_[id])), id};
@@ -158,7 +149,7 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
     std::vector<PruneStats> counts(threads_);
     std::atomic<double> kth{k == 0 ? -kInf : kInf};
     std::atomic<std::size_t> next{0};
-    onThreads(threads_, [&](int t) {
+    parallelFor(threads_, threads_, [&](std::size_t t) {
         CellFloors floors;
         for (std::size_t p; (p = next.fetch_add(1, std::memory_order_relaxed)) < order.size();) {
             const auto [bound, id] = order[p];

@@ -57,16 +57,17 @@ public:
 };
 
 // Both algorithms keep a reference to the store, which must outlive them and not change.
+// `threads` as in core/parallel.h (0: all cores).
 class ExhaustiveSearch final : public ProfileSearch {
 public:
-    ExhaustiveSearch(const ProfileStore& store, ProfileSpace space, int threads = 1);
+    ExhaustiveSearch(const ProfileStore& store, ProfileSpace space, unsigned threads = 1);
     std::vector<Neighbour> searchKnn(std::span<const float> query, std::size_t k,
                                      const IdFilter& allow = {}) const override;
 
 private:
     const ProfileStore& store_;
     ProfileSpace space_;
-    int threads_;
+    unsigned threads_;  // resolved (core/parallel.h): one part of each search per thread
 };
 
 // Where the pruned search's candidates went.
@@ -84,7 +85,7 @@ struct PruneStats {
 // Keeps sorted samples and a value histogram per candidate (about 9 bytes a sample).
 class PrunedDtwSearch final : public ProfileSearch {
 public:
-    PrunedDtwSearch(const ProfileStore& store, DtwOptions options = {}, int threads = 1);
+    PrunedDtwSearch(const ProfileStore& store, DtwOptions options = {}, unsigned threads = 1);
     std::vector<Neighbour> searchKnn(std::span<const float> query, std::size_t k,
                                      const IdFilter& allow = {}) const override;
     std::vector<Neighbour> search(std::span<const float> query, std::size_t k, const IdFilter& allow,
@@ -93,7 +94,7 @@ public:
 private:
     const ProfileStore& store_;
     DtwOptions options_;
-    int threads_;
+    unsigned threads_;  // resolved (core/parallel.h): one part of each search per thread
     ValueBinning binning_;                    // over the store's samples
     std::vector<ValueHistogram> histograms_;  // per candidate, for the first bound
     std::vector<SortedProfile> sorted_;       // per candidate, for the exact floors

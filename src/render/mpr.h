@@ -8,7 +8,7 @@
 #include <utility>
 
 #include "render/png_image.h"
-#include "tf/soi_colours.h"
+#include "volume/soi_colours.h"
 #include "volume/soi.h"
 #include "volume/volume.h"
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "tf/soi_colours.h"
+#include "volume/soi_colours.h"
 
 namespace cbr {
 

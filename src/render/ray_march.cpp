@@ -3,14 +3,11 @@
 #include "render/ray_march.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace cbr {
 
@@ -55,28 +52,6 @@ void checkLut(const TransferLut& lut, const char* where) {
         throw Error("a transfer LUT's component table must have one entry per bin", where);
 }
 
-void parallelJobs(std::size_t count, unsigned threads, const std::function<void(std::size_t)>& job) {
-    if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-    threads = unsigned(std::min<std::size_t>(threads, std::max<std::size_t>(count, 1)));
-    std::atomic<std::size_t> next{0};
-    std::exception_ptr failure;
-    std::mutex m;
-    auto work = [&] {
-        try {
-            for (std::size_t i; (i = next.fetch_add(1)) < count;) job(i);
-        } catch (...) {
-            std::lock_guard lock(m);
-            if (!failure) failure = std::current_exception();
-            next = count;
-        }
-    };
-    std::vector<std::thread> pool;  // the calling thread is one of the workers
-    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
-}
-
 BrickMap buildBrickMap(const CtVolume& ct, unsigned threads) {
     constexpr int kSub = BrickMap::kBrick / 2;
     BrickMap m;
@@ -95,7 +70,7 @@ BrickMap buildBrickMap(const CtVolume& ct, unsigned threads) {
     const int halvesX = 2 * m.count[0];
     // One job per brick slab. A sub-brick's cells c..c+3 blend voxels c..c+4: one voxel of
     // overlap with the next; cells start at 0 and end at dims-2.
-    parallelJobs(std::size_t(m.count[2]), threads, [&](std::size_t bk) {
+    parallelFor(std::size_t(m.count[2]), threads, [&](std::size_t bk) {
         // Per sub-brick along the row: the first four voxels of its window four at a time,
         // the fifth (and any window cut short by the volume's end) one by one.
         const Float4 inf4{INFINITY, INFINITY, INFINITY, INFINITY};

@@ -12,7 +12,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
-#include <functional>
 #include <vector>
 
 #if defined(__x86_64__)
@@ -108,8 +107,6 @@ std::vector<std::uint8_t> subBrickOccupancy(const BrickMap& bricks, const Transf
 // so a ray can cross it in one jump.
 std::vector<std::uint8_t> brickDistance(const BrickMap& bricks, const std::vector<std::uint8_t>& occupied);
 
-// Runs job(0..count-1) on `threads` workers (0: the hardware's count), taking jobs in turn.
-void parallelJobs(std::size_t count, unsigned threads, const std::function<void(std::size_t)>& job);
 
 // Trilinear sampling of float voxels with precomputed strides.
 struct VoxelSampler {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace cbr {
 namespace {
@@ -181,7 +182,7 @@ RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut
                   {float(options.background[0]), float(options.background[1]), float(options.background[2])},
                   &image};
     const int tilesX = (camera.width + kTile - 1) / kTile, tilesY = (camera.height + kTile - 1) / kTile;
-    parallelJobs(std::size_t(tilesX) * tilesY, options.threads, [&](std::size_t tile) {
+    parallelFor(std::size_t(tilesX) * tilesY, options.threads, [&](std::size_t tile) {
         const int tx = int(tile % tilesX) * kTile, ty = int(tile / tilesX) * kTile;
         if (options.shading)
             renderTile<true>(f, tx, ty);

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace cbr {
 namespace {
@@ -182,7 +183,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
         std::vector<std::uint16_t> samples;
     };
     std::vector<TileStreams> perTile(tiles.count());
-    parallelJobs(tiles.count(), options.threads, [&](std::size_t tile) {
+    parallelFor(tiles.count(), options.threads, [&](std::size_t tile) {
         TileStreams& out = perTile[tile];
         std::array<std::vector<std::uint16_t>, kRays> streams;
         forTileRayGroups(tiles, tile, camera.width, camera.height, [&](int i, int j, int n) {
@@ -244,7 +245,7 @@ VisibilityResult evaluate(const CompiledView& view, const TransferLut& lut, unsi
     std::vector<FixedSum> perTile(tiles * components, 0);
     if (components == 0) return finish(perTile, 0);
     const float stop = float(1 - view.earlyTermination);
-    parallelJobs(tiles, threads, [&](std::size_t tile) {
+    parallelFor(tiles, threads, [&](std::size_t tile) {
         // Summed locally: neighbouring tiles' sums share cache lines across threads.
         std::vector<FixedSum> v(components, 0);
         evaluateRays(view, view.tileRays[tile], view.tileRays[tile + 1], table.data(), stop, v.data());
@@ -274,7 +275,7 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
     const VoxelSampler sampler(ct);
     const BinIndex bin(lut);
     const float stop = float(1 - options.earlyTermination);
-    parallelJobs(tiles.count(), options.threads, [&](std::size_t tile) {
+    parallelFor(tiles.count(), options.threads, [&](std::size_t tile) {
         std::vector<FixedSum> sums(components, 0);  // local, as in evaluate
         FixedSum* v = sums.data();
         forTileRayGroups(tiles, tile, camera.width, camera.height, [&](int i, int j, int n) {

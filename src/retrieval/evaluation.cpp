@@ -2,13 +2,12 @@
 #include "retrieval/evaluation.h"
 
 #include <algorithm>
-#include <atomic>
 #include <mutex>
 #include <chrono>
 #include <set>
-#include <thread>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "retrieval/confidence.h"
 #include "core/progress.h"
 
@@ -29,8 +28,8 @@ std::vector<std::vector<std::int64_t>> makeFolds(const RetrievalKb& kb, int fold
     if (int(order.size()) < folds)
         throw Error("the KB has " + std::to_string(order.size()) + " volumes, fewer than the " + std::to_string(folds) +
                         " folds asked for",
-                    "--folds");
-    if (folds < 2) throw Error("at least 2 folds are needed", "--folds");
+                    "folds");
+    if (folds < 2) throw Error("at least 2 folds are needed", "folds");
     if (seed) {  // Fisher-Yates with splitmix64: reproducible on every machine
         std::uint64_t x = seed;
         auto next = [&x] {
@@ -99,48 +98,34 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
             image ? &retriever.imageReference(m.method == RetrievalMethod::fused && kb.hasBandFeatures() && qk.hasBandFeatures())
                   : nullptr;
         Progress bar("evaluate " + m.label, qk.size(), o.progress);
-        std::atomic<std::size_t> next{0};
         std::mutex barMutex;
-        std::exception_ptr failure;
-        auto work = [&] {
-            for (std::size_t q; (q = next.fetch_add(1)) < qk.size();) {
-                try {
-                    const int fold = o.queries ? -2 : foldOfRay[q];
-                    const Tiq tiq{qk.profiles[q],
-                                  qk.rays[q].ray.axis,
-                                  qk.hasFeatures() ? qk.featureA(q) : nullptr,
-                                  qk.hasFeatures() ? qk.featureB(q) : nullptr,
-                                  qk.hasBandFeatures() ? qk.bandFeatureA(q) : nullptr,
-                                  qk.hasBandFeatures() ? qk.bandFeatureB(q) : nullptr,
-                                  qk.locations[q]};
-                    const RetrievalOptions ro{m.method, m.topN, std::max({std::size_t(1), m.votes, kConfidenceMatches}), false,
-                                              m.fusion};
-                    const auto t0 = std::chrono::steady_clock::now();
-                    const auto matches = retriever.retrieve(tiq, ro, [&](std::size_t id) { return foldOfRay[id] != fold; });
-                    result.queryMs[q] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-                    retrieved[q] = retrievedSois(kb, matches, m.votes);
-                    confidence[q] = soiConfidences(kb, matches, retrieved[q]);
-                    if (reference) far[q] = assessFamiliarity(*reference, matches.front().imageDistance).far;
-                    const auto& truth = qk.rays[q].ray.profile.labels;
-                    const auto labels = transferLabelsVoted(qk.profiles[q], kb, matches, kLabelVotes, retriever.dtwOptions());
-                    for (std::size_t i = 0; i < truth.size() && i < labels.size(); ++i)
-                        if (truth[i] != SoiVocabulary::kBackground) {
-                            ++agreement[q][0];
-                            agreement[q][1] += labels[i] == truth[i];
-                        }
-                } catch (...) {
-                    std::lock_guard lock(barMutex);
-                    if (!failure) failure = std::current_exception();
-                    return;
+        parallelFor(qk.size(), o.threads, [&](std::size_t q) {
+            const int fold = o.queries ? -2 : foldOfRay[q];
+            const Tiq tiq{qk.profiles[q],
+                          qk.rays[q].ray.axis,
+                          qk.hasFeatures() ? qk.featureA(q) : nullptr,
+                          qk.hasFeatures() ? qk.featureB(q) : nullptr,
+                          qk.hasBandFeatures() ? qk.bandFeatureA(q) : nullptr,
+                          qk.hasBandFeatures() ? qk.bandFeatureB(q) : nullptr,
+                          qk.locations[q]};
+            const RetrievalOptions ro{m.method, m.topN, std::max({std::size_t(1), m.votes, kConfidenceMatches}), false,
+                                      m.fusion};
+            const auto t0 = std::chrono::steady_clock::now();
+            const auto matches = retriever.retrieve(tiq, ro, [&](std::size_t id) { return foldOfRay[id] != fold; });
+            result.queryMs[q] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            retrieved[q] = retrievedSois(kb, matches, m.votes);
+            confidence[q] = soiConfidences(kb, matches, retrieved[q]);
+            if (reference) far[q] = assessFamiliarity(*reference, matches.front().imageDistance).far;
+            const auto& truth = qk.rays[q].ray.profile.labels;
+            const auto labels = transferLabelsVoted(qk.profiles[q], kb, matches, kLabelVotes, retriever.dtwOptions());
+            for (std::size_t i = 0; i < truth.size() && i < labels.size(); ++i)
+                if (truth[i] != SoiVocabulary::kBackground) {
+                    ++agreement[q][0];
+                    agreement[q][1] += labels[i] == truth[i];
                 }
-                std::lock_guard lock(barMutex);
-                bar.step();
-            }
-        };
-        std::vector<std::thread> pool;
-        for (int t = 0; t < std::max(1, o.threads); ++t) pool.emplace_back(work);
-        for (auto& t : pool) t.join();
-        if (failure) std::rethrow_exception(failure);
+            const std::lock_guard lock(barMutex);
+            bar.step();
+        });
         bar.finish();
         result.perSoiByRun.assign(kb.vocab.size(), {});
         for (std::size_t q = 0; q < qk.size(); ++q) {

@@ -71,7 +71,7 @@ struct EvalOptions {
     int folds = 10;
     std::uint64_t seed = 0;  // 0: folds take volumes in KB order; else a seeded shuffle
     std::vector<EvalMethod> methods;
-    int threads = 2;
+    unsigned threads = 0;  // queries at once (core/parallel.h: 0 all cores)
     bool progress = true;
     // When set, every ray of this KB is a query against the whole retriever KB (no folds):
     // for querying one population (real CTs) against another (phantoms). Its features must

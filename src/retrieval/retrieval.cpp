@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <thread>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "retrieval/confidence.h"
 
 namespace cbr {
@@ -50,20 +50,16 @@ double median(std::vector<double> v) {
 // The fused method's re-ranking (FusionWeights): every candidate's exact DTW distance,
 // then the combined score; ties by image rank.
 std::vector<Match> fusedRerank(const RetrievalKb& kb, const Tiq& q, const std::vector<std::pair<double, std::size_t>>& cands,
-                               const DtwOptions& dtwOptions, const FusionWeights& w, std::size_t keep, int threads) {
+                               const DtwOptions& dtwOptions, const FusionWeights& w, std::size_t keep, unsigned threads) {
     if (cands.empty()) return {};
     std::vector<double> image, profile(cands.size());
     for (const auto& c : cands) image.push_back(c.first);
     // Interleaved over the threads, so each gets candidates from the whole image ranking.
-    auto work = [&](std::size_t first, std::size_t stride) {
-        for (std::size_t k = first; k < cands.size(); k += stride)
+    const std::size_t parts = threadCount(threads, cands.size());
+    parallelFor(parts, threads, [&](std::size_t first) {
+        for (std::size_t k = first; k < cands.size(); k += parts)
             profile[k] = dtwDistance(q.profile, kb.profiles[cands[k].second], dtwOptions);
-    };
-    const std::size_t workers = std::clamp<std::size_t>(std::size_t(std::max(1, threads)), 1, cands.size());
-    std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(work, t, workers);
-    work(0, workers);
-    for (auto& t : pool) t.join();
+    });
     const double mi = std::max(median(image), 1e-12), mp = std::max(median(profile), 1e-12);
     std::vector<std::pair<double, std::size_t>> scored;
     for (std::size_t k = 0; k < cands.size(); ++k) {
@@ -103,7 +99,7 @@ RetrievalMethod parseMethod(const std::string& name) {
     for (auto m : {RetrievalMethod::ed, RetrievalMethod::dtw, RetrievalMethod::cnn, RetrievalMethod::twoStage,
                    RetrievalMethod::fused})
         if (methodName(m) == name) return m;
-    throw Error("unknown retrieval method '" + name + "' (ed, dtw, cnn, two-stage, fused)", "--method");
+    throw Error("unknown retrieval method '" + name + "' (ed, dtw, cnn, two-stage, fused)", "method");
 }
 
 bool usesImages(RetrievalMethod m) {
@@ -117,10 +113,10 @@ double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray, bool 
     return d;
 }
 
-Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, int threads)
+Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, unsigned threads)
     : kb_(std::move(kb)),
       dtwOptions_(dtw),
-      threads_(std::max(1, threads)),
+      threads_(threads),
       ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads),
       dtw_(kb_.profiles, dtw, threads) {}
 

@@ -70,9 +70,9 @@ struct Match {
 // search precomputes per-ray bounds). Not copyable or movable: the searches point into it.
 class Retriever {
 public:
-    // `threads` > 1 parallelises each profile search (for single queries; evaluation runs
-    // queries in parallel instead).
-    explicit Retriever(RetrievalKb kb, DtwOptions dtw = {}, int threads = 1);
+    // `threads` (core/parallel.h: 0 all cores) parallelises each query's profile searches
+    // and re-ranking; 1 for evaluation, which runs queries in parallel instead.
+    explicit Retriever(RetrievalKb kb, DtwOptions dtw = {}, unsigned threads = 1);
     Retriever(const Retriever&) = delete;
     Retriever& operator=(const Retriever&) = delete;
 
@@ -87,7 +87,7 @@ public:
 private:
     RetrievalKb kb_;
     DtwOptions dtwOptions_;
-    int threads_;
+    unsigned threads_;
     mutable std::array<std::once_flag, 2> referenceOnce_;
     mutable std::array<DistanceReference, 2> reference_;
     ExhaustiveSearch ed_;

@@ -59,4 +59,11 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
     return r;
 }
 
+std::string storedBandExtractor(const KbStore& kb) {
+    const std::string id = BandExtractor().info().id;
+    for (const auto& e : kb.rayExtractors())
+        if (e.id == id) return id;
+    return "";
+}
+
 }  // namespace cbr

@@ -51,4 +51,7 @@ struct RetrievalKb {
 // features for the extractor.
 RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId);
 
+// The KB's band extractor id when its band features are stored, else "".
+std::string storedBandExtractor(const KbStore& kb);
+
 }  // namespace cbr

@@ -36,7 +36,8 @@ std::vector<double> uniformTargets(const TransferFunction& tf) {
     return std::vector<double>(tf.components.size(), 1.0 / double(tf.components.size()));
 }
 
-std::vector<double> parseTargets(const std::string& spec, const TransferFunction& tf, const std::string& argument) {
+std::vector<double> parseTargets(const std::string& spec, const TransferFunction& tf) {
+    const std::string argument = "targets";
     validateTransferFunction(tf);
     if (trim(spec).empty()) return uniformTargets(tf);
     std::vector<double> targets(tf.components.size(), 0.0);

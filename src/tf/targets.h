@@ -19,8 +19,7 @@ std::vector<double> uniformTargets(const TransferFunction& tf);
 // names and values are ignored). Names must be component names of `tf`, each at most
 // once; values finite and >= 0, summing to 1 within kTargetSumTolerance (kept as given,
 // not renormalised); components not named get 0. A blank `spec` gives uniformTargets.
-// Errors carry `argument` (the CLI option or API field) as their place.
-std::vector<double> parseTargets(const std::string& spec, const TransferFunction& tf,
-                                 const std::string& argument = "--targets");
+// Errors name the parameter "targets" as their place.
+std::vector<double> parseTargets(const std::string& spec, const TransferFunction& tf);
 
 }  // namespace cbr

@@ -31,10 +31,10 @@ Tent shapeTent(Tent t, double minHalfWidth) {
 
 }  // namespace
 
-std::vector<SoiIntensityStats> aggregateKbStats(const std::vector<KbVolumeRecord>& volumes) {
+std::vector<SoiIntensityStats> poolIntensityStats(const std::vector<std::vector<LabelIntensityStats>>& perVolume) {
     std::map<std::uint8_t, Weighted> sums;
-    for (const KbVolumeRecord& v : volumes)
-        for (const LabelIntensityStats& s : v.stats) {
+    for (const auto& volume : perVolume)
+        for (const LabelIntensityStats& s : volume) {
             if (s.voxels == 0) continue;
             Weighted& w = sums[s.label];
             const double n = double(s.voxels);

@@ -1,7 +1,7 @@
 // Tent generation (METHOD.md, "TF generation"): one tent per retrieved SOI from the query
 // ray's own labelled samples (label transfer), falling back to the KB's intensity
-// statistics for an SOI the query has too few samples of. Also the aggregation of those
-// statistics from the KB's per-volume records. Pure functions; the KB is read elsewhere.
+// statistics for an SOI the query has too few samples of. Also the pooling of those
+// statistics over the KB's volumes. Pure functions; the KB is read elsewhere.
 #pragma once
 
 #include <cstddef>
@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "kb/kb_store.h"
 #include "tf/transfer_function.h"
+#include "volume/intensity_stats.h"
 #include "volume/soi.h"
 
 namespace cbr {
@@ -24,9 +24,10 @@ struct SoiIntensityStats {
 };
 
 // Per label present in any volume (increasing label order): mean, p02 and p98 are the
-// voxel-count-weighted averages of the volumes' values. (The weighted average of
-// percentiles approximates the pooled percentile; the volumes' histograms are not kept.)
-std::vector<SoiIntensityStats> aggregateKbStats(const std::vector<KbVolumeRecord>& volumes);
+// voxel-count-weighted averages of the volumes' values (`perVolume[v]`, one volume's
+// labels). The weighted average of percentiles approximates the pooled percentile; the
+// volumes' histograms are not kept.
+std::vector<SoiIntensityStats> poolIntensityStats(const std::vector<std::vector<LabelIntensityStats>>& perVolume);
 
 enum class TentSource { query, kb };
 std::string tentSourceName(TentSource s);  // "query", "kb"

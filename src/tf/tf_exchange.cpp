@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/paths.h"
 #include "tf/tf_json.h"
 
 namespace fs = std::filesystem;

@@ -50,9 +50,4 @@ TransferFunction readTransferFunctionJson(const std::filesystem::path& path);
 // objects of plain values on one line (long numeric arrays four values a line).
 std::string formatJson(const nlohmann::ordered_json& j);
 
-// The whole file; throws Error naming the file when it is missing or unreadable.
-std::string readTextFile(const std::filesystem::path& path);
-// Atomic text output: requireNewOutput, a temporary sibling, commitTemporary.
-void writeTextFileAtomically(const std::filesystem::path& path, const std::string& text, bool force);
-
 }  // namespace cbr

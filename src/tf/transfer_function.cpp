@@ -10,7 +10,7 @@
 #include <set>
 
 #include "core/error.h"
-#include "tf/soi_colours.h"
+#include "volume/soi_colours.h"
 
 namespace cbr {
 

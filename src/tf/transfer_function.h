@@ -44,7 +44,7 @@ struct TransferFunction {
     friend bool operator==(const TransferFunction&, const TransferFunction&) = default;
 };
 
-// soiColour() (tf/soi_colours.h) scaled to [0,1].
+// soiColour() (volume/soi_colours.h) scaled to [0,1].
 Rgb soiApexColour(std::uint8_t label);
 
 // The tent {(low, 0, black), (mean, apexOpacity, colour), (high, 0, black)}; needs

@@ -27,12 +27,12 @@ SoiVocabulary SoiVocabulary::fromSoiList(const std::string& csv) {
         const bool valid = !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) {
             return std::islower(c) || std::isdigit(c) || c == '_';
         });
-        if (!valid) throw Error("SOI name '" + name + "' must be lower-case letters, digits or '_'", "--soi");
-        if (voc.find(name)) throw Error("SOI '" + name + "' is listed twice or is reserved", "--soi");
+        if (!valid) throw Error("SOI name '" + name + "' must be lower-case letters, digits or '_'", "sois");
+        if (voc.find(name)) throw Error("SOI '" + name + "' is listed twice or is reserved", "sois");
         voc.names.push_back(name);
     }
-    if (voc.names.size() < 3) throw Error("the SOI list is empty", "--soi");
-    if (voc.names.size() > 64) throw Error("at most 62 SOIs are supported", "--soi");
+    if (voc.names.size() < 3) throw Error("the SOI list is empty", "sois");
+    if (voc.names.size() > 64) throw Error("at most 62 SOIs are supported", "sois");
     return voc;
 }
 

@@ -1,30 +1,28 @@
 // The demo pipeline. The query line is chosen on the unseen phantom's own labels (the row
 // of an axial slice crossing the most SOIs), so the demo shows a line a user would draw;
 // retrieval never sees those labels, they only score the answer.
-#include "app/demo.h"
-#include "app/tf_design.h"
+#include "design/demo.h"
 
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <set>
 
 #include "core/error.h"
 #include "core/paths.h"
 #include "core/progress.h"
-#include "features/band_features.h"
-#include "features/kb_features.h"
+#include "design/design_json.h"
+#include "design/kb_features.h"
+#include "design/phantom_population.h"
+#include "design/tf_design.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
-#include "phantom/phantom_writer.h"
 #include "rays/profile_sampling.h"
 #include "render/mpr.h"
 #include "render/quarter_view.h"
 #include "render/raycaster.h"
-#include "tf/tf_json.h"
-#include "retrieval/query.h"
 #include "retrieval/query_trust.h"
+#include "tf/tf_json.h"
 #include "volume/dataset.h"
 
 namespace fs = std::filesystem;
@@ -112,14 +110,14 @@ void runDemo(const DemoOptions& o) {
     const LabelledVolume q = loadCase(discoverCases(folder.path() / "query").at(0), SoiVocabulary::defaults(),
                                       StructureTable::defaults());
     const DemoLine line = pickLine(q);
-    const KbStore kb = KbStore::open(kbPath, false);
-    const Retriever retriever(loadRetrievalKb(kb, extractor->info().id), {}, 2);
+    QueryContext context = openQueryContext(kbPath, {true, extractor->info().id, {}, 0});
+    const KbStore& kb = context.kb;
     std::fprintf(stderr, "demo: retrieval, tents and visibility optimisation\n");
-    const TfDesign design = designTransferFunction(retriever, extractor.get(), aggregateKbStats(kb.volumes()), q.ct, line.from,
-                                                   line.to, TfDesignOptions{});
+    const TfDesign design = designTransferFunction(context, q.ct, line.from, line.to, TfDesignOptions{});
     const QueryResult& r = design.query;
     writeTransferFunctionJson(design.initial, folder.path() / "tf_initial.json", false);
     writeTransferFunctionJson(design.optimised.tf, folder.path() / "tf_optimised.json", false);
+    writeTextFileAtomically(folder.path() / "design.json", designJson(context, design).dump(2) + "\n", false);
     std::fprintf(stderr, "demo: rendering the quarter views\n");
     const Camera camera = makeCamera(q.ct.geom, CameraSpec{});
     const QueryLine drawn{r.ray.profile.entryMm, r.ray.profile.exitMm, r.ray.profile.stepMm, r.sampleLabels};
@@ -131,8 +129,6 @@ void runDemo(const DemoOptions& o) {
     const auto truthSois = soisAlong(truthRay.labels, kb.vocab(), kb.params().minRun);
     writeQueryPicture(q, line, r, truthRay.labels, folder.path() / "query.png");
 
-    std::map<std::int64_t, std::string> volumeName;
-    for (const auto& v : kb.volumes()) volumeName[v.id] = v.name;
     const KbSummary s = kb.summary();
     std::ofstream md(folder.path() / "README.md");
     md << "# cbrtf demo\n\n"
@@ -154,16 +150,17 @@ void runDemo(const DemoOptions& o) {
           "warping paths of the 5 best matches, by majority, below (grey: other).\n\n"
        << "| rank | KB patient | ray | image distance | profile distance | SOIs of the ray |\n|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < r.matches.size(); ++i) {
-        const KbRay& k = retriever.kb().rays[r.matches[i].ray];
-        md << "| " << i + 1 << " | " << volumeName[k.volumeId] << " | " << k.id << " | " << r.matches[i].imageDistance << " | "
+        const KbRay& k = context.retriever->kb().rays[r.matches[i].ray];
+        md << "| " << i + 1 << " | " << context.volumeName(k.volumeId) << " | " << k.id << " | " << r.matches[i].imageDistance << " | "
            << r.matches[i].profileDistance << " | " << names(k.ray.sois, kb.vocab()) << " |\n";
     }
     const OptimiseResult& opt = design.optimised;
     md << "\n## The transfer function\n\n"
        << "One tent per retrieved SOI from the query's own samples as labelled by label transfer (2nd/98th percentile "
           "feet, mean apex; KB statistics where the query has fewer than 5 samples), apex opacity 0.3, then the apex "
-          "opacities tuned by Nelder-Mead (NLopt) so each SOI gets an equal share of the visibility in the anterior view "
-          "(256 x 256).\n\n"
+          "opacities tuned by Nelder-Mead (NLopt) so each SOI gets an equal share of the visibility in the anterior view ("
+       << kOptimisedView.width << " x " << kOptimisedView.height
+       << "). Everything of the design, as the web API gives it: `design.json`.\n\n"
        << "| SOI | tent (HU) | from | apex opacity before -> after | visibility before -> after | target |\n"
           "|---|---|---|---|---|---|\n";
     for (std::size_t m = 0; m < design.tents.size(); ++m) {

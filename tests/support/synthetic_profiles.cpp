@@ -1,5 +1,5 @@
 // CT-like synthetic profiles; see synthetic_profiles.h.
-#include "profile/synthetic_profiles.h"
+#include "support/synthetic_profiles.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 // Phantom population output in the two layouts, and the population summary.
-#include "phantom/phantom_writer.h"
+#include "design/phantom_population.h"
 
 #include <cstdio>
 #include <fstream>
@@ -158,7 +158,7 @@ void writePhantomIrcadb(const PhantomCase& c, const fs::path& patientDir) {
 }
 
 void writePhantomPopulation(const fs::path& out, const PhantomPopulationOptions& o) {
-    if (o.count < 1 || o.count > 1000) throw Error("phantom count must be 1..1000", "--count");
+    if (o.count < 1 || o.count > 1000) throw Error("phantom count must be 1..1000", "count");
     StagedFolder folder(out, o.force);
     const SoiVocabulary vocab = SoiVocabulary::defaults();
     PopulationStats pop;

@@ -1,0 +1,3 @@
+// Compiles: the volume module includes core, below it.
+#include "core/error.h"
+#include "volume/volume.h"
