@@ -48,6 +48,19 @@ add_library(cbrtf_lib STATIC
   src/volume/ircadb.cpp
   src/volume/dataset.cpp
   src/phantom/phantom.cpp
+  src/phantom/anatomy.cpp
+  src/phantom/body_wall.cpp
+  src/phantom/det_math.cpp
+  src/phantom/hollow_organs.cpp
+  src/phantom/intensities.cpp
+  src/phantom/organs.cpp
+  src/phantom/patient.cpp
+  src/phantom/random_streams.cpp
+  src/phantom/shapes.cpp
+  src/phantom/skeleton.cpp
+  src/phantom/structure_table.cpp
+  src/phantom/tissue_classifier.cpp
+  src/phantom/vessels.cpp
   src/phantom/phantom_writer.cpp
   src/rays/ray_grid.cpp
   src/rays/profile_sampling.cpp
@@ -118,6 +131,10 @@ foreach(dir ${OpenCV_INCLUDE_DIRS})
   list(APPEND OPENCV_ISYSTEM "-isystem" "${dir}")
 endforeach()
 set_source_files_properties(${CBRTF_OPENCV_SOURCES} PROPERTIES COMPILE_OPTIONS "${OPENCV_ISYSTEM}")
+# The phantom's bytes must not depend on the CPU: fused multiply-adds round differently from a
+# product and a sum, and compilers emit them wherever the target CPU has them.
+file(GLOB CBRTF_PHANTOM_SOURCES CONFIGURE_DEPENDS src/phantom/*.cpp)
+set_source_files_properties(${CBRTF_PHANTOM_SOURCES} PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(cbrtf_lib PUBLIC src)
 target_link_libraries(cbrtf_lib PRIVATE ${ITK_LIBRARIES} ${OpenCV_LIBS})
 target_link_libraries(cbrtf_lib PUBLIC SQLite::SQLite3 ZLIB::ZLIB PNG::PNG
