@@ -23,8 +23,6 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
-set(CBRTF_PHANTOM_SOURCES src/phantom/phantom.cpp)
-
 # The web page, embedded: regenerated whenever a file under web/ changes.
 file(GLOB_RECURSE CBRTF_WEB_FILES CONFIGURE_DEPENDS web/*.html web/*.js web/*.css web/*.svg)
 add_custom_command(
@@ -94,8 +92,14 @@ cbrtf_module(retrieval
           src/retrieval/query_trust.cpp src/retrieval/line_evaluation.cpp
   PUBLIC cbrtf_profile cbrtf_kb cbrtf_report nlohmann_json::nlohmann_json)
 cbrtf_module(phantom
-  SOURCES ${CBRTF_PHANTOM_SOURCES}
+  SOURCES src/phantom/det_math.cpp src/phantom/random_streams.cpp src/phantom/shapes.cpp
+          src/phantom/structure_table.cpp src/phantom/patient.cpp src/phantom/intensities.cpp src/phantom/body_wall.cpp
+          src/phantom/skeleton.cpp src/phantom/organs.cpp src/phantom/hollow_organs.cpp src/phantom/vessels.cpp
+          src/phantom/anatomy.cpp src/phantom/tissue_classifier.cpp src/phantom/phantom.cpp
   PUBLIC cbrtf_volume)
+# The phantom's bytes must not depend on the CPU: fused multiply-adds round differently from a
+# product and a sum, and compilers emit them wherever the target CPU has them.
+target_compile_options(cbrtf_phantom PRIVATE -ffp-contract=off)
 cbrtf_module(design
   SOURCES src/design/query_context.cpp src/design/tf_design.cpp src/design/design_json.cpp src/design/kb_features.cpp
           src/design/phantom_population.cpp src/design/demo.cpp src/design/evaluation_runs.cpp

@@ -15,7 +15,7 @@ const char* contrastPhaseName(ContrastPhase p);  // "non-contrast", "arterial", 
 
 // From the median HU of the labelled arteries: unenhanced blood is 35-50 HU, the aorta of a
 // late arterial phase 250-350 HU, of a portal venous phase 150-200 HU and of a delayed phase
-// 100-130 HU (the values cited in phantom.cpp); the cut points lie between those ranges.
+// 100-130 HU (the values cited in phantom/intensities.cpp); the cut points lie between those ranges.
 ContrastPhase phaseFromArteryHu(double arteryMedianHu);
 
 }  // namespace cbr
