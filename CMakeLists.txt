@@ -10,6 +10,18 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra)
 
+# scripts/sanitize.sh: AddressSanitizer + UndefinedBehaviorSanitizer over everything.
+option(CBRTF_SANITIZE "Build with ASan and UBSan" OFF)
+# bench/fuzz.sh: libFuzzer harnesses (clang), with ASan and UBSan.
+option(CBRTF_FUZZ "Build the libFuzzer harnesses (needs clang)" OFF)
+if(CBRTF_SANITIZE OR CBRTF_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(CBRTF_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOGDCM)
 find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -55,7 +67,7 @@ cbrtf_module(volume
           src/volume/contrast_phase.cpp src/volume/soi.cpp src/volume/structures.cpp src/volume/intensity_stats.cpp
           src/volume/label_map.cpp src/volume/nifti_check.cpp src/volume/ircadb.cpp src/volume/dataset.cpp
   PUBLIC cbrtf_core
-  PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json)
+  PRIVATE ${ITK_LIBRARIES} gdcmCommon ZLIB::ZLIB nlohmann_json::nlohmann_json)
 cbrtf_module(profile
   SOURCES src/profile/bounds.cpp src/profile/distances.cpp src/profile/dtw_kernel.cpp src/profile/search.cpp
   PUBLIC cbrtf_core)
@@ -75,7 +87,7 @@ cbrtf_module(features
 cbrtf_module(kb
   SOURCES src/kb/kb_store.cpp src/kb/kb_build.cpp src/kb/kb_info.cpp
   PUBLIC cbrtf_rays cbrtf_features nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3)
+  PRIVATE SQLite::SQLite3 ZLIB::ZLIB)
 cbrtf_module(tf
   SOURCES src/tf/transfer_function.cpp src/tf/tents.cpp src/tf/tf_json.cpp src/tf/targets.cpp src/tf/tf_exchange.cpp
           src/tf/optimise.cpp
@@ -116,8 +128,17 @@ target_compile_definitions(cbrtf_app PRIVATE CBRTF_VERSION="${PROJECT_VERSION}")
 # (/usr/include as a plain -I would break the compiler's #include_next.)
 set(ITK_PRIVATE_INCLUDES ${ITK_INCLUDE_DIRS})
 list(REMOVE_ITEM ITK_PRIVATE_INCLUDES /usr/include)
+# GDCM's own header, to silence its warnings (ITK's GDCM image IO wraps it).
+find_path(GDCM_INCLUDE_DIR gdcmTrace.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
+list(APPEND ITK_PRIVATE_INCLUDES ${GDCM_INCLUDE_DIR})
 set_source_files_properties(src/volume/volume_io.cpp src/volume/dicom_series.cpp PROPERTIES
   INCLUDE_DIRECTORIES "${ITK_PRIVATE_INCLUDES}" COMPILE_DEFINITIONS "${ITK_DEFINITIONS}")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # Debian's ITK 5.2 knows only GCC in its compiler-detection header, so its two wrappers are
+  # compiled as if by GCC 8 (only the clang fuzz build, bench/fuzz.sh, meets this).
+  set_property(SOURCE src/volume/volume_io.cpp src/volume/dicom_series.cpp APPEND PROPERTY COMPILE_OPTIONS
+    -U__clang__ -U__GNUC__ -U__GNUC_MINOR__ -D__GNUC__=8 -D__GNUC_MINOR__=3 -Wno-builtin-macro-redefined)
+endif()
 # Likewise OpenCV: only the feature extractors and the chart writer see its headers, as
 # system headers (under C++20 they warn about enum arithmetic).
 set(CBRTF_OPENCV_SOURCES src/features/cnn_extractor.cpp src/features/preprocess.cpp src/report/bar_chart.cpp)
@@ -134,6 +155,9 @@ option(CBRTF_TESTS "Build the tests" ON)
 if(CBRTF_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(CBRTF_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 option(CBRTF_BENCH "Build the benchmarks" OFF)
 if(CBRTF_BENCH)

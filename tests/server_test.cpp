@@ -1,5 +1,11 @@
 // `cbrtf serve`: the API over a small phantom KB, through real HTTP requests to an
 // in-process server on a free port, for good and bad requests of every endpoint.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <future>
 #include <thread>
 
@@ -230,6 +236,78 @@ TEST_F(ServerTest, OversizedBodyIs413) {
     expectError(client().Post("/api/query", big, "application/json"), 413, "too large");
 }
 
+TEST_F(ServerTest, ChunkedBodyOverTheLimitIs413) {
+    // No Content-Length: httplib's own limit does not see it. A little over the limit, so the
+    // whole body fits the socket buffers and the client reads the answer (a server that stops
+    // reading a larger one may reset the connection under the client's feet).
+    const std::string piece(64 * 1024, ' ');
+    std::size_t sent = 0;
+    const auto r = client().Post(
+        "/api/query",
+        [&](std::size_t, httplib::DataSink& sink) {
+            if (sent > kMaxRequestBytes) {
+                sink.done();
+                return true;
+            }
+            sent += piece.size();
+            return sink.write(piece.data(), piece.size());
+        },
+        "application/json");
+    ASSERT_TRUE(r) << "no response";
+    expectError(r, 413, "too large");
+}
+
+TEST_F(ServerTest, InvalidUtf8Is400) {
+    expectError(client().Get("/api/volumes/%FF%FE.nii.gz"), 400, "UTF-8");
+    const std::string body = "{\"volume\": \"\xff\xfe\", \"from\": [0, 0, 0], \"to\": [1, 1, 1]}";
+    expectError(client().Post("/api/query", body, "application/json"), 400);
+}
+
+TEST_F(ServerTest, RenderSizeIsCapped) {
+    expectError(post("/api/render", {{"volume", "phantom_001_ct.nii.gz"}, {"tf", tfOf(designed())}, {"camera", camera(4096)}}),
+                400, "camera.width");
+}
+
+// Slow clients each hold a connection open, sending a header line now and then; the others
+// are still served.
+TEST_F(ServerTest, SlowClientsDoNotStallOthers) {
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> slow;
+    for (int c = 0; c < 12; ++c)
+        slow.emplace_back([&] {
+            const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+            sockaddr_in addr{};
+            addr.sin_family = AF_INET;
+            addr.sin_port = htons(std::uint16_t(server_->port()));
+            addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+            if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
+                const std::string start = "GET /api/kb HTTP/1.1\r\nHost: x\r\n";
+                (void)!::send(fd, start.data(), start.size(), MSG_NOSIGNAL);
+                for (int i = 0; i < 30 && !stop; ++i) {
+                    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+                    if (i % 10 == 9) (void)!::send(fd, "X-Slow: 1\r\n", 11, MSG_NOSIGNAL);
+                }
+            }
+            ::close(fd);
+        });
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    httplib::Client c("127.0.0.1", server_->port());
+    c.set_read_timeout(3, 0);
+    c.set_connection_timeout(3, 0);
+    for (int i = 0; i < 3; ++i) {
+        const auto r = c.Get("/api/kb");
+        ASSERT_TRUE(r) << "request " << i << " got no answer while slow clients held connections";
+        EXPECT_EQ(r->status, 200);
+    }
+    stop = true;
+    for (auto& t : slow) t.join();
+}
+
+TEST_F(ServerTest, ABusyPortIsAnError) {
+    const std::string e = test::errorOf([&] { HttpServer second(*api_, "127.0.0.1", server_->port()); });
+    EXPECT_NE(e.find("in use"), std::string::npos) << e;
+}
+
 TEST_F(ServerTest, PickQueriesTheViewingRay) {
     json p = {{"volume", "phantom_001_ct.nii.gz"}, {"camera", camera()}, {"x", 32}, {"y", 38}};
     const auto r = post("/api/pick", p);
@@ -312,6 +390,15 @@ TEST_F(ServerTest, ConcurrentRequestsAgree) {
 TEST(ServeCli, RefusesKbWithoutDataAndABadPort) {
     test::expectOneErrorLine(runCbrtf("serve --kb kb.sqlite"), "--kb and --data");
     EXPECT_NE(runCbrtf("serve --port 70000").exitCode, 0);
+}
+
+TEST(ServeCli, ANonLoopbackHostIsWarnedAbout) {
+    test::ScratchDir tmp;
+    const auto r = runCbrtf("serve --host 0.0.0.0 --kb " + (tmp / "none.sqlite").string() + " --data " + tmp.path().string());
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.err.find("warning: serving on 0.0.0.0"), std::string::npos) << r.err;
+    EXPECT_EQ(runCbrtf("serve --kb " + (tmp / "none.sqlite").string() + " --data " + tmp.path().string()).err.find("warning"),
+              std::string::npos);
 }
 
 TEST(ServerApi, RefusesAMissingKb) {

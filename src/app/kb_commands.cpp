@@ -6,11 +6,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "core/error.h"
 #include "design/kb_features.h"
 #include "features/band_features.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
-#include "retrieval/retrieval_kb.h"
 
 namespace fs = std::filesystem;
 
@@ -34,7 +34,7 @@ void runFeatures(const KbCommandOptions& o) {
     KbStore store = KbStore::open(o.kb, true);
     const std::size_t n = computeKbFeatures(store, *extractor, o.batch, !o.quiet);
     std::cout << "stored " << n << " feature vectors for " << extractor->info().id << "\n";
-    if (storedBandExtractor(store).empty()) {
+    if (!bandFeaturesComplete(store)) {
         const std::size_t b = computeKbBandFeatures(store, !o.quiet);
         std::cout << "stored the ray-band features of " << b << " rays (" << BandExtractor().info().id << ")\n";
     }
@@ -84,6 +84,20 @@ void addKbCommands(CLI::App& app) {
         const KbSummary s = store.summary();
         std::cout << (o->json ? kbInfoJson(s).dump(2) + "\n" : formatKbInfo(s));
         if (o->volumes && !o->json) std::cout << formatVolumeList(store.volumes());
+    });
+
+    auto* check = kb->add_subcommand("check", "check a KB: SQLite's integrity check and every row validated as queries read it");
+    check->add_option("--kb", o->kb, "KB file")->required();
+    check->callback([o] {
+        const KbStore store = KbStore::open(o->kb, false);
+        const std::vector<std::string> faults = store.check();
+        for (const std::string& f : faults) std::cout << "fault: " << f << "\n";
+        if (!faults.empty())
+            throw Error(std::to_string(faults.size()) + (faults.size() == 1 ? " fault" : " faults") + " found", o->kb.string());
+        const KbSummary s = store.summary();
+        std::cout << o->kb.string() << ": no faults (" << s.volumes << " volumes, " << s.images << " images, " << s.rays
+                  << " rays, features of " << store.extractors().size() << " image and " << store.rayExtractors().size()
+                  << " band extractors)\n";
     });
 
     auto* features = kb->add_subcommand(

@@ -10,6 +10,7 @@
 #include "app/server_api.h"
 #include "app/web_assets.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "design/demo.h"
 #include "kb/kb_store.h"
 
@@ -23,6 +24,30 @@ void send(httplib::Response& res, const ApiResponse& r) {
     res.set_content(r.body, r.contentType);
 }
 
+// A POST route whose body goes through a receiver that keeps no more than kMaxRequestBytes:
+// httplib checks its payload limit against Content-Length only, so a chunked body would get
+// past it. Past the limit the rest is read and dropped, up to kDrainBytes, so the client gets
+// its 413 instead of a reset connection; a longer body is cut off.
+constexpr std::size_t kDrainBytes = 8 * kMaxRequestBytes;
+
+template <class Endpoint>
+void postJson(httplib::Server& s, const std::string& path, Endpoint endpoint) {
+    s.Post(path, [endpoint](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read) {
+        std::string body;
+        std::size_t received = 0;
+        const bool whole = read([&](const char* data, std::size_t n) {
+            received += n;
+            if (received <= kMaxRequestBytes) body.append(data, n);
+            return received <= kDrainBytes;
+        });
+        const bool tooLarge =
+            received > kMaxRequestBytes || req.get_header_value<std::uint64_t>("Content-Length") > kMaxRequestBytes;
+        send(res, tooLarge ? errorResponse(413, "request body too large")
+                  : whole  ? endpoint(body)
+                           : errorResponse(400, "the request body could not be read"));
+    });
+}
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -33,6 +58,15 @@ struct HttpServer::Impl {
 HttpServer::HttpServer(ServerApi& api, const std::string& host, int port) : impl_(std::make_unique<Impl>()) {
     httplib::Server& s = impl_->server;
     s.set_payload_max_length(kMaxRequestBytes);
+    // A client that trickles its request holds a worker until the read timeout; enough
+    // workers that a few such clients leave the others served.
+    s.new_task_queue = [] { return new httplib::ThreadPool(kServerWorkers); };
+    s.set_read_timeout(kReadTimeoutSeconds);
+    // SO_REUSEADDR only: httplib's default SO_REUSEPORT would let a second server share a busy port.
+    s.set_socket_options([](socket_t sock) {
+        int yes = 1;
+        setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    });
     // Volume ids may hold '/', so the id is everything between the prefix and the suffix;
     // httplib has percent-decoded the path, and ServerApi accepts only listed ids.
     s.Get("/api/kb", [&api](const httplib::Request&, httplib::Response& res) { send(res, api.kbInfo()); });
@@ -46,15 +80,11 @@ HttpServer::HttpServer(ServerApi& api, const std::string& host, int port) : impl
     s.Get(R"(/api/volumes/(.+))", [&api](const httplib::Request& req, httplib::Response& res) {
         send(res, api.volumeInfo(req.matches[1]));
     });
-    s.Post("/api/query", [&api](const httplib::Request& req, httplib::Response& res) { send(res, api.query(req.body)); });
-    s.Post("/api/pick", [&api](const httplib::Request& req, httplib::Response& res) { send(res, api.pick(req.body)); });
-    s.Post("/api/render", [&api](const httplib::Request& req, httplib::Response& res) { send(res, api.render(req.body)); });
-    s.Post("/api/optimise", [&api](const httplib::Request& req, httplib::Response& res) {
-        send(res, api.optimise(req.body));
-    });
-    s.Post("/api/export", [&api](const httplib::Request& req, httplib::Response& res) {
-        send(res, api.exportTf(req.body));
-    });
+    postJson(s, "/api/query", [&api](const std::string& body) { return api.query(body); });
+    postJson(s, "/api/pick", [&api](const std::string& body) { return api.pick(body); });
+    postJson(s, "/api/render", [&api](const std::string& body) { return api.render(body); });
+    postJson(s, "/api/optimise", [&api](const std::string& body) { return api.optimise(body); });
+    postJson(s, "/api/export", [&api](const std::string& body) { return api.exportTf(body); });
     // The page: everything outside /api/ is an embedded file or a 404.
     s.Get(R"(/(?!api/)(.*))", [](const httplib::Request& req, httplib::Response& res) {
         const std::string path = req.path == "/" ? "/index.html" : req.path;
@@ -83,7 +113,8 @@ HttpServer::HttpServer(ServerApi& api, const std::string& host, int port) : impl
         impl_->port = s.bind_to_any_port(host);
         if (impl_->port < 0) throw Error("cannot bind any port", host);
     } else {
-        if (!s.bind_to_port(host, port)) throw Error("cannot bind port " + std::to_string(port), host);
+        if (!s.bind_to_port(host, port))
+            throw Error("cannot listen on port " + std::to_string(port) + ": it is in use or not allowed", host);
         impl_->port = port;
     }
 }
@@ -125,6 +156,9 @@ void runServe(const ServeOptions& options) {
             runDemo(DemoOptions{o.demo, 20, 1, true});
         }
     }
+    if (o.host != "127.0.0.1" && o.host != "localhost" && o.host != "::1")
+        warn("serving on " + o.host + ": the page, the KB and the volumes are reachable from the network, without "
+             "authentication");
     ServerApi api(o.kb, o.data);
     HttpServer server(api, o.host, o.port);
     // The URL on stdout, one line, so scripts (and the e2e test) can find a free port's number.

@@ -12,7 +12,10 @@ namespace cbr {
 class ServerApi;
 
 // The payload limit: TFs and queries are small, so anything larger is refused with 413.
+// Bodies sent chunked are held to it too.
 inline constexpr std::size_t kMaxRequestBytes = 1 << 20;
+inline constexpr int kServerWorkers = 64;        // requests served at once
+inline constexpr int kReadTimeoutSeconds = 5;    // a client silent this long is dropped
 
 class HttpServer {
 public:

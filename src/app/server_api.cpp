@@ -36,6 +36,21 @@ constexpr int kHistogramBins = 256;  // -1024..3071 HU, the range of 12-bit CT
 constexpr Window kPlaneWindow{40, 400};
 constexpr int kPlaneSide = 192;
 
+// The largest image side the API renders: larger ones cost seconds and hundreds of MB.
+constexpr int kMaxRenderSide = 2048;
+
+// JSON text that stays valid whatever bytes a client sent (they are echoed in errors).
+std::string dumped(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+bool validUtf8(const std::string& text) {
+    try {
+        (void)json(text).dump();
+        return true;
+    } catch (const json::type_error&) {
+        return false;
+    }
+}
+
 bool isCtFile(const fs::path& p) {
     const std::string name = p.filename().string();
     for (const char* ext : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd"})
@@ -118,6 +133,8 @@ Camera camera(const json& j, const Geometry& g) {
     s.zoom = numberOr(c, "zoom", 1);
     s.width = integer(c, "width");
     s.height = integer(c, "height");
+    if (s.width > kMaxRenderSide) throw Error("must be at most " + std::to_string(kMaxRenderSide) + " pixels", "camera.width");
+    if (s.height > kMaxRenderSide) throw Error("must be at most " + std::to_string(kMaxRenderSide) + " pixels", "camera.height");
     if (c.contains("perspective")) {
         if (!c["perspective"].is_boolean()) throw Error("must be true or false", "camera.perspective");
         if (c["perspective"].get<bool>()) s.projection = Projection::perspective;
@@ -135,7 +152,7 @@ TransferFunction transferFunction(const json& j) {
     return transferFunctionFromJson(tf, "tf");
 }
 
-ApiResponse jsonResponse(const json& j) { return {200, "application/json", j.dump(), {}}; }
+ApiResponse jsonResponse(const json& j) { return {200, "application/json", dumped(j), {}}; }
 
 // Maps what an endpoint throws to a status: ApiError its own, a cbr::Error (bad input) 400,
 // a JSON access error 400, anything else 500.
@@ -159,7 +176,7 @@ ApiResponse answer(F&& f) {
 }  // namespace
 
 ApiResponse errorResponse(int status, const std::string& message) {
-    return {status, "application/json", json{{"error", message}}.dump(), {}};
+    return {status, "application/json", dumped(json{{"error", message}}), {}};
 }
 
 ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs) : context_(openQueryContext(kbPath)) {
@@ -207,6 +224,7 @@ ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDi
 // Only ids from the discovered list reach the file system, so "..", absolute paths and
 // anything else a client makes up are unknown volumes.
 std::shared_ptr<const ServedVolume> ServerApi::volume(const std::string& id) {
+    if (!validUtf8(id)) throw Error("the volume id is not valid UTF-8", "volume");
     const auto path = paths_.find(id);
     if (path == paths_.end()) throw ApiError(404, "unknown volume", id);
     std::promise<std::shared_ptr<const ServedVolume>> promise;
@@ -347,7 +365,7 @@ std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, con
     for (const SliceImage& plane : d.query.ray.images)
         queryImages.push_back(pngDataUrl(planeImage(plane, kPlaneWindow, kPlaneSide, queryLine)));
     out["query"]["images"] = queryImages;
-    return out.dump();
+    return dumped(out);
 }
 
 ApiResponse ServerApi::query(const std::string& body) {

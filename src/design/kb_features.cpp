@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "features/band_features.h"
+#include "retrieval/retrieval_kb.h"
 
 namespace cbr {
 
@@ -53,6 +54,11 @@ std::size_t computeKbBandFeatures(KbStore& kb, bool progress) {
     kb.putRayFeatures(extractor.info(), rows);
     bar.finish();
     return rows.size();
+}
+
+bool bandFeaturesComplete(const KbStore& kb) {
+    const std::string id = storedBandExtractor(kb);
+    return !id.empty() && std::int64_t(kb.rayFeatures(id).size()) == kb.summary().rays;
 }
 
 }  // namespace cbr

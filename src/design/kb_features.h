@@ -18,4 +18,7 @@ std::size_t computeKbFeatures(KbStore& kb, FeatureExtractor& extractor, std::siz
 // extractor's id (replacing earlier ones). Returns the number of rays.
 std::size_t computeKbBandFeatures(KbStore& kb, bool progress);
 
+// Whether every ray of the KB has stored band features (false after `kb add`, say).
+bool bandFeaturesComplete(const KbStore& kb);
+
 }  // namespace cbr

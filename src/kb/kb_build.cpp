@@ -72,6 +72,24 @@ KbBuildReport addCases(KbStore& kb, const std::vector<CaseSpec>& cases, bool pro
 
 fs::path partialPath(const fs::path& out) { return fs::path(out.string() + ".partial"); }
 
+namespace {
+
+// An interrupted build is resumed only when it was a build of the same vocabulary and ray
+// parameters over a subset of these inputs; anything else is started afresh, so a resume
+// never mixes in the volumes of another input set.
+bool resumable(const KbStore& kb, const KbBuildOptions& o, const std::vector<CaseSpec>& cases) {
+    if (kb.vocab() != o.vocab || kb.params().raysPerAxis != o.params.raysPerAxis || kb.params().stepMm != o.params.stepMm ||
+        kb.params().minRun != o.params.minRun)
+        return false;
+    std::set<std::pair<std::string, std::string>> inputs;
+    for (const CaseSpec& c : cases) inputs.insert({c.name, c.image.string()});
+    for (const KbVolumeRecord& v : kb.volumes())
+        if (!inputs.count({v.name, v.source})) return false;
+    return true;
+}
+
+}  // namespace
+
 KbBuildReport buildKb(const std::vector<fs::path>& inputs, const fs::path& out, const KbBuildOptions& options) {
     requireNewOutput(out, options.force);
     const std::vector<CaseSpec> cases = allCases(inputs);
@@ -83,9 +101,7 @@ KbBuildReport buildKb(const std::vector<fs::path>& inputs, const fs::path& out, 
         if (fs::exists(partial, ec)) {
             try {
                 kb = KbStore::open(partial, true);
-                if (kb->vocab() != options.vocab || kb->params().raysPerAxis != options.params.raysPerAxis ||
-                    kb->params().stepMm != options.params.stepMm || kb->params().minRun != options.params.minRun)
-                    kb.reset();
+                if (!resumable(*kb, options, cases)) kb.reset();
             } catch (const Error&) {
                 kb.reset();
             }

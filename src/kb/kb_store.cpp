@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -17,6 +18,9 @@ using nlohmann::json;
 
 namespace cbr {
 namespace {
+
+// Larger slice images are not something cbrtf writes: a KB claiming them is damaged.
+constexpr int kMaxImageSide = 1 << 14;
 
 // Readers (another `kb info`, a server) may hold the file briefly while a build commits.
 constexpr int kBusyTimeoutMs = 10000;
@@ -78,6 +82,7 @@ public:
         sqlite3_reset(s_);
     }
     std::int64_t i64(int c) const { return sqlite3_column_int64(s_, c); }
+    std::size_t bytes(int c) const { return std::size_t(sqlite3_column_bytes(s_, c)); }
     double real(int c) const { return sqlite3_column_double(s_, c); }
     std::string text(int c) const {
         const auto* p = sqlite3_column_text(s_, c);
@@ -158,9 +163,33 @@ std::vector<float> decompressPixels(const std::vector<unsigned char>& z, std::si
     return {hu.begin(), hu.end()};
 }
 
+// What a loader found wrong in a row: one line naming the table, the row and the fault.
+[[noreturn]] void damaged(const std::string& where, const std::string& table, std::int64_t row, const std::string& what) {
+    throw Error("the KB is damaged: table " + table + ", row " + std::to_string(row) + ": " + what +
+                    " (`cbrtf kb check` lists every fault)",
+                where);
+}
+
+// `read()` with a malformed JSON column reported as damage instead of the JSON library's words.
+template <class Read>
+auto withJson(const std::string& where, const std::string& table, std::int64_t row, Read&& read) {
+    try {
+        return read();
+    } catch (const json::exception&) {
+        damaged(where, table, row, "a JSON column is malformed or lacks a field");
+    }
+}
+
 // A row of (id, name, source, geometry, soi_stats).
-KbVolumeRecord volumeRecord(const Stmt& s) {
-    return {s.i64(0), s.text(1), s.text(2), jsonGeometry(json::parse(s.text(3))), jsonStats(json::parse(s.text(4)))};
+KbVolumeRecord volumeRecord(const Stmt& s, const std::string& where) {
+    const std::int64_t id = s.i64(0);
+    KbVolumeRecord v = withJson(where, "volumes", id, [&] {
+        return KbVolumeRecord{id, s.text(1), s.text(2), jsonGeometry(json::parse(s.text(3))), jsonStats(json::parse(s.text(4)))};
+    });
+    for (int a = 0; a < 3; ++a)
+        if (v.geom.dims[a] < 1 || !std::isfinite(v.geom.spacing[a]) || !(v.geom.spacing[a] > 0) || !std::isfinite(v.geom.origin[a]))
+            damaged(where, "volumes", id, "the geometry needs positive dims and spacings and a finite origin");
+    return v;
 }
 
 std::vector<std::string> splitNames(const std::string& csv) {
@@ -278,13 +307,13 @@ std::optional<KbVolumeRecord> KbStore::findVolume(const std::string& name) const
     Stmt s(impl_->db, "SELECT id, name, source, geometry, soi_stats FROM volumes WHERE name = ?", impl_->where());
     s.bind(1, name);
     if (!s.step()) return std::nullopt;
-    return volumeRecord(s);
+    return volumeRecord(s, impl_->where());
 }
 
 std::vector<KbVolumeRecord> KbStore::volumes() const {
     Stmt s(impl_->db, "SELECT id, name, source, geometry, soi_stats FROM volumes ORDER BY id", impl_->where());
     std::vector<KbVolumeRecord> out;
-    while (s.step()) out.push_back(volumeRecord(s));
+    while (s.step()) out.push_back(volumeRecord(s, impl_->where()));
     return out;
 }
 
@@ -335,10 +364,11 @@ std::int64_t KbStore::addVolume(const std::string& name, const std::string& sour
 }
 
 std::vector<KbRay> KbStore::rays() const {
+    const std::string where = impl_->where();
     Stmt s(impl_->db,
            "SELECT id, volume_id, axis, grid_u, grid_v, entry_mm, exit_mm, entry_voxel, exit_voxel, step_mm, intensity, "
-           "labels, sois, image_a, image_b FROM rays ORDER BY id",
-           impl_->where());
+           "labels, sois, image_a, image_b, samples FROM rays ORDER BY id",
+           where);
     std::vector<KbRay> out;
     while (s.step()) {
         KbRay k;
@@ -348,15 +378,37 @@ std::vector<KbRay> KbStore::rays() const {
         r.axis = int(s.i64(2));
         r.gridU = int(s.i64(3));
         r.gridV = int(s.i64(4));
-        r.profile.entryMm = jsonVec(json::parse(s.text(5)));
-        r.profile.exitMm = jsonVec(json::parse(s.text(6)));
-        r.profile.entryVoxel = jsonVec(json::parse(s.text(7)));
-        r.profile.exitVoxel = jsonVec(json::parse(s.text(8)));
+        withJson(where, "rays", k.id, [&] {
+            r.profile.entryMm = jsonVec(json::parse(s.text(5)));
+            r.profile.exitMm = jsonVec(json::parse(s.text(6)));
+            r.profile.entryVoxel = jsonVec(json::parse(s.text(7)));
+            r.profile.exitVoxel = jsonVec(json::parse(s.text(8)));
+            return 0;
+        });
         r.profile.stepMm = s.real(9);
+        const std::int64_t samples = s.i64(15);
+        if (samples < 1) damaged(where, "rays", k.id, "it has no samples");
+        if (s.bytes(10) != std::size_t(samples) * sizeof(float))
+            damaged(where, "rays", k.id, "the intensity profile has " + std::to_string(s.bytes(10)) + " bytes, not " +
+                                             std::to_string(samples) + " float32 samples");
+        if (s.bytes(11) != std::size_t(samples))
+            damaged(where, "rays", k.id, "the label profile has " + std::to_string(s.bytes(11)) + " bytes, not one per sample (" +
+                                             std::to_string(samples) + ")");
+        if (r.axis < 0 || r.axis > 2) damaged(where, "rays", k.id, "axis " + std::to_string(r.axis) + " is not 0, 1 or 2");
+        if (!std::isfinite(r.profile.stepMm) || !(r.profile.stepMm > 0)) damaged(where, "rays", k.id, "the step is not positive");
         r.profile.intensity = s.vec<float>(10);
         r.profile.labels = s.vec<std::uint8_t>(11);
-        for (const auto& name : splitNames(s.text(12)))
-            if (auto v = impl_->vocab.find(name)) r.sois.push_back(*v);
+        for (std::uint8_t l : r.profile.labels)
+            if (l >= impl_->vocab.size())
+                damaged(where, "rays", k.id, "label value " + std::to_string(l) + " lies outside the vocabulary (" +
+                                                 std::to_string(impl_->vocab.size()) + " labels)");
+        for (float v : r.profile.intensity)
+            if (!std::isfinite(v)) damaged(where, "rays", k.id, "the intensity profile holds a non-finite value");
+        for (const auto& name : splitNames(s.text(12))) {
+            const auto v = impl_->vocab.find(name);
+            if (!v || !impl_->vocab.isSoi(*v)) damaged(where, "rays", k.id, "SOI '" + name + "' is not in the vocabulary");
+            r.sois.push_back(*v);
+        }
         r.imageA = int(s.i64(13));
         r.imageB = int(s.i64(14));
         out.push_back(std::move(k));
@@ -373,12 +425,17 @@ SliceImage KbStore::image(std::int64_t imageId) const {
     im.sliceIndex = int(s.i64(1));
     im.width = int(s.i64(2));
     im.height = int(s.i64(3));
-    const json f = json::parse(s.text(4));
-    im.origin = jsonVec(f.at("origin"));
-    im.u = jsonVec(f.at("u"));
-    im.v = jsonVec(f.at("v"));
-    im.uSpacing = f.at("u_spacing");
-    im.vSpacing = f.at("v_spacing");
+    if (im.width < 1 || im.height < 1 || im.width > kMaxImageSide || im.height > kMaxImageSide)
+        damaged(impl_->where(), "images", imageId, "the image size is not 1.." + std::to_string(kMaxImageSide) + " pixels a side");
+    withJson(impl_->where(), "images", imageId, [&] {
+        const json f = json::parse(s.text(4));
+        im.origin = jsonVec(f.at("origin"));
+        im.u = jsonVec(f.at("u"));
+        im.v = jsonVec(f.at("v"));
+        im.uSpacing = f.at("u_spacing");
+        im.vSpacing = f.at("v_spacing");
+        return 0;
+    });
     im.pixels = decompressPixels(s.vec<unsigned char>(5), std::size_t(im.width) * im.height, impl_->where());
     return im;
 }
@@ -429,11 +486,35 @@ void KbStore::putFeatures(const ExtractorInfo& info, const std::vector<std::pair
     }
 }
 
+// The stored dimension of an extractor, or 0 when it is not stored.
+std::size_t KbStore::extractorDim(const std::string& extractorId) const {
+    Stmt s(impl_->db, "SELECT dim FROM extractors WHERE id = ?", impl_->where());
+    s.bind(1, extractorId);
+    return s.step() ? std::size_t(std::max<std::int64_t>(0, s.i64(0))) : 0;
+}
+
+namespace {
+
+// A feature vector of `dim` float32 values, finite.
+std::vector<float> featureVector(const Stmt& s, int column, std::size_t dim, const std::string& where, const std::string& table,
+                                 std::int64_t row) {
+    if (s.bytes(column) != dim * sizeof(float))
+        damaged(where, table, row, "a feature vector has " + std::to_string(s.bytes(column)) + " bytes, not the extractor's " +
+                                       std::to_string(dim) + " float32 values");
+    std::vector<float> v = s.vec<float>(column);
+    for (float x : v)
+        if (!std::isfinite(x)) damaged(where, table, row, "a feature vector holds a non-finite value");
+    return v;
+}
+
+}  // namespace
+
 std::map<std::int64_t, std::vector<float>> KbStore::features(const std::string& extractorId) const {
+    const std::size_t dim = extractorDim(extractorId);
     Stmt s(impl_->db, "SELECT image_id, vec FROM features WHERE extractor = ?", impl_->where());
     s.bind(1, extractorId);
     std::map<std::int64_t, std::vector<float>> out;
-    while (s.step()) out[s.i64(0)] = s.vec<float>(1);
+    while (s.step()) out[s.i64(0)] = featureVector(s, 1, dim, impl_->where(), "features", s.i64(0));
     if (out.empty()) {
         std::string known;
         for (const auto& e : extractors()) known += (known.empty() ? "" : ", ") + e.id;
@@ -474,10 +555,13 @@ void KbStore::putRayFeatures(const ExtractorInfo& info, const std::vector<RayFea
 
 std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> KbStore::rayFeatures(
     const std::string& extractorId) const {
+    const std::size_t dim = extractorDim(extractorId);
     Stmt s(impl_->db, "SELECT ray_id, vec_a, vec_b FROM ray_features WHERE extractor = ?", impl_->where());
     s.bind(1, extractorId);
     std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> out;
-    while (s.step()) out[s.i64(0)] = {s.vec<float>(1), s.vec<float>(2)};
+    while (s.step())
+        out[s.i64(0)] = {featureVector(s, 1, dim, impl_->where(), "ray_features", s.i64(0)),
+                         featureVector(s, 2, dim, impl_->where(), "ray_features", s.i64(0))};
     return out;
 }
 
@@ -506,6 +590,68 @@ KbSummary KbStore::summary() const {
     std::error_code ec;
     k.fileBytes = fs::file_size(impl_->path, ec);
     return k;
+}
+
+namespace {
+
+// SQLite's check reports span lines ("*** in database main ***" then the fault).
+std::string oneLine(std::string text) {
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    return text;
+}
+
+}  // namespace
+
+void KbStore::requireIntact() const {
+    Stmt s(impl_->db, "PRAGMA quick_check(1)", impl_->where());
+    if (s.step() && s.text(0) != "ok")
+        throw Error("the KB file is damaged (SQLite: " + oneLine(s.text(0)) + "); `cbrtf kb check` lists the faults",
+                    impl_->where());
+}
+
+std::vector<std::string> KbStore::check() const {
+    std::vector<std::string> faults;
+    // Each reader stops at its first damaged row (or page); the faults of the others still show.
+    auto attempt = [&](auto&& read) {
+        try {
+            read();
+        } catch (const Error& e) {
+            faults.push_back(e.reason());
+        }
+    };
+    attempt([&] {
+        Stmt s(impl_->db, "PRAGMA integrity_check(100)", impl_->where());
+        while (s.step())
+            if (s.text(0) != "ok") faults.push_back("SQLite: " + oneLine(s.text(0)));
+    });
+    attempt([&] { volumes(); });
+    attempt([&] { rays(); });
+    attempt([&] {
+        for (std::int64_t id : imageIds()) attempt([&] { image(id); });
+    });
+    std::vector<ExtractorInfo> imageExtractors, bandExtractors;
+    attempt([&] { imageExtractors = extractors(); });
+    attempt([&] { bandExtractors = rayExtractors(); });
+    for (const ExtractorInfo& e : imageExtractors) attempt([&] { features(e.id); });
+    for (const ExtractorInfo& e : bandExtractors) attempt([&] { rayFeatures(e.id); });
+    // Rows that point at nothing, counted by one query each (`?` an extractor id, or unused).
+    auto missing = [&](const char* sql, const std::string& extractor, const std::string& what) {
+        attempt([&] {
+            Stmt s(impl_->db, sql, impl_->where());
+            s.bind(1, extractor);
+            if (s.step() && s.i64(0)) faults.push_back(std::to_string(s.i64(0)) + " " + what);
+        });
+    };
+    missing("SELECT count(*) FROM rays WHERE ? IS NOT NULL AND (image_a NOT IN (SELECT id FROM images) OR "
+            "image_b NOT IN (SELECT id FROM images) OR volume_id NOT IN (SELECT id FROM volumes))",
+            "", "rays name an image or volume the KB does not hold");
+    for (const ExtractorInfo& e : imageExtractors)
+        missing("SELECT count(*) FROM images WHERE id NOT IN (SELECT image_id FROM features WHERE extractor = ?)", e.id,
+                "images have no features of " + e.id + "; run `cbrtf kb features`");
+    for (const ExtractorInfo& e : bandExtractors)
+        missing("SELECT count(*) FROM rays WHERE id NOT IN (SELECT ray_id FROM ray_features WHERE extractor = ?)", e.id,
+                "rays have no band features of " + e.id + "; run `cbrtf kb features`");
+    return faults;
 }
 
 }  // namespace cbr

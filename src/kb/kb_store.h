@@ -76,6 +76,16 @@ public:
     std::vector<std::int64_t> imageIds() const;
     KbSummary summary() const;
 
+    // Rows are validated as they are read (blob sizes, label values within the vocabulary,
+    // SOI names, geometry, JSON): a damaged row throws one Error naming the KB, the table and
+    // the row, never a crash.
+
+    // SQLite's quick check; throws Error naming the KB when the file is damaged.
+    void requireIntact() const;
+    // Every fault found: SQLite's integrity check, then every row of every table read and
+    // validated as the loaders do, and rays whose images or features are missing. Empty: none.
+    std::vector<std::string> check() const;
+
     std::vector<ExtractorInfo> extractors() const;     // those with per-image features
     std::vector<ExtractorInfo> rayExtractors() const;  // those with per-ray (band) features
     // Stores (replacing any earlier run of the same extractor) one vector per image, all
@@ -83,6 +93,7 @@ public:
     void putFeatures(const ExtractorInfo& info, const std::vector<std::pair<std::int64_t, std::vector<float>>>& byImage);
     // image id -> vector; throws Error naming the KB when the extractor has no features.
     std::map<std::int64_t, std::vector<float>> features(const std::string& extractorId) const;
+    std::size_t extractorDim(const std::string& extractorId) const;  // 0 when not stored
     // Per-ray features (ray bands) of one extractor, replacing earlier ones, in one
     // transaction; and reading them back (empty when the extractor has none).
     void putRayFeatures(const ExtractorInfo& info, const std::vector<RayFeatureRow>& rows);

@@ -11,6 +11,7 @@
 namespace cbr {
 
 RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
+    kb.requireIntact();
     RetrievalKb r;
     r.vocab = kb.vocab();
     r.params = kb.params();

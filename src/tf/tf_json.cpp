@@ -167,6 +167,10 @@ TransferFunction transferFunctionFromJson(const json& j, const std::string& wher
     if (j.contains("name")) tf.name = text(j["name"], "\"name\"", where);
     const json& components = field(j, "components", "the TF", where);
     if (!components.is_array()) throw Error("\"components\" must be an array", where);
+    if (components.size() > kMaxTfComponents)
+        throw Error("a TF has at most " + std::to_string(kMaxTfComponents) + " components, this one " +
+                        std::to_string(components.size()),
+                    where);
     for (std::size_t i = 0; i < components.size(); ++i)
         tf.components.push_back(componentFromJson(components[i], "components[" + std::to_string(i) + "]", where));
     validateTransferFunction(tf, where);

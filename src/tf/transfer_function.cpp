@@ -76,6 +76,10 @@ TfComponent tentComponent(const std::string& name, const Rgb& colour, double low
 
 void validateTransferFunction(const TransferFunction& tf, const std::string& where) {
     if (tf.components.empty()) throw Error("the transfer function has no components", where);
+    if (tf.components.size() > kMaxTfComponents)
+        throw Error("the transfer function has " + std::to_string(tf.components.size()) + " components, more than " +
+                        std::to_string(kMaxTfComponents),
+                    where);
     std::set<std::string> names;
     for (std::size_t i = 0; i < tf.components.size(); ++i) {
         const TfComponent& c = tf.components[i];

@@ -18,6 +18,9 @@ namespace cbr {
 using Rgb = std::array<double, 3>;  // each channel in [0,1]
 
 inline constexpr double kInitialApexOpacity = 0.3;  // sigma_m before optimisation
+// One component per SOI; no vocabulary comes near this, and the lookup table keys components
+// in 16 bits.
+inline constexpr std::size_t kMaxTfComponents = 256;
 
 // A control point carries its own colour, so imported TFs with any colour curve fit; a
 // tent's feet are black and its apex has the component colour.

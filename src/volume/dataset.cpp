@@ -13,10 +13,10 @@ namespace cbr {
 namespace {
 
 std::vector<CaseSpec> labelMapCases(const fs::path& jsonPath) {
-    LabelMapFile map = readLabelMapFile(jsonPath);
-    if (map.cases.empty()) throw Error("label map lists no cases", jsonPath.string());
+    const auto map = std::make_shared<const LabelMapFile>(readLabelMapFile(jsonPath));
+    if (map->cases.empty()) throw Error("label map lists no cases", jsonPath.string());
     std::vector<CaseSpec> out;
-    for (const LabelMapCase& c : map.cases) out.push_back({c.name, CaseSpec::Layout::LabelMap, c.image, c.labels, map});
+    for (const LabelMapCase& c : map->cases) out.push_back({c.name, CaseSpec::Layout::LabelMap, c.image, c.labels, map});
     return out;
 }
 
@@ -57,7 +57,7 @@ LabelledVolume loadCase(const CaseSpec& spec, const SoiVocabulary& vocab, const 
     }
     v.ct = readCtVolume(spec.image);
     const LabelVolume raw = alignToImageGrid(readLabelVolume(spec.labels), v.ct.geom, spec.labels);
-    v.labels = mapLabels(raw, v.ct, spec.map, vocab, table);
+    v.labels = mapLabels(raw, v.ct, *spec.map, vocab, table);
     return v;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,9 @@ struct CaseSpec {
     Layout layout = Layout::LabelMap;
     std::filesystem::path image;   // LabelMap: image file or DICOM folder; Ircadb: patient folder
     std::filesystem::path labels;  // LabelMap only
-    LabelMapFile map;              // LabelMap only
+    // LabelMap only: the file's value names, shared by all its cases (a copy per case would
+    // grow with the square of the number of cases).
+    std::shared_ptr<const LabelMapFile> map;
 };
 
 struct LabelledVolume {

@@ -8,6 +8,7 @@
 #include <itkImageSeriesReader.h>
 #include <itkImageSeriesWriter.h>
 #include <itkMetaDataObject.h>
+#include <gdcmTrace.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "volume/volume_io.h"
 
 namespace fs = std::filesystem;
 
@@ -112,7 +114,38 @@ void writeSeries(const Volume<P>& v, const fs::path& dir, const DicomSeriesInfo&
     }
 }
 
+// ITK spreads a series evenly between its first and last slice, so missing slices would
+// silently stretch the rest: every step between neighbouring slice positions must be the
+// series' median step within 10%.
+void checkSliceSteps(const std::vector<itk::MetaDataDictionary*>& slices, const itk::Matrix<double, 3, 3>& direction,
+                     const fs::path& dir) {
+    std::vector<double> along;
+    for (const itk::MetaDataDictionary* d : slices) {
+        std::string position;
+        if (!d || !itk::ExposeMetaData<std::string>(*d, "0020|0032", position)) return;  // no positions: nothing to check
+        double p[3];
+        if (std::sscanf(position.c_str(), "%lf\\%lf\\%lf", &p[0], &p[1], &p[2]) != 3) return;
+        along.push_back(p[0] * direction[0][2] + p[1] * direction[1][2] + p[2] * direction[2][2]);
+    }
+    if (along.size() < 3) return;
+    std::vector<double> steps;
+    for (std::size_t i = 1; i < along.size(); ++i) steps.push_back(std::abs(along[i] - along[i - 1]));
+    std::vector<double> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    for (std::size_t i = 0; i < steps.size(); ++i)
+        if (!(std::abs(steps[i] - median) <= 0.1 * median))
+            throw Error("slices " + std::to_string(i + 1) + " and " + std::to_string(i + 2) + " lie " + num(steps[i]) +
+                            " mm apart where the series steps " + num(median) + " mm: slices are missing or uneven",
+                        dir.string());
+}
+
 }  // namespace
+
+void silenceToolkitWarnings() {
+    itk::Object::GlobalWarningDisplayOff();
+    gdcm::Trace::WarningOff();
+}
 
 bool looksLikeDicomSeries(const fs::path& dir) {
     std::error_code ec;
@@ -126,21 +159,32 @@ bool looksLikeDicomSeries(const fs::path& dir) {
 }
 
 Volume<float> readDicomSeries(const fs::path& dir) {
+    silenceToolkitWarnings();
     using Image3 = itk::Image<float, 3>;
     auto names = itk::GDCMSeriesFileNames::New();
     names->SetUseSeriesDetails(false);
     names->SetDirectory(dir.string());
     std::vector<std::string> files;
     try {
-        for (const auto& series : names->GetSeriesUIDs()) {
-            auto f = names->GetFileNames(series);
-            if (f.size() > files.size()) files = f;
-        }
+        const auto series = names->GetSeriesUIDs();
+        if (series.size() > 1)
+            throw Error("the folder holds " + std::to_string(series.size()) +
+                            " DICOM series; point at a folder that holds only the one to read",
+                        dir.string());
+        if (!series.empty()) files = names->GetFileNames(series.front());
     } catch (const itk::ExceptionObject& e) {
         throw Error("cannot scan DICOM folder: " + firstLine(e.GetDescription()), dir.string());
     }
     if (files.empty()) throw Error("folder holds no DICOM series", dir.string());
     if (files.size() < 2) throw Error("DICOM series has a single slice; a volume is needed", dir.string());
+    try {  // the size, from the first slice, before any voxel is allocated
+        auto first = itk::GDCMImageIO::New();
+        first->SetFileName(files.front());
+        first->ReadImageInformation();
+        checkVoxelCount(std::uint64_t(first->GetDimensions(0)) * first->GetDimensions(1) * files.size(), dir);
+    } catch (const itk::ExceptionObject& e) {
+        throw Error("cannot read DICOM header: " + firstLine(e.GetDescription()), files.front());
+    }
     auto reader = itk::ImageSeriesReader<Image3>::New();
     reader->SetImageIO(itk::GDCMImageIO::New());
     reader->SetFileNames(files);
@@ -149,6 +193,7 @@ Volume<float> readDicomSeries(const fs::path& dir) {
     } catch (const itk::ExceptionObject& e) {
         throw Error("cannot read DICOM series: " + firstLine(e.GetDescription()), dir.string());
     }
+    checkSliceSteps(*reader->GetMetaDataDictionaryArray(), reader->GetOutput()->GetDirection(), dir);
     const auto* img = reader->GetOutput();
     Volume<float> v;
     const auto size = img->GetLargestPossibleRegion().GetSize();

@@ -17,6 +17,11 @@ bool looksLikeDicomSeries(const std::filesystem::path& dir);
 // Reads the largest series in `dir`; ITK sorts the slices by position.
 Volume<float> readDicomSeries(const std::filesystem::path& dir);
 
+// ITK's and GDCM's warnings are multi-line notes on stderr (even on cbrtf's own DICOM output,
+// whose positions are rounded to 6 digits); what matters reaches the user as cbrtf's one
+// error line. Process-wide, called by every reader.
+void silenceToolkitWarnings();
+
 struct DicomSeriesInfo {
     std::string patientName;
     std::string patientId;

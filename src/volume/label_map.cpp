@@ -41,10 +41,19 @@ LabelMapFile readLabelMapFile(const fs::path& path) {
     }
     const fs::path dir = path.parent_path();
     if (j.contains("cases")) {
+        if (!j["cases"].is_object()) throw Error("label map's \"cases\" must be an object (name -> case)", path.string());
         for (const auto& [name, c] : j["cases"].items()) {
-            const json files = c.value("files", json::object());
-            const std::string image = files.value("ct", files.value("ct_dicom_folder", std::string()));
-            const std::string labels = files.value("soi", std::string());
+            const json files = c.is_object() ? c.value("files", json::object()) : json();
+            if (!files.is_object()) throw Error("case '" + name + "' needs a \"files\" object", path.string());
+            auto file = [&](const char* key) {
+                if (!files.contains(key)) return std::string();
+                if (!files[key].is_string())
+                    throw Error("case '" + name + "': files." + key + " must be a file name", path.string());
+                return files[key].get<std::string>();
+            };
+            const std::string ct = file("ct"), folder = file("ct_dicom_folder");
+            const std::string image = ct.empty() ? folder : ct;
+            const std::string labels = file("soi");
             if (image.empty() || labels.empty())
                 throw Error("case '" + name + "' needs files.ct (or files.ct_dicom_folder) and files.soi", path.string());
             m.cases.push_back({name, dir / image, dir / labels});

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "volume/volume_io.h"
 
 namespace fs = std::filesystem;
 
@@ -33,6 +34,7 @@ struct Header {
     std::uint64_t nx = 1, ny = 1;
     int datatype = 0, bytesPerVoxel = 0;
     bool swap = false;
+    double pixdim[3] = {1, 1, 1};  // voxel spacing along i, j, k
 };
 
 Header parseHeader(const std::vector<unsigned char>& h, const std::string& where) {
@@ -50,7 +52,10 @@ Header parseHeader(const std::vector<unsigned char>& h, const std::string& where
         out.bytesPerVoxel = load<std::int16_t>(&h[14], out.swap) / 8;
         ndim = load<std::int64_t>(&h[16], out.swap);
         for (int d = 1; d <= ndim && d <= 7; ++d) out.voxels *= std::uint64_t(std::max<std::int64_t>(1, load<std::int64_t>(&h[16 + 8 * d], out.swap)));
-        out.dataOffset = std::uint64_t(load<std::int64_t>(&h[168], out.swap));
+        const std::int64_t offset = load<std::int64_t>(&h[168], out.swap);
+        if (offset < 544) throw Error("NIfTI-2 vox_offset " + std::to_string(offset) + " lies inside the header (at least 544)", where);
+        out.dataOffset = std::uint64_t(offset);
+        for (int d = 1; d <= 3; ++d) out.pixdim[d - 1] = load<double>(&h[104 + 8 * d], out.swap);
         out.nx = std::uint64_t(std::max<std::int64_t>(1, load<std::int64_t>(&h[24], out.swap)));
         out.ny = std::uint64_t(std::max<std::int64_t>(1, load<std::int64_t>(&h[32], out.swap)));
     } else {
@@ -58,11 +63,21 @@ Header parseHeader(const std::vector<unsigned char>& h, const std::string& where
         for (int d = 1; d <= ndim && d <= 7; ++d) out.voxels *= std::uint64_t(std::max<std::int16_t>(1, load<std::int16_t>(&h[40 + 2 * d], out.swap)));
         out.datatype = load<std::int16_t>(&h[70], out.swap);
         out.bytesPerVoxel = load<std::int16_t>(&h[72], out.swap) / 8;
-        out.dataOffset = std::uint64_t(load<float>(&h[108], out.swap));
+        const float offset = load<float>(&h[108], out.swap);
+        if (!(offset >= 352) || !std::isfinite(offset))
+            throw Error("NIfTI vox_offset " + std::to_string(offset) + " lies inside the header (at least 352)", where);
+        out.dataOffset = std::uint64_t(offset);
+        for (int d = 1; d <= 3; ++d) out.pixdim[d - 1] = load<float>(&h[76 + 4 * d], out.swap);
         out.nx = std::uint64_t(std::max<std::int16_t>(1, load<std::int16_t>(&h[42], out.swap)));
         out.ny = std::uint64_t(std::max<std::int16_t>(1, load<std::int16_t>(&h[44], out.swap)));
     }
     if (ndim < 1 || ndim > 7) throw Error("NIfTI header has an invalid number of dimensions", where);
+    // ITK would read a zero, NaN or negative spacing as 1 mm (a negative one also flips the axis).
+    for (int d = 0; d < std::min<std::int64_t>(ndim, 3); ++d)
+        if (!std::isfinite(out.pixdim[d]) || !(out.pixdim[d] > 0))
+            throw Error("NIfTI pixdim[" + std::to_string(d + 1) + "] is " + std::to_string(out.pixdim[d]) +
+                            "; voxel spacing must be positive",
+                        where);
     return out;
 }
 
@@ -103,6 +118,7 @@ void checkNiftiFile(const fs::path& path) {
     head.resize(in.read(head.data(), head.size(), where));
     const Header h = parseHeader(head, where);
     if (h.bytesPerVoxel <= 0) throw Error("NIfTI header has an invalid bitpix", where);
+    checkVoxelCount(h.voxels, path);
     const bool isFloat = h.datatype == 16 || h.datatype == 64;
     std::uint64_t pos = head.size(), index = 0, bad = 0, firstBad = 0;
     const std::uint64_t end = h.dataOffset + h.voxels * std::uint64_t(h.bytesPerVoxel);

@@ -10,6 +10,7 @@
 #include <itkNiftiImageIOFactory.h>
 #include <itkNrrdImageIOFactory.h>
 
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <mutex>
@@ -34,6 +35,7 @@ using ItkImage = itk::Image<P, 3>;
 void registerFormats() {
     static std::once_flag once;
     std::call_once(once, [] {
+        silenceToolkitWarnings();
         itk::NiftiImageIOFactory::RegisterOneFactory();
         itk::NrrdImageIOFactory::RegisterOneFactory();
         itk::MetaImageIOFactory::RegisterOneFactory();
@@ -57,7 +59,76 @@ void requireReadableFile(const fs::path& path) {
     }
 }
 
-void checkDimensionality(const fs::path& path) {
+bool endsWith(const std::string& s, const std::string& tail) {
+    return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// The detached-header formats name their data file in the header (MetaImage's
+// ElementDataFile, NRRD's "data file"). Read: where the data is, whether it is compressed,
+// and where it starts when it follows the header in the same file.
+struct RawData {
+    fs::path file;           // empty: no data file named (ITK's own checks apply)
+    bool compressed = false;
+    std::uint64_t offset = 0;
+};
+
+RawData rawDataOf(const fs::path& path) {
+    const std::string name = path.filename().string();
+    const bool meta = endsWith(name, ".mhd") || endsWith(name, ".mha");
+    const bool nrrd = endsWith(name, ".nhdr") || endsWith(name, ".nrrd");
+    if (!meta && !nrrd) return {};
+    std::ifstream in(path, std::ios::binary);
+    RawData r;
+    std::string line, dataName;
+    bool local = nrrd && endsWith(name, ".nrrd");
+    for (std::size_t n = 0; n < 1000 && std::getline(in, line); ++n) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        const auto sep = line.find(meta ? '=' : ':');
+        if (nrrd && line.empty()) break;  // the blank line that ends a NRRD header
+        if (sep == std::string::npos) continue;
+        std::string key = line.substr(0, sep), value = line.substr(sep + 1);
+        if (nrrd && !value.empty() && value.front() == '=') value.erase(0, 1);  // key:=value
+        auto trim = [](std::string& t) {
+            t.erase(0, t.find_first_not_of(" \t"));
+            t.erase(t.find_last_not_of(" \t") + 1);
+        };
+        trim(key);
+        trim(value);
+        if (meta && key == "CompressedData") r.compressed = value == "True" || value == "true";
+        if (nrrd && key == "encoding") r.compressed = value != "raw";
+        if ((meta && key == "ElementDataFile") || (nrrd && (key == "data file" || key == "datafile"))) {
+            dataName = value;
+            if (meta) break;  // MetaImage's last header line
+        }
+    }
+    if (meta && dataName.empty()) throw Error("MetaImage header names no ElementDataFile", path.string());
+    if (dataName == "LOCAL" || (nrrd && dataName.empty() && local)) {
+        r.file = path;
+        r.offset = std::uint64_t(std::max<std::streamoff>(0, std::streamoff(in.tellg())));
+        return r;
+    }
+    if (dataName.empty()) return {};
+    // A header may only name a data file beside it: no paths, no lists or patterns.
+    if (dataName.find_first_of("/\\%* ") != std::string::npos || dataName == "." || dataName == "..")
+        throw Error("the header's data file '" + dataName + "' is not a file beside it", path.string());
+    r.file = path.parent_path() / dataName;
+    return r;
+}
+
+void checkRawDataSize(const fs::path& path, const itk::ImageIOBase& io) {
+    const RawData raw = rawDataOf(path);
+    if (raw.file.empty() || raw.compressed) return;
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(raw.file, ec);
+    if (ec) throw Error("the header's data file " + raw.file.filename().string() + " cannot be read", path.string());
+    const std::uint64_t need = std::uint64_t(io.GetImageSizeInBytes());
+    if (size < raw.offset + need)
+        throw Error("the voxel data is cut short: the header needs " + std::to_string(need) + " bytes, the file holds " +
+                        std::to_string(size - std::min(size, raw.offset)),
+                    path.string());
+}
+
+void checkHeader(const fs::path& path) {
     registerFormats();
     auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::CommonEnums::IOFileMode::ReadMode);
     if (!io) throw Error("not an image format ITK can read (unknown extension or corrupt header)", path.string());
@@ -75,7 +146,16 @@ void checkDimensionality(const fs::path& path) {
     if (io->GetNumberOfComponents() != 1)
         throw Error("image has " + std::to_string(io->GetNumberOfComponents()) + " components per voxel; a scalar volume is needed",
                     path.string());
+    std::uint64_t voxels = 1;
+    for (unsigned d = 0; d < 3; ++d) voxels *= io->GetDimensions(d);
+    checkVoxelCount(voxels, path);
+    for (unsigned d = 0; d < 3; ++d)
+        if (!std::isfinite(io->GetSpacing(d)) || !(io->GetSpacing(d) > 0))
+            throw Error("voxel spacing along axis " + std::to_string(d) + " is not positive", path.string());
+    checkRawDataSize(path, *io);
 }
+
+std::atomic<std::uint64_t> voxelLimit{kDefaultMaxVoxels};
 
 // ITK 5.2's image IO is not safe to use from two threads at once, even on different
 // files: ThreadSanitizer reports a data race inside NiftiImageIO::ReadImageInformation
@@ -89,7 +169,7 @@ typename ItkImage<P>::Pointer readItk(const fs::path& path) {
     requireReadableFile(path);
     if (isNiftiPath(path)) checkNiftiFile(path);
     const std::lock_guard lock(itkReadMutex);
-    checkDimensionality(path);
+    checkHeader(path);
     auto reader = itk::ImageFileReader<ItkImage<P>>::New();
     reader->SetFileName(path.string());
     try {
@@ -227,5 +307,15 @@ void writeVolume(const CtVolume& v, const fs::path& path, CtPixel pixel) {
 }
 
 void writeVolume(const LabelVolume& v, const fs::path& path) { writeItk<std::uint8_t>(v, path); }
+
+void setMaxVoxels(std::uint64_t voxels) { voxelLimit = voxels; }
+std::uint64_t maxVoxels() { return voxelLimit; }
+
+void checkVoxelCount(std::uint64_t voxels, const fs::path& path) {
+    if (voxels > maxVoxels())
+        throw Error("the volume has " + std::to_string(voxels) + " voxels, more than the limit of " +
+                        std::to_string(maxVoxels()) + " (--max-voxels raises it)",
+                    path.string());
+}
 
 }  // namespace cbr
