@@ -34,6 +34,7 @@ printf '%s' $'\x00{"volume":"phantom_000_ct.nii.gz","from":[-100,0,0],"to":[100,
 printf '%s' $'\x04{"format":"slicer-vp","tf":'"$(cat "$seeds/tf_import/tf.json")"'}' >"$seeds/api/export"
 
 out=bench/results/fuzz.md
+[ "${#harnesses[@]}" -eq 4 ] || out=build-fuzz/fuzz-partial.md  # the committed table is of a full run
 {
   echo "# Fuzzing (bash bench/fuzz.sh $seconds)"
   echo
@@ -60,9 +61,10 @@ for h in "${harnesses[@]}"; do
   ASAN_OPTIONS=detect_leaks=0 "./build-fuzz/fuzz/${h}_fuzz" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=4096 \
     -artifact_prefix="$crashes/" -print_final_stats=1 "$corpus" "$seeds/$h" >"$log" 2>&1
   set -e
-  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
-  time=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' | tail -1)
+  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1 || true)
+  time=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' | tail -1 || true)
   found=$(find "$crashes" -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' | wc -l)
-  echo "| $h | $(describe "$h") | ${runs:-?} | ${time:-?} s | $found |" >>"$out"
+  [ -n "$time" ] && time="$time s" || time="stopped at its first crash"
+  echo "| $h | $(describe "$h") | ${runs:-?} | $time | $found |" >>"$out"
 done
 cat "$out"

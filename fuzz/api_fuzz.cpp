@@ -40,6 +40,12 @@ void expectAnswered(const cbr::ApiResponse& r) {
 
 }  // namespace
 
+// The KB is made here, outside the per-input timeout (it takes a minute under the sanitizers).
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+    api();
+    return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     if (size == 0) return 0;
     // The first byte picks the endpoint, the rest is the body.

@@ -199,6 +199,8 @@ TEST(Hardening, NiftiSpacingAndOffsetMustBeSane) {
     }
     ScratchDir tmp;
     EXPECT_NE(errorOf([&] { readCtVolume(patchedNifti(tmp, 108, -1000)); }).find("vox_offset"), std::string::npos);
+    ScratchDir huge;  // bench/fuzz.sh's first find: the conversion of this offset overflowed
+    EXPECT_NE(errorOf([&] { readCtVolume(patchedNifti(huge, 108, 2.5353e30f)); }).find("past any plausible"), std::string::npos);
     ScratchDir good;
     EXPECT_EQ(errorOf([&] { readCtVolume(patchedNifti(good, 80, 2.0f)); }), "");
 }

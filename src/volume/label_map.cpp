@@ -42,7 +42,9 @@ LabelMapFile readLabelMapFile(const fs::path& path) {
     const fs::path dir = path.parent_path();
     if (j.contains("cases")) {
         if (!j["cases"].is_object()) throw Error("label map's \"cases\" must be an object (name -> case)", path.string());
-        for (const auto& [name, c] : j["cases"].items()) {
+        for (const auto& item : j["cases"].items()) {
+            const std::string& name = item.key();
+            const json& c = item.value();
             const json files = c.is_object() ? c.value("files", json::object()) : json();
             if (!files.is_object()) throw Error("case '" + name + "' needs a \"files\" object", path.string());
             auto file = [&](const char* key) {

@@ -29,6 +29,10 @@ T load(const unsigned char* p, bool swap) {
     return v;
 }
 
+// 2^48 bytes: no volume file comes near it, and a float or int64 offset below it converts
+// exactly. (Found by bench/fuzz.sh: a float vox_offset of 2.5e30 overflowed the conversion.)
+constexpr double kMaxVoxOffset = 281474976710656.0;
+
 struct Header {
     std::uint64_t voxels = 1, dataOffset = 0;
     std::uint64_t nx = 1, ny = 1;
@@ -54,6 +58,8 @@ Header parseHeader(const std::vector<unsigned char>& h, const std::string& where
         for (int d = 1; d <= ndim && d <= 7; ++d) out.voxels *= std::uint64_t(std::max<std::int64_t>(1, load<std::int64_t>(&h[16 + 8 * d], out.swap)));
         const std::int64_t offset = load<std::int64_t>(&h[168], out.swap);
         if (offset < 544) throw Error("NIfTI-2 vox_offset " + std::to_string(offset) + " lies inside the header (at least 544)", where);
+        if (offset >= std::int64_t(kMaxVoxOffset))
+            throw Error("NIfTI-2 vox_offset " + std::to_string(offset) + " is past any plausible file size", where);
         out.dataOffset = std::uint64_t(offset);
         for (int d = 1; d <= 3; ++d) out.pixdim[d - 1] = load<double>(&h[104 + 8 * d], out.swap);
         out.nx = std::uint64_t(std::max<std::int64_t>(1, load<std::int64_t>(&h[24], out.swap)));
@@ -64,8 +70,10 @@ Header parseHeader(const std::vector<unsigned char>& h, const std::string& where
         out.datatype = load<std::int16_t>(&h[70], out.swap);
         out.bytesPerVoxel = load<std::int16_t>(&h[72], out.swap) / 8;
         const float offset = load<float>(&h[108], out.swap);
-        if (!(offset >= 352) || !std::isfinite(offset))
+        if (!(offset >= 352))
             throw Error("NIfTI vox_offset " + std::to_string(offset) + " lies inside the header (at least 352)", where);
+        if (!(offset < kMaxVoxOffset))  // beyond any file, and past what an integer offset holds
+            throw Error("NIfTI vox_offset " + std::to_string(offset) + " is past any plausible file size", where);
         out.dataOffset = std::uint64_t(offset);
         for (int d = 1; d <= 3; ++d) out.pixdim[d - 1] = load<float>(&h[76 + 4 * d], out.swap);
         out.nx = std::uint64_t(std::max<std::int16_t>(1, load<std::int16_t>(&h[42], out.swap)));
