@@ -54,31 +54,69 @@ TEST(TfOptimise, ReachesGivenVisibilityTargetsOnAPhantom) {
     EXPECT_NE(errorOf([&] { optimiseVisibility(tf, {0.5, 0.5}, shares); }).find("2 values for 3"), std::string::npos);
 }
 
-// Overlapping tents give each sample to the tent with the larger opacity: an SOI whose
-// opacity is far below its rival's owns nothing, and no small step changes that. The
-// restart from the initial opacities gets it out of that plateau.
-TEST(TfOptimise, RestartsFromThePlateauOfAnSoiThatOwnsNoSamples) {
-    TransferFunction tf = tentTransferFunction({{2, "artery", 100, 200, 300, TentSource::kb, 0},
-                                                {4, "liver", 100, 200, 300, TentSource::kb, 0},
-                                                {3, "kidney", 100, 200, 300, TentSource::kb, 0}});
-    setApexOpacities(tf, {1e-4, 0.5, 0.5});
-    const VisibilityShares ownership = [](const TransferFunction& t) {
-        const std::vector<double> o = apexOpacities(t);
-        const std::vector<double> raw = o[0] > o[1] ? std::vector<double>{o[0], 0, o[2]} : std::vector<double>{0, o[1], o[2]};
-        const double sum = raw[0] + raw[1] + raw[2];
-        return std::vector<double>{raw[0] / sum, raw[1] / sum, raw[2] / sum};
-    };
-    const std::vector<double> targets{0.8, 0.1, 0.1};
-    OptimiseOptions once;
-    once.restartAbove = 1e9;
-    const OptimiseResult stuck = optimiseVisibility(tf, targets, ownership, once);
-    EXPECT_FALSE(stuck.restarted);
-    EXPECT_LT(stuck.shares[0], 0.01) << "without the restart the artery stays at no share";
-    const OptimiseResult r = optimiseVisibility(tf, targets, ownership);
+// Each run starts from the tents' initial opacities: a TF carrying a previous run's zeros
+// (an SOI that owned no samples, on a plateau no small step leaves) is no trap.
+TEST(TfOptimise, StartsFromTheInitialOpacitiesNotAPreviousRunsZeros) {
+    const PhantomCase p = generatePhantom(5, 0);
+    TransferFunction tf = phantomTf(p, {"bone", "kidney", "liver"});
+    setApexOpacities(tf, {0, 0, 0});
+    const Camera view = makeCamera(p.ct.geom, {Projection::orthographic, 0, 0, 0, 1, 30, 96, 96});
+    const std::vector<double> targets = parseTargets("bone=0.4,kidney=0.3,liver=0.3", tf);
+    const OptimiseResult r = optimiseVisibility(tf, targets, visibilitySharesFor(p.ct, tf, view, {}));
+    for (std::size_t m = 0; m < targets.size(); ++m) EXPECT_NEAR(r.shares[m], targets[m], kTargetTolerance) << m;
+    EXPECT_EQ(r.missed(), 0u);
+    for (const TargetOutcome& t : r.outcomes) EXPECT_TRUE(t.met && t.reason.empty()) << t.text();
+}
+
+TEST(TfOptimise, ZeroTargetsGetNoOpacityAndTheRestStayVisible) {
+    const PhantomCase p = generatePhantom(5, 0);
+    const TransferFunction tf = phantomTf(p, {"bone", "kidney", "liver"});
+    const Camera view = makeCamera(p.ct.geom, {Projection::orthographic, 0, 0, 0, 1, 30, 96, 96});
+    const OptimiseResult r = optimiseVisibility(tf, parseTargets("kidney=1", tf), visibilitySharesFor(p.ct, tf, view, {}));
+    const std::vector<double> o = apexOpacities(r.tf);
+    EXPECT_EQ(o[0], 0);
+    EXPECT_EQ(o[2], 0);
+    EXPECT_GE(o[1], kMinVisibleOpacity);
+    EXPECT_NEAR(r.shares[1], 1, kTargetTolerance);
+    EXPECT_EQ(r.missed(), 0u);
+}
+
+// Two tents over the same range on a ramp of intensities: the one with the larger apex
+// owns every sample (the first listed on a tie), so no opacities give 0.25 / 0.65. The
+// artery starts on the plateau of owning nothing and leaves it by the restart; every miss
+// is reported with its reason, and nothing is called done.
+TEST(TfOptimise, UnreachableTargetsAreReportedPerSoiWithTheReason) {
+    const CtVolume ramp = rampVolume(makeGeometry({8, 24, 8}, {1, 1, 1}), {0, 200.0 / 23, 0}, 100);
+    TransferFunction tf = tentTransferFunction({{4, "liver", 90, 200, 310, TentSource::kb, 0},
+                                                {2, "artery", 90, 200, 310, TentSource::kb, 0},
+                                                {5, "lung", 2000, 2100, 2200, TentSource::kb, 0}});
+    const Camera view = makeCamera(ramp.geom, {Projection::orthographic, 0, 0, 0, 1, 30, 32, 32});
+    const std::vector<double> targets{0.25, 0.65, 0.1};
+    const OptimiseResult r = optimiseVisibility(tf, targets, visibilitySharesFor(ramp, tf, view, {}));
+    ASSERT_EQ(r.outcomes.size(), 3u);
+    EXPECT_EQ(r.missed(), 3u);
+    EXPECT_NEAR(r.shares[1], 1, 1e-9) << "the artery (larger target) owns everything at the optimum";
+    EXPECT_EQ(r.outcomes[0].text(), "liver: 0.00 of 0.25: its intensity range lies inside artery's");
+    EXPECT_EQ(r.outcomes[2].text(), "lung: 0.00 of 0.10: no voxel of its intensity range is visible in this view");
+    EXPECT_FALSE(r.outcomes[1].met);
+    EXPECT_NE(r.outcomes[1].reason.find("compete"), std::string::npos) << r.outcomes[1].text();
     EXPECT_TRUE(r.restarted);
-    EXPECT_GT(r.shares[0], 0.7) << "the restart reaches the artery's target";
-    EXPECT_LT(r.residual, stuck.residual);
-    EXPECT_NE(r.stopReason.find("after a restart"), std::string::npos) << r.stopReason;
+    EXPECT_NE(r.stopReason.find("no share at full opacity"), std::string::npos) << r.stopReason;
+}
+
+// A share capped by the view (a small or hidden SOI): the reason gives the most it can get.
+TEST(TfOptimise, ATargetAboveWhatTheViewAllowsSaysHowMuchIsPossible) {
+    TransferFunction tf = tentTransferFunction({{2, "artery", 100, 200, 300, TentSource::kb, 0},
+                                                {4, "liver", 300, 400, 500, TentSource::kb, 0}});
+    const VisibilityShares capped = [](const TransferFunction& t) {
+        const std::vector<double> o = apexOpacities(t);
+        const double a = 0.2 * o[0], l = o[1];
+        return a + l > 0 ? std::vector<double>{a / (a + l + 0.5 * o[0]), (l + 0.5 * o[0]) / (a + l + 0.5 * o[0])}
+                         : std::vector<double>{0, 0};
+    };
+    const OptimiseResult r = optimiseVisibility(tf, {0.9, 0.1}, capped);
+    ASSERT_FALSE(r.outcomes[0].met);
+    EXPECT_NE(r.outcomes[0].reason.find("reaches at most 0.29"), std::string::npos) << r.outcomes[0].text();
 }
 
 TEST(TfQuarterView, ShowsThreeSlicesWithTheLineAndTheDvr) {

@@ -19,6 +19,7 @@ const state = {
   tf: null,          // cbrtf TF JSON
   targets: [],       // per component, as the sliders hold them (normalised when sent)
   shares: [],        // reached visibility per component, when known
+  outcomes: [],      // per component, the optimiser's verdict on its target ({met, text})
 };
 
 // Progress and errors: one status line with a spinner and the elapsed time, one banner.
@@ -89,7 +90,7 @@ const dvr = new DvrView($('dvr'), (camera, shading) =>
 
 const editor = new TfEditor($('tf'), {
   onChange: () => dvr.request(true),
-  onCommit: () => { state.shares = []; dvr.request(false); drawSois(); },  // shares were of the old TF
+  onCommit: () => { state.shares = []; state.outcomes = []; dvr.request(false); drawSois(); },  // shares were of the old TF
 });
 
 // A starting TF before any query: the KB's bone tent, so the DVR shows something familiar.
@@ -108,10 +109,11 @@ function startingTf() {
   return bone ? { format: 'cbrtf-transfer-function', version: 1, components: [tentComponent(bone)] } : null;
 }
 
-function setTf(tf, targets, shares) {
+function setTf(tf, targets, shares, outcomes) {
   state.tf = tf;
   state.targets = targets || tf.components.map(() => 1 / tf.components.length);
   state.shares = shares || [];
+  state.outcomes = outcomes || [];
   editor.set(tf);
   drawSois();
   dvr.request(false);
@@ -158,6 +160,14 @@ function drawSois() {
     };
     row.append(swatch, name, slider, share, del);
     box.append(row);
+    const outcome = state.outcomes[i];
+    if (outcome && !outcome.met) {  // the optimiser says which target it missed, and why
+      const miss = document.createElement('p');
+      miss.className = 'miss';
+      miss.dataset.soi = c.name;
+      miss.textContent = `not reached: ${outcome.text}`;
+      box.append(miss);
+    }
   });
   const add = $('add-soi');
   add.replaceChildren();
@@ -182,7 +192,7 @@ function targetSpec() {
 
 $('optimise').onclick = () => withProgress('Optimising visibility…', async () => {
   const r = await api.optimise({ volume: state.volume.id, tf: state.tf, targets: targetSpec() });
-  setTf(r.tf, state.targets, r.shares);
+  setTf(r.tf, state.targets, r.shares, r.outcomes);
 });
 
 $('export').onclick = () => withProgress('Exporting…', async () => {
@@ -244,7 +254,7 @@ function showResult(r) {
   }
   $('found')?.remove();
   $('sois').before(found);
-  setTf(r.tf, r.targets, r.shares);
+  setTf(r.tf, r.targets, r.shares, r.outcomes);
   renderMatches($('matches'), r, state.kb);
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 #include <sstream>
+#include <ostream>
 
 namespace cbr {
 
@@ -36,6 +37,23 @@ Error forCli(const Error& e, const std::string& volume) {
     if (e.where() == "volume" && !volume.empty()) return Error(e.reason(), volume);
     const auto it = kOptions.find(e.where());
     return it == kOptions.end() ? e : Error(e.reason(), it->second);
+}
+
+std::string percent(double share) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.1f%%", 100 * share);
+    return b;
+}
+
+void printTargetOutcomes(std::ostream& out, const OptimiseResult& r) {
+    const std::size_t missed = r.missed();
+    if (missed == 0) {
+        out << "all " << r.outcomes.size() << " visibility targets reached (within " << percent(kTargetTolerance) << ")\n";
+        return;
+    }
+    out << missed << " of " << r.outcomes.size() << " visibility targets not reached:\n";
+    for (const TargetOutcome& t : r.outcomes)
+        if (!t.met) out << "  " << t.text() << "\n";
 }
 
 }  // namespace cbr

@@ -1,12 +1,14 @@
-// Argument parsing shared by the CLI commands, and the CLI's names for the places library
-// errors give; errors name the option.
+// Argument parsing and output shared by the CLI commands, and the CLI's names for the
+// places library errors give; errors name the option.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "core/vec3.h"
+#include "tf/optimise.h"
 
 namespace cbr {
 
@@ -19,5 +21,11 @@ Vec3 parsePoint(const std::string& text, const std::string& option);
 // "method", "width"), the CLI its options ("--target", "--method", "--size"). A file name
 // or an unknown place is kept; `volume` names the file a line was drawn through.
 Error forCli(const Error& e, const std::string& volume = {});
+
+std::string percent(double share);  // 0.253 -> "25.3%"
+
+// After an optimisation: "all N visibility targets reached", or how many were missed and,
+// per SOI missed, its reached share and the reason (TargetOutcome::text).
+void printTargetOutcomes(std::ostream& out, const OptimiseResult& r);
 
 }  // namespace cbr

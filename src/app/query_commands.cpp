@@ -118,12 +118,6 @@ struct QueryCommandOptions : LineOptions {
     bool noOptimise = false, force = false;
 };
 
-std::string percent(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1f%%", 100 * v);
-    return b;
-}
-
 void runQueryCommand(const QueryCommandOptions& o) {
     TfDesignOptions d;
     d.retrieval.method = parseMethod(o.method);
@@ -160,9 +154,11 @@ void runQueryCommand(const QueryCommandOptions& o) {
                       d.optimise ? percent(r.optimised.shares[m]).c_str() : "-", percent(r.optimised.targets[m]).c_str());
         std::cout << line;
     }
-    if (d.optimise)
+    if (d.optimise) {
         std::cout << "residual " << r.optimised.initialResidual << " -> " << r.optimised.residual << " after "
                   << r.optimised.evaluations << " visibility passes (" << r.optimised.stopReason << ")\n";
+        printTargetOutcomes(std::cout, r.optimised);
+    }
     std::cout << "TF written to " << o.out.string() << "\n";
 }
 

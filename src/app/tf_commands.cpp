@@ -24,12 +24,6 @@ namespace fs = std::filesystem;
 namespace cbr {
 namespace {
 
-std::string percent(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1f%%", 100 * v);
-    return b;
-}
-
 struct RenderCommandOptions {
     fs::path volume, tf, out;
     std::string tfFormat;
@@ -76,7 +70,9 @@ void runTfOptimise(const TfOptimiseOptions& o) {
                   << ", visibility " << percent(r.initialShares[m]) << " -> " << percent(r.shares[m]) << " (target "
                   << percent(r.targets[m]) << ")\n";
     std::cout << "residual " << r.initialResidual << " -> " << r.residual << " after " << r.evaluations
-              << " visibility passes (" << r.stopReason << ")\nTF written to " << o.out.string() << "\n";
+              << " visibility passes (" << r.stopReason << ")\n";
+    printTargetOutcomes(std::cout, r);
+    std::cout << "TF written to " << o.out.string() << "\n";
 }
 
 struct TfExportOptions {

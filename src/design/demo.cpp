@@ -80,6 +80,16 @@ void writeQueryPicture(const LabelledVolume& v, const DemoLine& line, const Quer
     writePng(img, path);
 }
 
+// The optimiser's verdict on every target, in one sentence.
+std::string targetsSentence(const OptimiseResult& r) {
+    if (r.missed() == 0) return "Every target was reached within 1 percentage point.";
+    std::string s = std::to_string(r.missed()) + " of " + std::to_string(r.outcomes.size()) + " targets were not reached:";
+    for (const TargetOutcome& t : r.outcomes)
+        if (!t.met) s.append(" ").append(t.text()).append(";");
+    s.back() = '.';
+    return s;
+}
+
 }  // namespace
 
 void runDemo(const DemoOptions& o) {
@@ -172,7 +182,7 @@ void runDemo(const DemoOptions& o) {
         md << row;
     }
     md << "\nResidual sum of squares " << opt.initialResidual << " -> " << opt.residual << " after " << opt.evaluations
-       << " visibility passes (" << opt.stopReason << "). TFs: `tf_initial.json`, `tf_optimised.json` (render them with "
+       << " visibility passes (" << opt.stopReason << "). " << targetsSentence(opt) << " TFs: `tf_initial.json`, `tf_optimised.json` (render them with "
           "`cbrtf render`, export with `cbrtf tf export`).\n\n"
        << "Before optimisation (axial, coronal / sagittal, DVR; the line coloured by its transferred labels):\n\n"
           "![initial](quarter_initial.png)\n\nAfter:\n\n![optimised](quarter_optimised.png)\n";

@@ -50,6 +50,10 @@ nlohmann::json queryJson(const QueryContext& c, const QueryResult& r) {
 }
 
 nlohmann::json optimisedJson(const OptimiseResult& r) {
+    nlohmann::json outcomes = nlohmann::json::array();
+    for (const TargetOutcome& t : r.outcomes)
+        outcomes.push_back({{"name", t.name}, {"target", t.target}, {"reached", t.reached}, {"met", t.met},
+                            {"reason", t.reason}, {"text", t.text()}});
     return {{"tf", transferFunctionToJson(r.tf)},
             {"targets", r.targets},
             {"shares_initial", r.initialShares},
@@ -57,7 +61,9 @@ nlohmann::json optimisedJson(const OptimiseResult& r) {
             {"residual_initial", r.initialResidual},
             {"residual", r.residual},
             {"evaluations", r.evaluations},
-            {"stop", r.stopReason}};
+            {"stop", r.stopReason},
+            {"targets_missed", r.missed()},
+            {"outcomes", outcomes}};
 }
 
 nlohmann::json designJson(const QueryContext& c, const TfDesign& d) {

@@ -15,7 +15,8 @@ namespace cbr {
 nlohmann::json queryJson(const QueryContext& context, const QueryResult& r);
 
 // {"tf", "targets", "shares_initial", "shares", "residual_initial", "residual",
-//  "evaluations", "stop"}
+//  "evaluations", "stop", "targets_missed", "outcomes": [{"name", "target", "reached",
+//  "met", "reason", "text"}]}
 nlohmann::json optimisedJson(const OptimiseResult& r);
 
 // queryJson + optimisedJson + {"tents", "tf_initial"}.

@@ -165,6 +165,11 @@ try {
   assert.equal(shares.length, await page.locator('#sois .soi').count(), 'each SOI has a reached share');
   const firstShare = shares[0];
   assert.ok(firstShare === Math.max(...shares), `the SOI with the largest target got the largest share (${shares})`);
+  const outcomes = await page.evaluate(() => window.cbrtf.state.outcomes);
+  assert.equal(outcomes.length, shares.length, 'the optimiser gives a verdict on every target');
+  const missed = outcomes.filter((o) => !o.met).map((o) => o.text);
+  assert.deepEqual(await page.locator('#sois .miss').allInnerTexts(), missed.map((t) => `not reached: ${t}`),
+    'every missed target is shown with its reached share and reason');
 
   await page.locator('#format').selectOption('slicer-vp');
   const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#export').click()]);
