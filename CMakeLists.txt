@@ -72,7 +72,7 @@ cbrtf_module(profile
   SOURCES src/profile/bounds.cpp src/profile/distances.cpp src/profile/dtw_kernel.cpp src/profile/search.cpp
   PUBLIC cbrtf_core)
 cbrtf_module(report
-  SOURCES src/report/bar_chart.cpp
+  SOURCES src/report/bar_chart.cpp src/report/legend.cpp
   PUBLIC cbrtf_core
   PRIVATE ${OpenCV_LIBS})
 cbrtf_module(rays
@@ -89,7 +89,7 @@ cbrtf_module(kb
   PUBLIC cbrtf_rays cbrtf_features nlohmann_json::nlohmann_json
   PRIVATE SQLite::SQLite3 ZLIB::ZLIB)
 cbrtf_module(tf
-  SOURCES src/tf/transfer_function.cpp src/tf/tents.cpp src/tf/tf_json.cpp src/tf/targets.cpp src/tf/tf_exchange.cpp
+  SOURCES src/tf/transfer_function.cpp src/tf/tents.cpp src/tf/ownership.cpp src/tf/tf_json.cpp src/tf/targets.cpp src/tf/tf_exchange.cpp
           src/tf/optimise.cpp
   PUBLIC cbrtf_volume nlohmann_json::nlohmann_json
   PRIVATE NLopt::nlopt)
@@ -115,6 +115,7 @@ target_compile_options(cbrtf_phantom PRIVATE -ffp-contract=off)
 cbrtf_module(design
   SOURCES src/design/query_context.cpp src/design/tf_design.cpp src/design/design_json.cpp src/design/kb_features.cpp
           src/design/phantom_population.cpp src/design/demo.cpp src/design/evaluation_runs.cpp
+          src/design/tf_legend.cpp src/design/view.cpp
   PUBLIC cbrtf_retrieval cbrtf_render cbrtf_phantom nlohmann_json::nlohmann_json)
 cbrtf_module(app
   SOURCES src/app/cli_args.cpp src/app/commands.cpp src/app/data_commands.cpp src/app/kb_commands.cpp

@@ -147,18 +147,46 @@ TEST(Camera, AzimuthElevationAndRollTurnTheFrame) {
 }
 
 TEST(Camera, ZoomAndFieldOfViewSetThePixelSize) {
-    const Geometry g = makeGeometry({11, 11, 11}, {1, 1, 1});  // bounding sphere radius 5*sqrt(3)
+    const Geometry g = makeGeometry({11, 11, 11}, {1, 1, 1});  // 10 mm across; bounding sphere radius 5*sqrt(3)
     CameraSpec s;
     s.width = 100;
     s.height = 50;
-    EXPECT_NEAR(makeCamera(g, s).pixelSize, 2 * 5 * std::sqrt(3.0) / 50, 1e-12) << "the sphere fits the smaller side";
+    EXPECT_NEAR(makeCamera(g, s).pixelSize, 1.03 * 10 / 50, 1e-12) << "the box's projection fits the tighter side";
     s.zoom = 2;
-    EXPECT_NEAR(makeCamera(g, s).pixelSize, 5 * std::sqrt(3.0) / 50, 1e-12);
+    EXPECT_NEAR(makeCamera(g, s).pixelSize, 1.03 * 5 / 50, 1e-12);
     s.projection = Projection::perspective;
     s.fieldOfViewDeg = 90;
     const Camera p = makeCamera(g, s);
     EXPECT_NEAR(p.pixelSize, 2 * 1.0 / (2 * 50), 1e-12);
     EXPECT_NEAR(norm(p.target - p.eye), 5 * std::sqrt(3.0) / std::sin(std::numbers::pi / 4), 1e-9);
+}
+
+// The default view frames the body, not the air around it, and sees a thin slab face-on.
+TEST(Camera, FramesTheGivenBoxAndSeesAThinSlabFaceOn) {
+    const Geometry g = makeGeometry({101, 101, 101}, {1, 1, 1});
+    CameraSpec s;
+    s.width = s.height = 100;
+    const ViewBox body{{20, 40, 30}, {80, 60, 70}};  // 60 wide (x), 20 deep (y), 40 tall (z)
+    const Camera c = makeCamera(g, s, body);
+    EXPECT_NEAR(c.target.x, 50, 1e-9);
+    EXPECT_NEAR(c.target.y, 50, 1e-9);
+    EXPECT_NEAR(c.target.z, 50, 1e-9);
+    EXPECT_NEAR(c.pixelSize, 1.03 * 60 / 100, 1e-12) << "the 60 mm width fills the image, less the margin";
+    const auto hit = pickRay(c, g, 50, 50);
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_NEAR(hit->tEntry, norm(g.indexToPhysical({50, 0, 50}) - c.eye), 1e-6) << "rays start outside the whole volume";
+    EXPECT_FALSE(pickRay(c, g, 0.5, 50).has_value() && pickRay(c, g, 0.5, 50)->ray.origin.x > 21)
+        << "the left image edge sits at the body's left side";
+
+    const ViewBox slab{{0, 0, 45}, {100, 100, 55}};  // 100 x 100 x 10 mm: a few axial slices
+    const CameraSpec face = defaultDirection(g, slab, s);
+    EXPECT_EQ(face.elevationDeg, -90);
+    const Camera below = makeCamera(g, face, slab);
+    EXPECT_NEAR(below.forward.z, 1, 1e-12) << "looking up from the feet";
+    EXPECT_NEAR(below.up.y, -1, 1e-12) << "anterior up, as axial slices are shown";
+    EXPECT_NEAR(below.right.x, 1, 1e-12) << "the patient's left on the viewer's right";
+    EXPECT_EQ(defaultDirection(g, body, s).elevationDeg, 0) << "a body of ordinary shape: the anterior view";
+    EXPECT_NE(errorOf([&] { makeCamera(g, s, ViewBox{{5, 0, 0}, {4, 1, 1}}); }).find("(frame)"), std::string::npos);
 }
 
 TEST(Camera, RejectsEveryInsaneArgument) {
@@ -316,7 +344,7 @@ TEST(RenderDvr, CubeRegressionByImageStatistics) {
     const TransferLut lut = boxLut(50, 150, 0.5f, {0.8f, 0.4f, 0.2f});
     CameraSpec s;
     s.width = s.height = 64;
-    s.zoom = 47 * std::sqrt(3.0) / 64;  // 1 mm per pixel
+    s.zoom = 1.03 * 47 / 64;  // 1 mm per pixel
     const Camera cam = makeCamera(g, s);
     ASSERT_NEAR(cam.pixelSize, 1, 1e-12);
     RenderOptions o;

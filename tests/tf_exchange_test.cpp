@@ -38,11 +38,14 @@ TransferFunction richTf() {
     return tf;
 }
 
+// Colour under zero opacity draws nothing, and the exchange formats need not keep it.
 void expectSameLut(const TransferLut& a, const TransferLut& b) {
     ASSERT_EQ(a.rgba.size(), b.rgba.size());
-    for (std::size_t i = 0; i < a.rgba.size(); ++i)
-        for (int k = 0; k < 4; ++k)
-            ASSERT_NEAR(a.rgba[i][k], b.rgba[i][k], 1e-6) << "entry " << i << " channel " << k;
+    for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+        ASSERT_NEAR(a.rgba[i][3], b.rgba[i][3], 1e-6) << "entry " << i << " opacity";
+        if (a.rgba[i][3] == 0) continue;
+        for (int k = 0; k < 3; ++k) ASSERT_NEAR(a.rgba[i][k], b.rgba[i][k], 1e-6) << "entry " << i << " channel " << k;
+    }
 }
 
 void writeFile(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
@@ -117,7 +120,7 @@ TEST(TfExchange, RandomTentsRoundTripInEveryFormat) {
 
 TEST(TfExchange, SlicerVpLayout) {
     TransferFunction tf;
-    tf.components.push_back(tentComponent("liver", {1, 0.5, 0}, 20, 60, 100, 0.25));
+    tf.components.push_back(tentComponent("liver", {1, 0.5, 0}, 20, 60, 100, 0.25, TentFeet::black));
     const std::string vp = toSlicerVp(tf);
     EXPECT_EQ(vp,
               "1\n1\n0.9\n0.1\n0.2\n10\n"
@@ -137,8 +140,8 @@ TEST(TfExchange, SlicerVpLayout) {
 
 TEST(TfExchange, CrossingsBecomeJumpsOfOneDouble) {
     TransferFunction tf;
-    tf.components.push_back(tentComponent("a", {1, 0, 0}, 0, 100, 200));
-    tf.components.push_back(tentComponent("b", {0, 0, 1}, 100, 200, 300));
+    tf.components.push_back(tentComponent("a", {1, 0, 0}, 0, 100, 200, kInitialApexOpacity, TentFeet::black));
+    tf.components.push_back(tentComponent("b", {0, 0, 1}, 100, 200, 300, kInitialApexOpacity, TentFeet::black));
     const auto curve = unionCurve(tf);
     std::size_t at = 0;
     while (at < curve.size() && curve[at].hu != 150) ++at;

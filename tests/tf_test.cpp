@@ -9,6 +9,7 @@
 #include "core/paths.h"
 #include "render/mpr.h"
 #include "test_support.h"
+#include "tf/ownership.h"
 #include "tf/targets.h"
 #include "tf/tents.h"
 #include "tf/tf_json.h"
@@ -24,8 +25,8 @@ const Rgb kRed{1, 0, 0}, kBlue{0, 0, 1}, kGreen{0, 1, 0};
 
 TransferFunction twoTents() {  // overlapping on [100, 200], crossing at 150
     TransferFunction tf;
-    tf.components.push_back(tentComponent("a", kRed, 0, 100, 200));
-    tf.components.push_back(tentComponent("b", kBlue, 100, 200, 300));
+    tf.components.push_back(tentComponent("a", kRed, 0, 100, 200, kInitialApexOpacity, TentFeet::black));
+    tf.components.push_back(tentComponent("b", kBlue, 100, 200, 300, kInitialApexOpacity, TentFeet::black));
     return tf;
 }
 
@@ -48,19 +49,23 @@ TEST(TfModel, ApexColoursAreTheSlicePalette) {
     }
 }
 
-TEST(TfModel, TentHasBlackFeetAndTheApexColour) {
+TEST(TfModel, TentHasTheApexColourAndTheFeetItsStyleGives) {
     const TfComponent t = tentComponent("bone", kGreen, 200, 700, 1500);
     ASSERT_EQ(t.points.size(), 3u);
-    EXPECT_EQ(t.points[0], (TfPoint{200, 0, {0, 0, 0}}));
+    EXPECT_EQ(t.points[0], (TfPoint{200, 0, kGreen})) << "coloured feet by default: the tent reads as one colour";
     EXPECT_EQ(t.points[1], (TfPoint{700, kInitialApexOpacity, kGreen}));
-    EXPECT_EQ(t.points[2], (TfPoint{1500, 0, {0, 0, 0}}));
+    EXPECT_EQ(t.points[2], (TfPoint{1500, 0, kGreen}));
     EXPECT_EQ(t.apex, 1u);
+    const TfComponent paper = tentComponent("bone", kGreen, 200, 700, 1500, kInitialApexOpacity, TentFeet::black);
+    EXPECT_EQ(paper.points[0], (TfPoint{200, 0, {0, 0, 0}})) << "the paper's black feet";
+    EXPECT_EQ(paper.points[1], (TfPoint{700, kInitialApexOpacity, kGreen}));
+    EXPECT_EQ(paper.points[2], (TfPoint{1500, 0, {0, 0, 0}}));
     EXPECT_NE(errorOf([] { tentComponent("x", kGreen, 10, 10, 20); }), "");
 }
 
 TEST(TfModel, LutAtTentPointsAndInBetween) {
     TransferFunction tf;
-    tf.components.push_back(tentComponent("liver", {0.8, 0.4, 0.2}, 0, 100, 300));
+    tf.components.push_back(tentComponent("liver", {0.8, 0.4, 0.2}, 0, 100, 300, kInitialApexOpacity, TentFeet::black));
     const TransferLut lut = toLut(tf);
     ASSERT_EQ(lut.rgba.size(), 4096u);
     ASSERT_EQ(lut.component.size(), 4096u);
@@ -107,8 +112,8 @@ TEST(TfModel, OverlappingTentsTakeTheMaximumAndItsOwner) {
     EXPECT_NEAR(s.rgba[entryOf(150)][2], 0.5, 1e-7);
 
     TransferFunction feet;  // two tents touching at a shared foot
-    feet.components.push_back(tentComponent("a", kRed, 0, 50, 100));
-    feet.components.push_back(tentComponent("b", kBlue, 100, 150, 200));
+    feet.components.push_back(tentComponent("a", kRed, 0, 50, 100, kInitialApexOpacity, TentFeet::black));
+    feet.components.push_back(tentComponent("b", kBlue, 100, 150, 200, kInitialApexOpacity, TentFeet::black));
     const TransferLut f = toLut(feet);
     EXPECT_EQ(f.component[entryOf(100)], 0);
     EXPECT_EQ(f.rgba[entryOf(100)][3], 0);
@@ -188,6 +193,9 @@ TEST(TfModel, UnionCurveReproducesTheUnionEverywhere) {
     ramp.name = "ramp";
     ramp.points = {{500, 0.2, {0.5, 0.5, 0.5}}, {600, 0.4, {1, 1, 0}}};
     tf.components.push_back(ramp);
+    TfComponent clipped = tentComponent("clipped", kGreen, 700, 800, 900);  // coloured feet, owned in two parts
+    clipped.owned = {{690, 760.5}, {820.25, 850}};
+    tf.components.push_back(clipped);
     const auto curve = unionCurve(tf);
     TfComponent asOne;
     asOne.name = "curve";
@@ -195,12 +203,15 @@ TEST(TfModel, UnionCurveReproducesTheUnionEverywhere) {
     EXPECT_EQ(curve.front().value, TfValue{}) << "transparent black at the ends";
     EXPECT_EQ(curve.back().value, TfValue{});
     for (std::size_t i = 1; i < curve.size(); ++i) ASSERT_LT(curve[i - 1].hu, curve[i].hu);
-    for (double hu = -10; hu <= 620; hu += 0.125) {
+    for (double hu = -10; hu <= 920; hu += 0.125) {
         const TfValue u = evaluate(tf, hu).value;
         const TfValue c = evaluateComponent(asOne, hu).value_or(TfValue{});
         ASSERT_NEAR(u.opacity, c.opacity, 1e-9) << hu;
+        if (u.opacity == 0) continue;  // colour under zero opacity draws nothing
         for (int k = 0; k < 3; ++k) ASSERT_NEAR(u.colour[k], c.colour[k], 1e-9) << hu;
     }
+    EXPECT_GT(evaluate(tf, 760.5).value.opacity, 0);
+    EXPECT_EQ(evaluate(tf, 761).component, -1) << "outside its owned intervals a component draws nothing";
 }
 
 // ---- tents ----
@@ -245,7 +256,9 @@ TEST(TfTents, PercentilesInterpolateBetweenOrderStatistics) {
 
 TEST(TfTents, FromTheQuerysLabelledSamples) {
     const Profile p = knownProfile();
-    const auto tents = tentsFromLabelledSamples(p.hu, p.labels, {5, 3}, SoiVocabulary::defaults(), kKb);
+    TentOptions paper;
+    paper.widenSamples = 0;
+    const auto tents = tentsFromLabelledSamples(p.hu, p.labels, {5, 3}, SoiVocabulary::defaults(), kKb, paper);
     ASSERT_EQ(tents.size(), 2u);
     const Tent& liver = tents[0];
     EXPECT_EQ(liver.name, "liver");
@@ -344,7 +357,115 @@ TEST(TfTents, TentTransferFunctionUsesTheSlicePalette) {
     EXPECT_NO_THROW(validateTransferFunction(tf));
 }
 
+// A bone grazed by the line (few samples of the cortex, narrow) widens towards the KB's
+// bone; a liver crossed end to end (many samples as wide as the KB's) keeps its tent.
+TEST(TfTents, FewOrNarrowSamplesWidenTowardsTheKb) {
+    Profile p;
+    p.add(3, {400, 410, 420, 430, 440, 450});
+    for (int i = 0; i < 200; ++i) p.add(5, {float(20 + 80 * (i % 41) / 40.0)});
+    const std::vector<SoiIntensityStats> kb{{3, 5000, 150, 500, 1200}, {5, 5000, 20, 60, 100}};
+    const auto paper = [] { TentOptions o; o.widenSamples = 0; return o; }();
+    const auto narrow = tentsFromLabelledSamples(p.hu, p.labels, {3, 5}, SoiVocabulary::defaults(), kb, paper);
+    const auto wide = tentsFromLabelledSamples(p.hu, p.labels, {3, 5}, SoiVocabulary::defaults(), kb);
+    EXPECT_NEAR(narrow[0].low, 401, 1e-9);
+    EXPECT_NEAR(narrow[0].high, 449, 1e-9);
+    // w = 6 / 26 * min(1, 48 / (0.5 * 1050)) = 0.0211: the feet move almost to the KB's.
+    const double w = 6.0 / 26 * (48 / 525.0);
+    EXPECT_NEAR(wide[0].low, w * 401 + (1 - w) * 150, 1e-9);
+    EXPECT_NEAR(wide[0].high, w * 449 + (1 - w) * 1200, 1e-9);
+    EXPECT_EQ(wide[0].mean, narrow[0].mean) << "the apex stays the query's";
+    EXPECT_NEAR(wide[1].low, narrow[1].low, 0.5) << "many samples spread like the KB's keep their feet";
+    EXPECT_NEAR(wide[1].high, narrow[1].high, 0.5);
+    EXPECT_LE(wide[1].low, narrow[1].low);
+    EXPECT_GE(wide[1].high, narrow[1].high) << "never narrowed";
+}
+
+TEST(TfTents, TheBodysOtherTissueHasATentToo) {
+    const Profile p = knownProfile();  // two samples of `other` (label 1): too few, no KB stats
+    EXPECT_FALSE(tissueTent(p.hu, p.labels, 1, "other", kKb).has_value());
+    const std::vector<SoiIntensityStats> kb{{1, 9000, -120, 20, 80}};
+    const auto t = tissueTent(p.hu, p.labels, 1, "other", kb);
+    ASSERT_TRUE(t.has_value());
+    EXPECT_EQ(t->source, TentSource::kb);
+    EXPECT_EQ(t->low, -120);
+}
+
+// ---- overlap resolution ----
+
+TEST(TfOwnership, TheLikelierSoiOwnsEachIntensity) {
+    const Tent liver{5, "liver", 0, 100, 200, TentSource::query, 50};
+    const Tent spleen{7, "spleen", 80, 120, 160, TentSource::query, 50};
+    EXPECT_NEAR(tentDensity(liver, 100), 0.01, 1e-12) << "unit area: 2 / width at the apex";
+    EXPECT_EQ(tentDensity(liver, 0), 0);
+    const auto owned = resolveOwnership({liver, spleen});
+    ASSERT_EQ(owned.size(), 2u);
+    // The spleen's narrower triangle (peak 0.025) beats the liver's around 120; the liver keeps
+    // both flanks. Crossings (0.5 HU grid): 0.025 (h - 80) / 40 = 0.01 h / 100 -> h = 95.24;
+    // on the right 0.025 (160 - h) / 40 = 0.01 (200 - h) / 100 -> h = 152.38.
+    ASSERT_EQ(owned[1].size(), 1u);
+    EXPECT_NEAR(owned[1][0].lo, 95.24, 0.5);
+    EXPECT_NEAR(owned[1][0].hi, 152.38, 0.5);
+    ASSERT_EQ(owned[0].size(), 2u);
+    EXPECT_NEAR(owned[0][0].lo, 0, 0.5);
+    EXPECT_EQ(owned[0][0].hi, owned[1][0].lo) << "the boundary is shared, no gap";
+    EXPECT_EQ(owned[0][1].lo, owned[1][0].hi);
+    EXPECT_NEAR(owned[0][1].hi, 200, 0.5);
+
+    // Applied to the TF, which SOI draws an intensity no longer follows the opacities.
+    TransferFunction tf = tentTransferFunction({liver, spleen});
+    applyOwnership(tf, owned);
+    for (const auto& opacities : std::vector<std::vector<double>>{{1, 0.01}, {0.01, 1}}) {
+        setApexOpacities(tf, opacities);
+        EXPECT_EQ(evaluate(tf, 120).component, 1);
+        EXPECT_EQ(evaluate(tf, 60).component, 0);
+        EXPECT_EQ(evaluate(tf, 170).component, 0);
+    }
+    EXPECT_NO_THROW(validateTransferFunction(tf));
+
+    // A rival that is no SOI takes the intensities it explains best and draws nothing there.
+    const Tent wall{1, "other", -100, 20, 60, TentSource::kb, 0};
+    const auto withWall = resolveOwnership({liver, spleen}, {wall});
+    EXPECT_GT(withWall[0].front().lo, 5) << "the liver's foot is left to the body wall";
+    TransferFunction clipped = tentTransferFunction({liver, spleen});
+    applyOwnership(clipped, withWall);
+    EXPECT_EQ(evaluate(clipped, 10).component, -1);
+
+    // Alone, or an exact duplicate: no intervals (the whole range; the duplicate then falls
+    // back to the union by the largest opacity).
+    EXPECT_TRUE(resolveOwnership({liver})[0].empty());
+    const auto twins = resolveOwnership({liver, liver});
+    EXPECT_TRUE(twins[0].empty());
+    EXPECT_TRUE(twins[1].empty());
+    EXPECT_NE(errorOf([&] { resolveOwnership({liver}, {}, 0); }), "");
+    EXPECT_NE(errorOf([&] { applyOwnership(tf, {{}}); }).find("1 entries for 2"), std::string::npos);
+}
+
+TEST(TfOwnership, OwnedIntervalsAreValidated) {
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("liver", kRed, 0, 100, 200));
+    tf.components[0].owned = {{50, 40}};
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned interval 1"), std::string::npos);
+    tf.components[0].owned = {{0, 50}, {50, 60}};
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned interval 2"), std::string::npos);
+    tf.components[0].owned = {{0, NAN}};
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }), "");
+}
+
 // ---- JSON ----
+
+TEST(TfJson, OwnedIntervalsRoundTrip) {
+    TransferFunction tf = twoTents();
+    tf.components[0].owned = {{0, 93.25}, {153.5, 200}};
+    const TransferFunction back = parseTransferFunctionJson(formatTransferFunctionJson(tf), "test");
+    EXPECT_EQ(back, tf);
+    EXPECT_NE(errorOf([] {
+                  parseTransferFunctionJson(R"({"format": "cbrtf-transfer-function", "version": 1, "components": [
+                      {"name": "a", "colour": [1, 0, 0], "owned": [[1]],
+                       "points": [{"hu": 0, "opacity": 0}, {"hu": 1, "opacity": 1}]}]})",
+                                            "bad.json");
+              }).find("owned[0] must be [lo, hi]"),
+              std::string::npos);
+}
 
 TEST(TfJson, RoundTripIsExact) {
     ScratchDir dir;

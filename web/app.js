@@ -264,6 +264,8 @@ async function loadVolume(id) {
     const [info, voxels, histogram] = await Promise.all([api.volume(id), api.voxels(id), api.histogram(id)]);
     if (mine !== generation) return;
     state.volume = new Volume(info, voxels);
+    // Each volume starts from its own default view (anterior, or face-on for a thin slab).
+    Object.assign(dvr.camera, { azimuth: info.default_view.azimuth, elevation: info.default_view.elevation, zoom: 1 });
     state.cursor = info.dims.map((d) => Math.floor(d / 2));
     state.line = null;
     for (const s of slices) s.setVolume(state.volume);

@@ -1,6 +1,7 @@
 // The TF as tents over the volume's intensity histogram (log counts). Each component's
 // points can be dragged: inner points (a tent's apex) in intensity and opacity, the end
-// points (the feet) in intensity only, always kept in increasing order. Changes are
+// points (the feet) in intensity only, always kept in increasing order. A tent is filled
+// where it draws (its owned intervals); moving one of its points in intensity drops them. Changes are
 // reported while dragging (`onChange`) and when the drag ends (`onCommit`). The intensity
 // axis fits the TF (with a margin) whenever a new TF is set, not while dragging, so a
 // dragged point stays under the pointer.
@@ -85,7 +86,15 @@ export class TfEditor {
       ctx.stroke();
       ctx.lineTo(this.xOf(comp.points.at(-1).hu), p.y1);
       ctx.lineTo(this.xOf(comp.points[0].hu), p.y1);
+      // Filled only where the component draws: its owned intervals, when overlaps were resolved.
+      ctx.save();
+      if (comp.owned?.length) {
+        const region = new Path2D();
+        for (const [lo, hi] of comp.owned) region.rect(this.xOf(lo), p.y0, this.xOf(hi) - this.xOf(lo), p.y1 - p.y0);
+        ctx.clip(region);
+      }
       ctx.fill();
+      ctx.restore();
       ctx.fillStyle = colour;
       for (const q of comp.points) {
         ctx.beginPath();
@@ -120,7 +129,9 @@ export class TfEditor {
       const comp = this.tf.components[this.drag.ci];
       const pts = comp.points, i = this.drag.pi;
       const lo = i > 0 ? pts[i - 1].hu + 1 : -32768, hi = i < pts.length - 1 ? pts[i + 1].hu - 1 : 32767;
-      pts[i].hu = Math.max(lo, Math.min(hi, this.huOf(x)));
+      const hu = Math.max(lo, Math.min(hi, this.huOf(x)));
+      if (hu !== pts[i].hu) delete comp.owned;  // a reshaped tent is no longer resolved against the others
+      pts[i].hu = hu;
       if (i > 0 && i < pts.length - 1) pts[i].opacity = this.opacityOf(y);
       this.draw();
       this.events.onChange(this.tf);

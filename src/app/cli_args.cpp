@@ -32,7 +32,7 @@ Error forCli(const Error& e, const std::string& volume) {
         {"sois", "--soi"},          {"count", "--count"},      {"width", "--size"},
         {"height", "--size"},       {"azimuth", "--azimuth"},  {"elevation", "--elevation"},
         {"roll", "--roll"},         {"zoom", "--zoom"},        {"order", "--order"},
-        {"methods", "--methods"},   {"fusions", "--fusion"}};
+        {"methods", "--methods"}, {"style", "--style"},   {"fusions", "--fusion"}};
     if (e.where() == "from/to") return Error(e.reason(), volume.empty() ? "--from/--to" : "--from/--to in " + volume);
     if (e.where() == "volume" && !volume.empty()) return Error(e.reason(), volume);
     const auto it = kOptions.find(e.where());

@@ -114,7 +114,7 @@ void runRetrieve(const RetrieveOptions& o) {
 
 struct QueryCommandOptions : LineOptions {
     fs::path out, report;
-    std::string targets;
+    std::string targets, style = "readable";
     bool noOptimise = false, force = false;
 };
 
@@ -123,6 +123,7 @@ void runQueryCommand(const QueryCommandOptions& o) {
     d.retrieval.method = parseMethod(o.method);
     d.targets = o.targets;
     d.optimise = !o.noOptimise;
+    d.style = parseTentStyle(o.style);
     d.ray.extendToVolume = o.extend;
     const Vec3 from = parsePoint(o.from, "--from"), to = parsePoint(o.to, "--to");
     requireNewOutput(o.out, o.force);
@@ -181,6 +182,10 @@ void addQueryCommands(CLI::App& app) {
     query->add_option("--out", qc->out, "TF JSON to write (the optimised TF)")->required();
     query->add_option("--report", qc->report, "also write a JSON report: SOIs, labels, matches, tents, initial and optimised TF");
     query->add_flag("--no-optimise", qc->noOptimise, "keep the initial apex opacities (0.3)");
+    query->add_option("--style", qc->style,
+                      "readable (tents widened where samples are few, coloured feet, overlaps resolved by intensity) or "
+                      "paper (the paper's tents)")
+        ->capture_default_str();
     query->add_flag("--force", qc->force, "replace existing outputs");
     query->callback([qc] { runQueryCommand(*qc); });
 }

@@ -10,6 +10,7 @@
 
 #include "design/design_json.h"
 #include "design/tf_design.h"
+#include "design/view.h"
 #include "render/camera.h"
 #include "render/plane_image.h"
 #include "render/png_image.h"
@@ -122,8 +123,9 @@ Vec3 point(const json& j, const std::string& key) {
 
 json vec(Vec3 v) { return {v.x, v.y, v.z}; }
 
-// {azimuth, elevation, roll?, zoom?, width, height, perspective?} -> a validated Camera.
-Camera camera(const json& j, const Geometry& g) {
+// {azimuth, elevation, roll?, zoom?, width, height, perspective?} -> a validated Camera,
+// framed on the volume's body.
+Camera camera(const json& j, const ServedVolume& v) {
     const json& c = field(j, "camera");
     if (!c.is_object()) throw Error("must be an object", "camera");
     CameraSpec s;
@@ -140,7 +142,7 @@ Camera camera(const json& j, const Geometry& g) {
         if (c["perspective"].get<bool>()) s.projection = Projection::perspective;
     }
     try {
-        return makeCamera(g, s);
+        return makeCamera(v.ct.geom, s, viewBoxOf(v.body));
     } catch (const Error& e) {
         throw Error(e.reason(), "camera." + e.where());
     }
@@ -259,9 +261,16 @@ std::shared_ptr<const ServedVolume> ServerApi::volume(const std::string& id) {
 
 namespace {
 
-json geometryJson(const std::string& id, const Geometry& g) {
-    return {{"id", id}, {"dims", g.dims}, {"spacing", vec(g.spacing)}, {"origin", vec(g.origin)},
-            {"direction", g.direction}};
+// The geometry, and the direction the 3D view starts from (design/view.h).
+json volumeJson(const std::string& id, const ServedVolume& v) {
+    const Geometry& g = v.ct.geom;
+    const CameraSpec start = defaultDirection(g, viewBoxOf(v.body), {});
+    return {{"id", id},
+            {"dims", g.dims},
+            {"spacing", vec(g.spacing)},
+            {"origin", vec(g.origin)},
+            {"direction", g.direction},
+            {"default_view", {{"azimuth", start.azimuthDeg}, {"elevation", start.elevationDeg}}}};
 }
 
 std::string commaList(const json& array) {  // [1,2,3] -> "1,2,3", for headers
@@ -295,7 +304,7 @@ ApiResponse ServerApi::volumes() const {
 }
 
 ApiResponse ServerApi::volumeInfo(const std::string& id) {
-    return answer([&] { return jsonResponse(geometryJson(id, volume(id)->ct.geom)); });
+    return answer([&] { return jsonResponse(volumeJson(id, *volume(id))); });
 }
 
 ApiResponse ServerApi::histogram(const std::string& id) {
@@ -380,7 +389,7 @@ ApiResponse ServerApi::pick(const std::string& body) {
     return answer([&] {
         const json j = parseBody(body);
         const auto v = volume(text(j, "volume"));
-        const Camera cam = camera(j, v->ct.geom);
+        const Camera cam = camera(j, *v);
         const double x = number(j, "x"), y = number(j, "y");
         std::optional<PickedRay> ray;
         try {
@@ -398,7 +407,7 @@ ApiResponse ServerApi::render(const std::string& body) {
         const json j = parseBody(body);
         const auto v = volume(text(j, "volume"));
         const TransferFunction tf = transferFunction(j);
-        const Camera cam = camera(j, v->ct.geom);
+        const Camera cam = camera(j, *v);
         RenderOptions o;
         if (j.contains("shading")) {
             if (!j["shading"].is_boolean()) throw Error("must be true or false", "shading");

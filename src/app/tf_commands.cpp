@@ -12,6 +12,8 @@
 #include "core/error.h"
 #include "core/paths.h"
 #include "design/tf_design.h"
+#include "design/tf_legend.h"
+#include "design/view.h"
 #include "render/png_image.h"
 #include "render/raycaster.h"
 #include "tf/targets.h"
@@ -30,7 +32,8 @@ struct RenderCommandOptions {
     CameraSpec camera;
     RenderOptions render;
     int size = 512;
-    bool perspective = false, noShading = false, force = false;
+    bool perspective = false, noShading = false, noLegend = false, force = false;
+    bool directionGiven = false;  // --azimuth, --elevation or --roll given
 };
 
 void runRender(const RenderCommandOptions& o) {
@@ -45,11 +48,13 @@ void runRender(const RenderCommandOptions& o) {
     render.shading = !o.noShading;
     Camera camera;
     try {
-        camera = makeCamera(ct.geom, spec);
+        camera = bodyCamera(ct, spec, !o.directionGiven);
     } catch (const Error& e) {
         throw forCli(e, o.volume.string());
     }
-    writePng(renderDvr(ct, toLut(tf), camera, render), o.out);
+    RgbImage image = renderDvr(ct, toLut(tf), camera, render);
+    if (!o.noLegend) drawTfLegend(image, tf);
+    writePng(image, o.out);
 }
 
 struct TfOptimiseOptions {
@@ -89,17 +94,21 @@ void addTfCommands(CLI::App& app) {
     render->add_option("--volume", rc->volume, "the CT")->required();
     render->add_option("--tf", rc->tf, "TF file: cbrtf JSON, Slicer .vp / .vp.json or ParaView JSON")->required();
     render->add_option("--tf-format", rc->tfFormat, "cbrtf, slicer-vp, slicer-vp-json or paraview (default: detected)");
-    render->add_option("--azimuth", rc->camera.azimuthDeg, "degrees about the superior axis (90: from the patient's left)")->capture_default_str();
+    render->add_option("--azimuth", rc->camera.azimuthDeg, "degrees about the superior axis (90: from the patient's left; default: the body's default view, anterior or, for a thin slab, from below)")->capture_default_str();
     render->add_option("--elevation", rc->camera.elevationDeg, "degrees, -90..90 (90: from above the head)")->capture_default_str();
     render->add_option("--roll", rc->camera.rollDeg, "degrees about the viewing direction")->capture_default_str();
-    render->add_option("--zoom", rc->camera.zoom, "1: the volume just fits")->capture_default_str();
+    render->add_option("--zoom", rc->camera.zoom, "1: the body just fits")->capture_default_str();
     render->add_option("--size", rc->size, "image width and height in pixels (16..4096)")->capture_default_str();
     render->add_option("--step", rc->render.stepMm, "sample step in mm (0: half the smallest spacing)")->capture_default_str();
     render->add_flag("--perspective", rc->perspective, "perspective instead of orthographic projection");
     render->add_flag("--no-shading", rc->noShading, "no gradient (Phong) shading");
+    render->add_flag("--no-legend", rc->noLegend, "no colour legend in the corner");
     render->add_option("--out", rc->out, "PNG to write")->required();
     render->add_flag("--force", rc->force, "replace an existing PNG");
-    render->callback([rc] { runRender(*rc); });
+    render->callback([rc, render] {
+        rc->directionGiven = render->count("--azimuth") + render->count("--elevation") + render->count("--roll") > 0;
+        runRender(*rc);
+    });
 
     auto* tf = app.add_subcommand("tf", "transfer-function files");
     tf->require_subcommand(1);

@@ -15,6 +15,8 @@
 #include "design/kb_features.h"
 #include "design/phantom_population.h"
 #include "design/tf_design.h"
+#include "design/tf_legend.h"
+#include "design/view.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
 #include "rays/profile_sampling.h"
@@ -129,11 +131,13 @@ void runDemo(const DemoOptions& o) {
     writeTransferFunctionJson(design.optimised.tf, folder.path() / "tf_optimised.json", false);
     writeTextFileAtomically(folder.path() / "design.json", designJson(context, design).dump(2) + "\n", false);
     std::fprintf(stderr, "demo: rendering the quarter views\n");
-    const Camera camera = makeCamera(q.ct.geom, CameraSpec{});
+    const Camera camera = bodyCamera(q.ct, CameraSpec{}, true);
     const QueryLine drawn{r.ray.profile.entryMm, r.ray.profile.exitMm, r.ray.profile.stepMm, r.sampleLabels};
-    for (const auto& [tf, name] : {std::pair{&design.initial, "quarter_initial.png"}, {&design.optimised.tf, "quarter_optimised.png"}})
-        writePng(quarterView(q.ct, drawn, renderDvr(q.ct, toLut(*tf), camera, RenderOptions{}), {40, 400}, 384),
-                 folder.path() / name);
+    for (const auto& [tf, name] : {std::pair{&design.initial, "quarter_initial.png"}, {&design.optimised.tf, "quarter_optimised.png"}}) {
+        RgbImage dvr = renderDvr(q.ct, toLut(*tf), camera, RenderOptions{});
+        drawTfLegend(dvr, *tf);
+        writePng(quarterView(q.ct, drawn, dvr, {40, 400}, 384), folder.path() / name);
+    }
     // The truth along the very samples the query used.
     RayProfile truthRay = sampleSegment(q.ct, &q.labels, r.ray.profile.entryMm, r.ray.profile.exitMm, r.ray.profile.stepMm);
     const auto truthSois = soisAlong(truthRay.labels, kb.vocab(), kb.params().minRun);
@@ -170,7 +174,7 @@ void runDemo(const DemoOptions& o) {
           "feet, mean apex; KB statistics where the query has fewer than 5 samples), apex opacity 0.3, then the apex "
           "opacities tuned by Nelder-Mead (NLopt) so each SOI gets an equal share of the visibility in the anterior view ("
        << kOptimisedView.width << " x " << kOptimisedView.height
-       << "). Everything of the design, as the web API gives it: `design.json`.\n\n"
+       << ", framed on the body). Everything of the design, as the web API gives it: `design.json`.\n\n"
        << "| SOI | tent (HU) | from | apex opacity before -> after | visibility before -> after | target |\n"
           "|---|---|---|---|---|---|\n";
     for (std::size_t m = 0; m < design.tents.size(); ++m) {

@@ -4,9 +4,28 @@
 #include <memory>
 
 #include "core/error.h"
+#include "design/view.h"
+#include "tf/ownership.h"
 #include "tf/targets.h"
 
 namespace cbr {
+
+std::string tentStyleName(TentStyle s) { return s == TentStyle::paper ? "paper" : "readable"; }
+
+TentStyle parseTentStyle(const std::string& name) {
+    if (name == "readable") return TentStyle::readable;
+    if (name == "paper") return TentStyle::paper;
+    throw Error("unknown tent style '" + name + "' (readable, paper)", "style");
+}
+
+TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style) {
+    if (style == TentStyle::paper) return tentTransferFunction(tents, kInitialApexOpacity, TentFeet::black);
+    TransferFunction tf = tentTransferFunction(tents, kInitialApexOpacity, TentFeet::coloured);
+    std::vector<Tent> rivals;
+    if (tissue) rivals.push_back(*tissue);
+    applyOwnership(tf, resolveOwnership(tents, rivals));
+    return tf;
+}
 
 VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction& tf, const Camera& view,
                                      const VisibilityOptions& options) {
@@ -21,9 +40,10 @@ VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction&
 }
 
 OptimiseResult optimiseForView(const CtVolume& ct, const TransferFunction& tf, const std::vector<double>& targets,
-                               const CameraSpec& view, const VisibilityOptions& visibility,
+                               const std::optional<CameraSpec>& view, const VisibilityOptions& visibility,
                                const OptimiseOptions& optimiser) {
-    return optimiseVisibility(tf, targets, visibilitySharesFor(ct, tf, makeCamera(ct.geom, view), visibility), optimiser);
+    const Camera camera = bodyCamera(ct, view.value_or(kOptimisedView), !view);
+    return optimiseVisibility(tf, targets, visibilitySharesFor(ct, tf, camera, visibility), optimiser);
 }
 
 TfDesign designTransferFunction(QueryContext& c, const CtVolume& ct, Vec3 fromMm, Vec3 toMm, const TfDesignOptions& o,
@@ -32,13 +52,19 @@ TfDesign designTransferFunction(QueryContext& c, const CtVolume& ct, Vec3 fromMm
     try {  // what goes wrong here without a place of its own is the line's doing
         d.query = runQuery(*c.retriever, c.extractor.get(), ct, fromMm, toMm, o.retrieval, 1, o.ray, body);
         if (d.query.sois.empty()) throw Error("retrieval found no structure of interest along the line; draw it across one");
-        d.tents = tentsFromLabelledSamples(d.query.ray.profile.intensity, d.query.sampleLabels, d.query.sois,
-                                           c.retriever->kb().vocab, c.kbStats);
+        TentOptions tentOptions;
+        if (o.style == TentStyle::paper) tentOptions.widenSamples = 0;
+        const auto& intensity = d.query.ray.profile.intensity;
+        const SoiVocabulary& vocab = c.retriever->kb().vocab;
+        d.tents = tentsFromLabelledSamples(intensity, d.query.sampleLabels, d.query.sois, vocab, c.kbStats, tentOptions);
+        if (o.style == TentStyle::readable)
+            d.tissue = tissueTent(intensity, d.query.sampleLabels, SoiVocabulary::kOther,
+                                  vocab.names[SoiVocabulary::kOther], c.kbStats, tentOptions);
     } catch (const Error& e) {
         if (!e.where().empty()) throw;
         throw Error(e.reason(), "from/to");
     }
-    d.initial = tentTransferFunction(d.tents);
+    d.initial = styledTentTf(d.tents, d.tissue, o.style);
     const std::vector<double> targets = parseTargets(o.targets, d.initial);
     if (!o.optimise) {
         d.optimised.tf = d.initial;

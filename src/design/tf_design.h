@@ -5,6 +5,7 @@
 // web app.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,22 +18,33 @@
 
 namespace cbr {
 
-// The view the apex opacities are tuned for: anterior, orthographic, 256 x 256.
+// The view the apex opacities are tuned for by default: orthographic, 256 x 256, framed on
+// the body from its default direction (design/view.h: anterior, or face-on for a slab).
 inline const CameraSpec kOptimisedView{Projection::orthographic, 0, 0, 0, 1, 30, 256, 256};
+
+// How tents are made. `readable` (the default): tents from few or narrowly spread samples
+// widened towards the KB (TentOptions), feet in the apex colour, overlaps resolved by
+// intensity against each other and the body's other tissue (tf/ownership.h). `paper`: the
+// paper's tents: the query's percentiles, black feet, the union by the largest opacity.
+enum class TentStyle { readable, paper };
+std::string tentStyleName(TentStyle s);             // "readable", "paper"
+TentStyle parseTentStyle(const std::string& name);  // throws Error(..., "style")
 
 struct TfDesignOptions {
     RetrievalOptions retrieval{RetrievalMethod::fused, 40, 5, false, {}};
     QueryOptions ray;
     std::string targets;  // "bone=0.7,lung=0.3"; empty: uniform (tf/targets.h)
-    CameraSpec view = kOptimisedView;
+    std::optional<CameraSpec> view;  // nothing: kOptimisedView from the body's default direction
     VisibilityOptions visibility;
     OptimiseOptions optimiser;
     bool optimise = true;
+    TentStyle style = TentStyle::readable;
 };
 
 struct TfDesign {
     QueryResult query;
     std::vector<Tent> tents;
+    std::optional<Tent> tissue;  // readable style: the body's other tissue, the tents' rival
     TransferFunction initial;
     OptimiseResult optimised;  // optimised.tf == initial when options.optimise is false
 };
@@ -47,10 +59,14 @@ TfDesign designTransferFunction(QueryContext& context, const CtVolume& ct, Vec3 
 VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction& tf, const Camera& view,
                                      const VisibilityOptions& options);
 
+// The initial TF of `tents` (apex opacity 0.3) in `style`; `tissue` is the readable
+// style's rival for overlap resolution (may be absent).
+TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style);
+
 // Any TF's apex opacities tuned to `targets` (one per component, tf/targets.h) for `view`
-// of `ct`.
+// of `ct`, framed on the body (nothing: kOptimisedView from the body's default direction).
 OptimiseResult optimiseForView(const CtVolume& ct, const TransferFunction& tf, const std::vector<double>& targets,
-                               const CameraSpec& view = kOptimisedView, const VisibilityOptions& visibility = {},
+                               const std::optional<CameraSpec>& view = {}, const VisibilityOptions& visibility = {},
                                const OptimiseOptions& optimiser = {});
 
 }  // namespace cbr

@@ -3,6 +3,7 @@
 #include "render/camera.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -45,13 +46,48 @@ void checkSpec(const CameraSpec& s) {
             "field of view must be 1..170 degrees", "fieldOfView");
 }
 
+
+// The 8 corners of an index-space box, in physical mm.
+std::array<Vec3, 8> corners(const Geometry& g, const ViewBox& b) {
+    std::array<Vec3, 8> c;
+    for (int k = 0; k < 8; ++k)
+        c[std::size_t(k)] = g.indexToPhysical({k & 1 ? b.hi.x : b.lo.x, k & 2 ? b.hi.y : b.lo.y, k & 4 ? b.hi.z : b.lo.z});
+    return c;
+}
+
+ViewBox wholeVolume(const Geometry& g) {
+    return {{0, 0, 0}, {double(g.dims[0] - 1), double(g.dims[1] - 1), double(g.dims[2] - 1)}};
+}
+
+void checkFrame(const ViewBox& b) {
+    for (int a = 0; a < 3; ++a)
+        require(std::isfinite(b.lo[a]) && std::isfinite(b.hi[a]) && b.lo[a] <= b.hi[a],
+                "the framed box needs finite corners with lo <= hi", "frame");
+}
+
 }  // namespace
 
-Camera makeCamera(const Geometry& volume, const CameraSpec& spec) {
+CameraSpec defaultDirection(const Geometry& volume, const ViewBox& frame, CameraSpec spec) {
+    checkVolume(volume);
+    checkFrame(frame);
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const Vec3& c : corners(volume, frame))
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
+    const Vec3 extent = hi - lo;  // LPS: x left-right, y anterior-posterior, z superior-inferior
+    const bool slab = extent.z < std::min(extent.x, extent.y) / 3;
+    spec.azimuthDeg = 0;
+    spec.rollDeg = 0;
+    spec.elevationDeg = slab ? -90 : 0;
+    return spec;
+}
+
+Camera makeCamera(const Geometry& volume, const CameraSpec& spec, const std::optional<ViewBox>& frame) {
     checkVolume(volume);
     checkSpec(spec);
-    const Vec3 last{double(volume.dims[0] - 1), double(volume.dims[1] - 1), double(volume.dims[2] - 1)};
-    const Vec3 lo = volume.indexToPhysical({0, 0, 0}), hi = volume.indexToPhysical(last);
+    const ViewBox box = frame.value_or(wholeVolume(volume));
+    checkFrame(box);
+    const std::array<Vec3, 8> boxCorners = corners(volume, box), volumeCorners = corners(volume, wholeVolume(volume));
+    const Vec3 lo = boxCorners[0], hi = boxCorners[7];
     const double radius = std::max(0.5 * norm(hi - lo), 1e-6);
 
     // Anterior view in LPS: looking from the patient's front (-y) toward +y, superior (+z) up.
@@ -76,16 +112,25 @@ Camera makeCamera(const Geometry& volume, const CameraSpec& spec) {
     c.forward = normalized(forward);
     c.up = normalized(up);
     c.right = normalized(right);
+    // Far enough back that every ray starts outside the whole volume.
+    double reach = 0;
+    for (const Vec3& v : volumeCorners) reach = std::max(reach, norm(v - c.target));
     const double side = std::min(spec.width, spec.height);
     if (spec.projection == Projection::orthographic) {
-        c.pixelSize = 2 * radius / (spec.zoom * side);
-        c.eye = c.target - (radius * 1.01 + 1) * c.forward;
+        double across = 1e-6, along = 1e-6;  // half extents of the box's projection
+        for (const Vec3& v : boxCorners) {
+            across = std::max(across, std::abs(dot(v - c.target, c.right)));
+            along = std::max(along, std::abs(dot(v - c.target, c.up)));
+        }
+        constexpr double kMargin = 1.03;
+        c.pixelSize = kMargin * std::max(2 * across / spec.width, 2 * along / spec.height) / spec.zoom;
+        c.eye = c.target - (reach * 1.01 + 1) * c.forward;
     } else {
         // At zoom 1 the bounding sphere touches the view cone; zooming narrows the cone, so
         // the eye never enters the volume.
         const double half = 0.5 * spec.fieldOfViewDeg * kDeg;
         c.pixelSize = 2 * std::tan(half) / (spec.zoom * side);
-        c.eye = c.target - (radius / std::sin(half)) * c.forward;
+        c.eye = c.target - std::max(radius / std::sin(half), reach * 1.01 + 1) * c.forward;
     }
     return c;
 }

@@ -20,7 +20,7 @@ struct CameraSpec {
     double azimuthDeg = 0;    // about the superior axis; +90 views the patient's left side
     double elevationDeg = 0;  // -90..90; +90 looks down from above the head
     double rollDeg = 0;       // about the viewing direction: +90 turns the camera's up to its right
-    double zoom = 1;          // 1: the volume's bounding sphere just fits the smaller image side
+    double zoom = 1;          // 1: the framed box just fits the image (see makeCamera)
     double fieldOfViewDeg = 30;  // perspective: full angle across the smaller image side at zoom 1
     int width = 512, height = 512;
 };
@@ -51,10 +51,25 @@ struct PickedRay {
     Vec3 exit() const { return ray.at(tExit); }
 };
 
-// Throws Error(reason, field) for a volume under 2 voxels along an axis, a size outside
-// 16..4096, elevation outside -90..90, zoom <= 0, field of view outside 1..170 degrees or
-// any non-finite number.
-Camera makeCamera(const Geometry& volume, const CameraSpec& spec);
+// The part of a volume a view frames, in continuous voxel indices (lo <= hi per axis): the
+// body's box (voxels above air), so the body, not the air around it, fills the view.
+struct ViewBox {
+    Vec3 lo, hi;
+};
+
+// The view aimed at the centre of `frame` (default: the whole volume). Orthographic: at
+// zoom 1 the box's projection fills the image to within a 3% margin on its tighter side.
+// Perspective: the box's bounding sphere touches the view cone. Rays start outside the
+// whole volume either way. Throws Error(reason, field) for a volume under 2 voxels along an
+// axis, a size outside 16..4096, elevation outside -90..90, zoom <= 0, field of view outside
+// 1..170 degrees, a frame with lo > hi, or any non-finite number.
+Camera makeCamera(const Geometry& volume, const CameraSpec& spec, const std::optional<ViewBox>& frame = {});
+
+// `spec` turned to the default direction for `frame`: the anterior view, or, for a slab
+// thin along the patient's superior-inferior axis (less than a third of its smaller other
+// extent, as a few-slice axial series is), the view from below, anterior up, as axial
+// slices are displayed, so the slab is seen face-on. Size, zoom and projection are kept.
+CameraSpec defaultDirection(const Geometry& volume, const ViewBox& frame, CameraSpec spec);
 
 // The unclipped viewing ray through continuous image point (x, y).
 Ray pixelRay(const Camera& camera, double x, double y);

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -43,6 +44,14 @@ struct Tent {
 struct TentOptions {
     // Below this many query samples an SOI's tent comes from the KB statistics.
     std::size_t minSamples = 5;
+    // A tent from few or narrowly spread query samples (a line grazing a bone's cortex) is
+    // widened towards the KB's p02..p98 for its SOI, never narrowed: each foot moves to
+    // w * query + (1 - w) * KB where that lies further out, with
+    //   w = n / (n + widenSamples) * min(1, query width / (widenWidth * KB width)),
+    // so many samples spread over at least widenWidth of the KB's width keep their tent.
+    // widenSamples 0: no widening (the paper's tents).
+    double widenSamples = 20;
+    double widenWidth = 0.5;
     double lowPercentile = 2, highPercentile = 98;
     // Each foot lies at least this far (HU) from the apex, so a degenerate SOI (all its
     // samples at one intensity, low == high) still gets a tent with two slopes.
@@ -59,13 +68,21 @@ double percentile(std::vector<double> values, double p);
 // (fewer than minSamples query samples): its p02, mean, p98 for the label. An SOI with
 // fewer than minSamples samples and no KB statistics uses whatever query samples it has;
 // with none at all it is an Error. The apex is clamped into [low, high], then the feet
-// are moved out to at least minHalfWidth from it.
+// are moved out to at least minHalfWidth from it. Query tents are then widened (above).
 std::vector<Tent> tentsFromLabelledSamples(std::span<const float> intensities, std::span<const std::uint8_t> labels,
                                            const std::vector<std::uint8_t>& sois, const SoiVocabulary& vocab,
                                            const std::vector<SoiIntensityStats>& kbStats, const TentOptions& o = {});
 
+// The same for a label that is no SOI (`other`, the body tissue between the SOIs), which
+// overlap resolution weighs against the SOIs; nothing when neither the query nor the KB has
+// enough of it.
+std::optional<Tent> tissueTent(std::span<const float> intensities, std::span<const std::uint8_t> labels,
+                               std::uint8_t label, const std::string& name,
+                               const std::vector<SoiIntensityStats>& kbStats, const TentOptions& o = {});
+
 // The tent TF: one component per tent, named after its SOI, apex colour soiApexColour()
-// of its label, apex opacity `apexOpacity`, source recorded.
-TransferFunction tentTransferFunction(const std::vector<Tent>& tents, double apexOpacity = kInitialApexOpacity);
+// of its label, apex opacity `apexOpacity`, feet per `feet`, source recorded.
+TransferFunction tentTransferFunction(const std::vector<Tent>& tents, double apexOpacity = kInitialApexOpacity,
+                                      TentFeet feet = TentFeet::coloured);
 
 }  // namespace cbr

@@ -71,6 +71,15 @@ TfComponent componentFromJson(const json& j, const std::string& path, const std:
         const double f = peak->opacity > 0 ? c.points[i].opacity / peak->opacity : 0;
         c.points[i].colour = {c.colour[0] * f, c.colour[1] * f, c.colour[2] * f};
     }
+    if (j.contains("owned")) {
+        const json& owned = j["owned"];
+        if (!owned.is_array()) throw Error(path + ".owned must be an array of [lo, hi] intervals", where);
+        for (std::size_t i = 0; i < owned.size(); ++i) {
+            const std::string op = path + ".owned[" + std::to_string(i) + "]";
+            if (!owned[i].is_array() || owned[i].size() != 2) throw Error(op + " must be [lo, hi]", where);
+            c.owned.push_back({number(owned[i][0], op + "[0]", where), number(owned[i][1], op + "[1]", where)});
+        }
+    }
     if (j.contains("apex")) {
         const json& a = j["apex"];
         if (!a.is_number_integer() || a.get<long long>() < 0) throw Error(path + ".apex must be a point index", where);
@@ -138,6 +147,11 @@ ordered_json transferFunctionToJson(const TransferFunction& tf) {
         for (const TfPoint& p : c.points)
             points.push_back({{"hu", clean(p.hu)}, {"opacity", clean(p.opacity)}, {"colour", rgbJson(p.colour)}});
         cj["points"] = std::move(points);
+        if (!c.owned.empty()) {
+            ordered_json owned = ordered_json::array();
+            for (const HuInterval& o : c.owned) owned.push_back({clean(o.lo), clean(o.hi)});
+            cj["owned"] = std::move(owned);
+        }
         components.push_back(std::move(cj));
     }
     j["components"] = std::move(components);

@@ -15,7 +15,9 @@
 //         "points": [                        required, at least 2, HU strictly increasing
 //           { "hu": 200, "opacity": 0,       required numbers; opacity in [0,1]
 //             "colour": [r, g, b] }          optional; default: the component colour
-//         ] } ] }                            scaled by opacity / the largest opacity
+//         ],                                 scaled by opacity / the largest opacity
+//         "owned": [[lo, hi], ...] } ] }     optional HU intervals the component is
+//                                            confined to (increasing, disjoint)
 // Unknown keys are ignored, so later versions can add fields.
 #pragma once
 

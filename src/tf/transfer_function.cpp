@@ -36,6 +36,10 @@ TfValue lerp(const TfPoint& a, const TfPoint& b, double hu) {
              std::lerp(a.colour[2], b.colour[2], t)}};
 }
 
+// A change of value that shows: colour under zero opacity draws nothing (a coloured tent
+// foot next to the empty intensities beside it is no jump).
+bool jumps(const TfValue& a, const TfValue& b) { return a != b && !(a.opacity == 0 && b.opacity == 0); }
+
 double before(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
 double after(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
 
@@ -62,14 +66,15 @@ Rgb soiApexColour(std::uint8_t label) {
 }
 
 TfComponent tentComponent(const std::string& name, const Rgb& colour, double low, double mean, double high,
-                          double apexOpacity) {
+                          double apexOpacity, TentFeet feet) {
     if (!(std::isfinite(low) && std::isfinite(high) && low < mean && mean < high))
         throw Error("the tent of '" + name + "' needs low < mean < high (got " + num(low) + ", " + num(mean) + ", " +
                     num(high) + ")");
     TfComponent c;
     c.name = name;
     c.colour = colour;
-    c.points = {{low, 0, {0, 0, 0}}, {mean, apexOpacity, colour}, {high, 0, {0, 0, 0}}};
+    const Rgb foot = feet == TentFeet::black ? Rgb{0, 0, 0} : colour;
+    c.points = {{low, 0, foot}, {mean, apexOpacity, colour}, {high, 0, foot}};
     c.apex = 1;
     return c;
 }
@@ -103,11 +108,26 @@ void validateTransferFunction(const TransferFunction& tf, const std::string& whe
             throw Error(who + ": apex index " + std::to_string(c.apex) + " is outside its " +
                             std::to_string(c.points.size()) + " points",
                         where);
+        for (std::size_t k = 0; k < c.owned.size(); ++k) {
+            const HuInterval& o = c.owned[k];
+            if (!std::isfinite(o.lo) || !std::isfinite(o.hi) || !(o.lo <= o.hi) || (k > 0 && !(c.owned[k - 1].hi < o.lo)))
+                throw Error(who + ": owned interval " + std::to_string(k + 1) +
+                                " must be finite, with lo <= hi, after the one before and apart from it",
+                            where);
+        }
     }
+}
+
+bool ownsIntensity(const TfComponent& c, double hu) {
+    if (c.owned.empty()) return true;
+    const auto next = std::upper_bound(c.owned.begin(), c.owned.end(), hu,
+                                       [](double h, const HuInterval& o) { return h < o.lo; });
+    return next != c.owned.begin() && hu <= (next - 1)->hi;
 }
 
 std::optional<TfValue> evaluateComponent(const TfComponent& c, double hu) {
     if (c.points.empty() || !(hu >= c.points.front().hu && hu <= c.points.back().hu)) return std::nullopt;
+    if (!ownsIntensity(c, hu)) return std::nullopt;
     if (hu == c.points.back().hu) return TfValue{c.points.back().opacity, c.points.back().colour};
     const auto next = std::upper_bound(c.points.begin(), c.points.end(), hu,
                                        [](double h, const TfPoint& p) { return h < p.hu; });
@@ -167,8 +187,10 @@ void setApexOpacities(TransferFunction& tf, const std::vector<double>& opacities
 std::vector<TfCurvePoint> unionCurve(const TransferFunction& tf) {
     validateTransferFunction(tf);
     std::set<double> xset;
-    for (const TfComponent& c : tf.components)
+    for (const TfComponent& c : tf.components) {
         for (const TfPoint& p : c.points) xset.insert(p.hu);
+        for (const HuInterval& o : c.owned) xset.insert({o.lo, o.hi});  // where a component starts or stops owning
+    }
     for (std::size_t a = 0; a < tf.components.size(); ++a)
         for (std::size_t b = a + 1; b < tf.components.size(); ++b) addCrossings(tf.components[a], tf.components[b], xset);
     const std::vector<double> xs(xset.begin(), xset.end());
@@ -206,9 +228,9 @@ std::vector<TfCurvePoint> unionCurve(const TransferFunction& tf) {
             curve.push_back({hu, v});
     };
     for (std::size_t k = 0; k < n; ++k) {
-        if (fromLeft[k] && *fromLeft[k] != value[k]) addLimit(before(xs[k]), *fromLeft[k]);
+        if (fromLeft[k] && jumps(*fromLeft[k], value[k])) addLimit(before(xs[k]), *fromLeft[k]);
         curve.push_back({xs[k], value[k]});
-        if (fromRight[k] && *fromRight[k] != value[k]) addLimit(after(xs[k]), *fromRight[k]);
+        if (fromRight[k] && jumps(*fromRight[k], value[k])) addLimit(after(xs[k]), *fromRight[k]);
     }
     return curve;
 }

@@ -30,14 +30,24 @@ struct TfPoint {
     friend bool operator==(const TfPoint&, const TfPoint&) = default;
 };
 
+// A closed HU interval.
+struct HuInterval {
+    double lo = 0, hi = 0;
+    friend bool operator==(const HuInterval&, const HuInterval&) = default;
+};
+
 // One SOI's part of the TF: defined on [points.front().hu, points.back().hu] (its range),
-// linear between points, absent outside.
+// linear between points, absent outside; and, where `owned` is not empty, absent outside
+// those intervals too. Owned intervals are how overlapping tents are resolved once, by
+// intensity (tf/ownership.h), so that which SOI draws an intensity no longer depends on
+// the opacities the optimiser moves.
 struct TfComponent {
     std::string name;              // the SOI name, unique within the TF
     Rgb colour{1, 1, 1};           // the apex (display) colour
     std::vector<TfPoint> points;   // strictly increasing HU, at least 2
     std::size_t apex = 1;          // the point whose opacity the optimiser moves
     std::string source;            // where the intensities came from: "query", "kb", "import" or ""
+    std::vector<HuInterval> owned; // increasing, disjoint, lo <= hi; empty: the whole range
     friend bool operator==(const TfComponent&, const TfComponent&) = default;
 };
 
@@ -50,23 +60,31 @@ struct TransferFunction {
 // soiColour() (volume/soi_colours.h) scaled to [0,1].
 Rgb soiApexColour(std::uint8_t label);
 
-// The tent {(low, 0, black), (mean, apexOpacity, colour), (high, 0, black)}; needs
-// low < mean < high.
+// How a tent's feet are coloured: in the apex colour (a tent reads as one colour, which is
+// the default), or black as in the paper, so each tent darkens towards its feet.
+enum class TentFeet { coloured, black };
+
+// The tent {(low, 0), (mean, apexOpacity), (high, 0)} with the apex colour at its apex and
+// the feet coloured per `feet`; needs low < mean < high.
 TfComponent tentComponent(const std::string& name, const Rgb& colour, double low, double mean, double high,
-                          double apexOpacity = kInitialApexOpacity);
+                          double apexOpacity = kInitialApexOpacity, TentFeet feet = TentFeet::coloured);
 
 // Throws Error(reason naming the component, where) for: no components, an empty or
 // duplicate name, fewer than 2 points, HU not strictly increasing, non-finite values,
-// opacities or colours outside [0,1], an apex index outside the points.
+// opacities or colours outside [0,1], an apex index outside the points, owned intervals
+// that are not finite, increasing and disjoint.
 void validateTransferFunction(const TransferFunction& tf, const std::string& where = {});
 
-// One component's opacity and colour at `hu`, or nothing outside its range.
+// One component's opacity and colour at `hu`, or nothing outside its range (or its owned
+// intervals).
 struct TfValue {
     double opacity = 0;
     Rgb colour{0, 0, 0};
     friend bool operator==(const TfValue&, const TfValue&) = default;
 };
 std::optional<TfValue> evaluateComponent(const TfComponent& c, double hu);
+// Whether `hu` lies in one of c's owned intervals (always, when it has none).
+bool ownsIntensity(const TfComponent& c, double hu);
 
 // The union at `hu`: the owner is the component whose range holds `hu` with the largest
 // opacity there; on equal opacity the one listed first wins. Opacity is the owner's (the
@@ -92,7 +110,9 @@ void setApexOpacities(TransferFunction& tf, const std::vector<double>& opacities
 // crossing of two components; where the union jumps (a change of owner at a crossing, a
 // range end with non-zero opacity) the curve holds the one-sided limit at the adjacent
 // double, so linear interpolation of the curve equals the union everywhere (up to one ulp
-// of HU). It is zero (black, transparent) before its first and after its last point.
+// of HU), except for the colour where the opacity is 0, which draws nothing (a coloured
+// foot gives no jump). It is zero (black, transparent) before its first and after its last
+// point.
 struct TfCurvePoint {
     double hu = 0;
     TfValue value;
