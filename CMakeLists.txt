@@ -30,6 +30,8 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(NLopt REQUIRED)
+# Slicer's presets file (MRML); ITK's own development package already depends on expat.
+find_package(EXPAT REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 # Debian's cpp-httplib is the split build (header + libcpp-httplib.so, with its defines).
 find_package(PkgConfig REQUIRED)
@@ -92,7 +94,7 @@ cbrtf_module(tf
   SOURCES src/tf/transfer_function.cpp src/tf/tents.cpp src/tf/tf_json.cpp src/tf/targets.cpp src/tf/tf_exchange.cpp
           src/tf/optimise.cpp
   PUBLIC cbrtf_volume nlohmann_json::nlohmann_json
-  PRIVATE NLopt::nlopt)
+  PRIVATE NLopt::nlopt EXPAT::EXPAT)
 cbrtf_module(render
   SOURCES src/render/png_image.cpp src/render/mpr.cpp src/render/quarter_view.cpp src/render/plane_image.cpp
           src/render/camera.cpp src/render/ray_march.cpp src/render/raycaster.cpp src/render/visibility.cpp

@@ -278,3 +278,236 @@ TEST(TfExchange, MalformedFilesAreErrorsNamingTheFile) {
     EXPECT_TRUE(contains(errorFor("single.json", "[{\"Points\": [5, 0.5, 0.5, 0], \"RGBPoints\": [5, 1, 1, 1]}]"),
                          "single HU"));
 }
+
+// ---- Slicer's presets file (presets.xml, MRML) -------------------------------------------
+
+namespace {
+
+// CT-AAA as Slicer ships it (presets.xml), and the same property as a .vp.
+const char* const kAaaOpacity = "12 -3024 0 143.556 0 166.222 0.686275 214.389 0.696078 419.736 0.833333 3071 0.803922";
+const char* const kAaaColour =
+    "24 -3024 0 0 0 143.556 0.615686 0.356863 0.184314 166.222 0.882353 0.603922 0.290196 214.389 1 1 1 "
+    "419.736 1 0.937033 0.954531 3071 0.827451 0.658824 1";
+
+std::string volumeProperty(const std::string& name, const std::string& extra = {}) {
+    return "  <VolumeProperty name=\"" + name + "\" gradientOpacity=\"4 0 1 255 1\" specularPower=\"10\" scalarOpacity=\"" +
+           kAaaOpacity + "\" specular=\"0.2\" shade=\"1\" ambient=\"0.1\" colorTransfer=\"" + kAaaColour +
+           "\" diffuse=\"0.9\" interpolation=\"1\" effectiveRange=\"143.556 419.736\"" + extra + "/>\n";
+}
+
+std::string mrml(const std::string& body) { return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<MRML>\n" + body + "</MRML>\n"; }
+
+fs::path sharedPresets() {
+    const fs::path p = fs::path(CBRTF_SHARED_DIR) / "data" / "slicer" / "presets.xml";
+    std::error_code ec;
+    return fs::is_regular_file(p, ec) ? p : fs::path();
+}
+
+#define REQUIRE_PRESETS()                                                                                     \
+    do {                                                                                                      \
+        if (sharedPresets().empty()) {                                                                        \
+            if (::cbr::test::underCi()) FAIL() << CBRTF_SHARED_DIR "/data/slicer/presets.xml is missing under CI"; \
+            GTEST_SKIP() << CBRTF_SHARED_DIR "/data/slicer/presets.xml is missing: skipping a test that needs it"; \
+        }                                                                                                     \
+    } while (0)
+
+double opacityAt(const TransferFunction& tf, double hu) { return evaluate(tf, hu).value.opacity; }
+
+}  // namespace
+
+TEST(TfExchange, SlicersShippedPresetsAllImport) {
+    REQUIRE_PRESETS();
+    const auto presets = readSlicerPresets(sharedPresets());
+    ASSERT_EQ(presets.size(), 31u);
+    std::vector<std::string> names;
+    int shaded = 0;
+    for (const SlicerVolumeProperty& p : presets) {
+        names.push_back(p.tf.name);
+        EXPECT_NO_THROW(validateTransferFunction(p.tf, p.tf.name));
+        EXPECT_TRUE(p.linearInterpolation) << p.tf.name;
+        EXPECT_FALSE(p.gradientOpacity.empty()) << p.tf.name;
+        shaded += p.shading.shade;
+    }
+    EXPECT_EQ(shaded, 24);
+    EXPECT_EQ(names.front(), "CT-AAA");
+    EXPECT_EQ(names.back(), "uCT-Skull");
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(std::unique(names.begin(), names.end()), names.end()) << "preset names are unique";
+
+    const auto byName = [&](const std::string& n) {
+        return *std::find_if(presets.begin(), presets.end(), [&](const auto& p) { return p.tf.name == n; });
+    };
+    const SlicerVolumeProperty bones = byName("CT-Bones");
+    EXPECT_EQ(bones.shading, (SlicerShading{true, 0.2, 1, 0, 1}));
+    EXPECT_EQ(bones.gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {985.12, 1}}));
+    EXPECT_EQ(byName("MR-T2-Brain").shading, (SlicerShading{true, 0.3, 0.6, 0.5, 40}));
+    EXPECT_FALSE(byName("CT-Soft-Tissue").shading.shade);
+    EXPECT_EQ(byName("DTI-FA-Brain").effectiveRange, (std::array<double, 2>{0, 1}));
+    EXPECT_FALSE(byName("uCT-Skull").effectiveRange) << "\"0 -1\" is Slicer's unset range";
+    EXPECT_FALSE(byName("CT-X-ray").effectiveRange) << "Slicer ships \"-250.0.0 1550.0\"";
+    // uCT-Skull's gradient opacity holds x = 0 twice: the second moves up, as Slicer moves it.
+    const auto skull = byName("uCT-Skull").gradientOpacity;
+    ASSERT_EQ(skull.size(), 5u);
+    EXPECT_EQ(skull[0], (GradientOpacityPoint{0, 1}));
+    EXPECT_GT(skull[1].gradient, 0);
+    EXPECT_LT(skull[1].gradient, 1e-300);
+    EXPECT_EQ(skull[2], (GradientOpacityPoint{46.9644546508789, 0.1}));
+}
+
+TEST(TfExchange, CtAaaFromThePresetsFile) {
+    REQUIRE_PRESETS();
+    const SlicerVolumeProperty aaa = importSlicerVolumeProperty(sharedPresets().string() + "#CT-AAA");
+    EXPECT_EQ(aaa.tf.name, "CT-AAA");
+    EXPECT_EQ(aaa.shading, (SlicerShading{true, 0.1, 0.9, 0.2, 10}));
+    EXPECT_EQ(aaa.gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {255, 1}}));
+    EXPECT_EQ(aaa.effectiveRange, (std::array<double, 2>{143.556, 419.736}));
+    const TransferFunction& tf = aaa.tf;
+    EXPECT_EQ(opacityAt(tf, -1000), 0) << "air";
+    EXPECT_EQ(opacityAt(tf, 100), 0) << "soft tissue";
+    EXPECT_EQ(opacityAt(tf, 143.556), 0);
+    EXPECT_NEAR(opacityAt(tf, (166.222 + 214.389) / 2), (0.686275 + 0.696078) / 2, 1e-12) << "contrast-filled aorta";
+    EXPECT_NEAR(opacityAt(tf, 1000), 0.833333 + (1000 - 419.736) / (3071 - 419.736) * (0.803922 - 0.833333), 1e-12);
+    EXPECT_EQ(evaluate(tf, 214.389).value.colour, (Rgb{1, 1, 1}));
+    EXPECT_EQ(importTransferFunction(sharedPresets().string() + "#CT-AAA"), tf);
+}
+
+TEST(TfExchange, APresetIsAVpInAnotherWrapper) {
+    ScratchDir dir;
+    writeFile(dir / "presets.xml", mrml(volumeProperty("CT-AAA")));
+    writeFile(dir / "CT-AAA.vp", std::string("1\n1\n0.9\n0.1\n0.2\n10\n") + kAaaOpacity + "\n4 0 1 255 1\n" + kAaaColour + "\n");
+    const SlicerVolumeProperty preset = importSlicerVolumeProperty(dir / "presets.xml");  // the only one: no name needed
+    const SlicerVolumeProperty vp = importSlicerVolumeProperty(dir / "CT-AAA.vp");
+    EXPECT_EQ(preset.tf, vp.tf);
+    EXPECT_EQ(preset.shading, vp.shading);
+    EXPECT_EQ(preset.gradientOpacity, vp.gradientOpacity);
+    EXPECT_EQ(preset.effectiveRange, (std::array<double, 2>{143.556, 419.736}));
+    EXPECT_FALSE(vp.effectiveRange);
+    EXPECT_EQ(toSlicerVp(preset.tf), toSlicerVp(vp.tf));
+}
+
+TEST(TfExchange, PresetsByNameDetectionAndEntities) {
+    ScratchDir dir;
+    const std::string text = mrml(volumeProperty("A &amp; B") + "<!-- a comment -->\n" + volumeProperty("CT-Other"));
+    writeFile(dir / "scene.mrml", text);  // detected by content
+    EXPECT_EQ(detectTfFormat(dir / "scene.mrml", text), TfFormat::slicerPresets);
+    EXPECT_EQ(detectTfFormat("p.xml", "{}"), TfFormat::slicerPresets);
+    EXPECT_EQ(detectTfFormat("p.json", " \n<MRML/>"), TfFormat::slicerPresets);
+    EXPECT_EQ(parseTfFormat("slicer-presets"), TfFormat::slicerPresets);
+    EXPECT_EQ(importTransferFunction((dir / "scene.mrml").string() + "#A & B").name, "A & B");
+    EXPECT_EQ(slicerPresetFromXml(text, "CT-Other", "x").tf.name, "CT-Other");
+    // A file whose own name holds '#' is read whole.
+    writeFile(dir / "odd#name.xml", mrml(volumeProperty("Only")));
+    EXPECT_EQ(importTransferFunction(dir / "odd#name.xml").name, "Only");
+    // A malformed effective range is Slicer's editor range, not the TF: unset, not an error.
+    writeFile(dir / "range.xml", mrml(volumeProperty("R").replace(volumeProperty("R").find("143.556 419.736\""), 16,
+                                                                 "-250.0.0 1550.0\"")));
+    EXPECT_FALSE(importSlicerVolumeProperty(dir / "range.xml").effectiveRange);
+}
+
+TEST(TfExchange, MalformedPresetsAreErrorsNamingTheFile) {
+    ScratchDir dir;
+    const std::string good = volumeProperty("CT-Good");
+    auto errorFor = [&](const std::string& name, const std::string& text, const std::string& preset = "") {
+        const fs::path f = dir / name;
+        writeFile(f, text);
+        const std::string e = errorOf([&] { importTransferFunction(preset.empty() ? f : fs::path(f.string() + "#" + preset)); });
+        EXPECT_TRUE(contains(e, f.string())) << name << ": " << e;
+        EXPECT_FALSE(contains(e, "\n")) << e;
+        return e;
+    };
+    auto with = [&](const std::string& attribute, const std::string& value) {
+        std::string s = good;
+        const auto at = s.find(" " + attribute + "=\"");
+        EXPECT_NE(at, std::string::npos) << attribute;
+        const auto from = at + attribute.size() + 3, to = s.find('"', from);
+        return mrml(s.replace(from, to - from, value));
+    };
+    auto without = [&](const std::string& attribute) {
+        std::string s = good;
+        const auto at = s.find(" " + attribute + "=\"");
+        return mrml(s.erase(at, s.find('"', at + attribute.size() + 3) + 1 - at));
+    };
+
+    EXPECT_TRUE(contains(errorFor("json.xml", "{\"volumeProperties\": []}"), "not well-formed XML"));
+    EXPECT_TRUE(contains(errorFor("open.xml", "<MRML><VolumeProperty name=\"a\""), "not well-formed XML"));
+    EXPECT_TRUE(contains(errorFor("empty.xml", ""), "not well-formed XML"));
+    EXPECT_TRUE(contains(errorFor("svg.xml", "<svg><VolumeProperty/></svg>"), "not a 3D Slicer MRML file"));
+    EXPECT_TRUE(contains(errorFor("none.xml", mrml("<Volume name=\"ct\"/>")), "no <VolumeProperty>"));
+    EXPECT_TRUE(contains(errorFor("noname.xml", without("name")), "number 1 has no name"));
+    EXPECT_TRUE(contains(errorFor("noshade.xml", without("shade")), "preset 'CT-Good' has no shade attribute"));
+    EXPECT_TRUE(contains(errorFor("nocolour.xml", without("colorTransfer")), "has no colorTransfer"));
+    EXPECT_TRUE(contains(errorFor("word.xml", with("scalarOpacity", "4 -3024 0 3071 zero")), "scalarOpacity: not a list"));
+    EXPECT_TRUE(contains(errorFor("dots.xml", with("colorTransfer", "4 0 1 1.0.5 1")), "colorTransfer: not a list"));
+    EXPECT_TRUE(contains(errorFor("count.xml", with("scalarOpacity", "6 -3024 0 3071 1")), "the count 6 does not match"));
+    EXPECT_TRUE(contains(errorFor("groups.xml", with("colorTransfer", "6 0 1 1 1 10 1")), "groups of 4"));
+    EXPECT_TRUE(contains(errorFor("gradcount.xml", with("gradientOpacity", "4 0 1 255")), "gradientOpacity: the count 4"));
+    EXPECT_TRUE(contains(errorFor("gradempty.xml", with("gradientOpacity", "0")), "gradientOpacity has no points"));
+    EXPECT_TRUE(contains(errorFor("gradhigh.xml", with("gradientOpacity", "4 0 1 255 2")), "opacity 2 outside [0,1]"));
+    EXPECT_TRUE(contains(errorFor("opacity.xml", with("scalarOpacity", "4 -3024 0 3071 1.5")),
+                         "preset 'CT-Good': component 'imported'"));
+    EXPECT_TRUE(contains(errorFor("inf.xml", with("scalarOpacity", "4 -3024 0 inf 1")), "non-finite"));
+    EXPECT_TRUE(contains(errorFor("shade.xml", with("shade", "2")), "shade must be 0 or 1"));
+    EXPECT_TRUE(contains(errorFor("interp.xml", with("interpolation", "2")), "0 (nearest) or 1 (linear)"));
+    EXPECT_TRUE(contains(errorFor("ambient.xml", with("ambient", "1.5")), "ambient 1.5 is outside [0,1]"));
+    EXPECT_TRUE(contains(errorFor("power.xml", with("specularPower", "200")), "outside [0,128]"));
+    EXPECT_TRUE(contains(errorFor("two.xml", with("diffuse", "0.9 0.1")), "diffuse must hold one number"));
+
+    const std::string several = mrml(volumeProperty("CT-AAA") + volumeProperty("CT-AAA2") + volumeProperty("MR-Default"));
+    std::string e = errorFor("unknown.xml", several, "CT-Foo");
+    EXPECT_TRUE(contains(e, "no preset named 'CT-Foo' among the file's 3 (CT-AAA, CT-AAA2, MR-Default)")) << e;
+    e = errorFor("close.xml", several, "aaa");
+    EXPECT_TRUE(contains(e, "(CT-AAA, CT-AAA2)")) << e;
+    EXPECT_TRUE(contains(errorFor("choose.xml", several), "holds 3 presets; name one as <file>#<name>"));
+    EXPECT_TRUE(contains(errorFor("twice.xml", mrml(good + good), "CT-Good"), "2 presets are named 'CT-Good'"));
+    EXPECT_TRUE(contains(errorFor("emptyname.xml", several, "#"), "no preset named '#'"));
+    EXPECT_TRUE(contains(errorOf([&] { importTransferFunction(dir.path() / "choose.xml#"); }), "no preset name after '#'"));
+    // Only presets files hold presets; only .vp and presets files hold lighting.
+    exportTransferFunction(richTf(), dir / "tf.vp", TfFormat::slicerVp, false);
+    EXPECT_TRUE(contains(errorOf([&] { importTransferFunction((dir / "tf.vp").string() + "#CT-AAA"); }),
+                         "only a Slicer presets file"));
+    exportTransferFunction(richTf(), dir / "pv.json", TfFormat::paraview, false);
+    EXPECT_TRUE(contains(errorOf([&] { importSlicerVolumeProperty(dir / "pv.json"); }), "this is a paraview file"));
+    EXPECT_TRUE(contains(errorOf([&] { exportTransferFunction(richTf(), dir / "out.xml", TfFormat::slicerPresets, false); }),
+                         "does not write Slicer presets"));
+    EXPECT_FALSE(fs::exists(dir / "out.xml"));
+}
+
+TEST(TfExchange, VpLightingIsKeptAndChecked) {
+    const std::string vp = "1\n0\n0.6\n0.3\n0.5\n40\n4 0 0 100 1\n6 0 1 50 0.5 255 1\n8 0 0 0 0 100 1 1 1\n";
+    const SlicerVolumeProperty p = slicerVolumePropertyFromVp(vp, "x.vp");
+    EXPECT_EQ(p.shading, (SlicerShading{false, 0.3, 0.6, 0.5, 40}));
+    EXPECT_EQ(p.gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {50, 0.5}, {255, 1}}));
+    EXPECT_TRUE(p.linearInterpolation);
+    EXPECT_TRUE(contains(errorOf([&] { fromSlicerVp("0\n3" + vp.substr(3), "x.vp"); }), "line 2 (shading) must be 0 or 1"));
+    EXPECT_TRUE(contains(errorOf([&] { fromSlicerVp("1\n1\n-0.1" + vp.substr(7), "x.vp"); }),
+                         "line 3 (diffuse) -0.1 is outside [0,1]"));
+}
+
+TEST(TfExchange, CliListsAndUsesPresets) {
+    ScratchDir dir;
+    const fs::path file = dir / "presets.xml";
+    writeFile(file, mrml(volumeProperty("CT-AAA") +
+                         volumeProperty("CT-Flat").replace(volumeProperty("CT-Flat").find("143.556 419.736"), 15, "0 -1")));
+    const RunResult list = runCbrtf("tf presets " + file.string());
+    ASSERT_EQ(list.exitCode, 0) << list.err;
+    EXPECT_EQ(list.out,
+              "CT-AAA  effective range 143.556 .. 419.736  shade on ambient 0.1 diffuse 0.9 specular 0.2 power 10\n"
+              "CT-Flat  effective range unset  shade on ambient 0.1 diffuse 0.9 specular 0.2 power 10\n");
+    const RunResult exported = runCbrtf("tf export --tf '" + file.string() + "#CT-AAA' --out " + (dir / "aaa.vp").string());
+    ASSERT_EQ(exported.exitCode, 0) << exported.err;
+    expectSameLut(toLut(importTransferFunction(dir / "aaa.vp")), toLut(importTransferFunction(file.string() + "#CT-AAA")));
+
+    expectOneErrorLine(runCbrtf("tf export --tf '" + file.string() + "#CT-Foo' --out " + (dir / "foo.vp").string()),
+                       "no preset named 'CT-Foo'");
+    EXPECT_FALSE(fs::exists(dir / "foo.vp"));
+    expectOneErrorLine(runCbrtf("tf export --tf " + file.string() + " --out " + (dir / "any.vp").string()),
+                       "holds 2 presets");
+    EXPECT_FALSE(fs::exists(dir / "any.vp"));
+    expectOneErrorLine(runCbrtf("tf export --tf " + (dir / "aaa.vp").string() + " --format slicer-presets --out " +
+                                (dir / "p2.xml").string()),
+                       "does not write Slicer presets");
+    EXPECT_FALSE(fs::exists(dir / "p2.xml"));
+    writeFile(dir / "bad.xml", "<MRML><VolumeProperty name=\"x\"/></MRML>");
+    expectOneErrorLine(runCbrtf("tf presets " + (dir / "bad.xml").string()), "has no interpolation attribute");
+    expectOneErrorLine(runCbrtf("tf presets " + (dir / "absent.xml").string()), "absent.xml");
+}

@@ -440,6 +440,7 @@ ApiResponse ServerApi::exportTf(const std::string& body) const {
             case TfFormat::slicerVpJson: r.body = toSlicerVpJson(tf), file = "tf.vp.json"; break;
             case TfFormat::paraview: r.body = toParaViewJson(tf), file = "tf-paraview.json"; break;
             case TfFormat::cbrtf: r.body = formatTransferFunctionJson(tf), file = "tf.json"; break;
+            case TfFormat::slicerPresets: throw Error("cbrtf does not write Slicer presets files", "format");
         }
         r.headers = {{"Content-Disposition", "attachment; filename=\"" + file + "\""}};
         return r;

@@ -1,5 +1,6 @@
 // `cbrtf render` (a DVR PNG of a volume with a TF), `cbrtf tf optimise` (visibility tuning
-// of any TF) and `cbrtf tf export` (Slicer / ParaView files).
+// of any TF), `cbrtf tf export` (Slicer / ParaView files) and `cbrtf tf presets` (the
+// presets of a Slicer presets file).
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -79,11 +80,28 @@ void runTfOptimise(const TfOptimiseOptions& o) {
               << " visibility passes (" << r.stopReason << ")\nTF written to " << o.out.string() << "\n";
 }
 
+// One line a preset: name, Slicer's effective range, lighting.
+void runTfPresets(const fs::path& file) {
+    for (const SlicerVolumeProperty& p : readSlicerPresets(file)) {
+        std::cout << p.tf.name << "  effective range ";
+        if (p.effectiveRange)
+            std::cout << (*p.effectiveRange)[0] << " .. " << (*p.effectiveRange)[1];
+        else
+            std::cout << "unset";
+        const SlicerShading& s = p.shading;
+        std::cout << "  shade " << (s.shade ? "on" : "off") << " ambient " << s.ambient << " diffuse " << s.diffuse
+                  << " specular " << s.specular << " power " << s.specularPower << "\n";
+    }
+}
+
 struct TfExportOptions {
     fs::path tf, out;
     std::string format;  // slicer-vp, slicer-vp-json, paraview, cbrtf; empty: from the file name
     bool force = false;
 };
+
+constexpr const char* kTfHelp =
+    "TF file: cbrtf JSON, Slicer .vp / .vp.json, a Slicer presets file as presets.xml#NAME, or ParaView JSON";
 
 }  // namespace
 
@@ -91,8 +109,9 @@ void addTfCommands(CLI::App& app) {
     auto rc = std::make_shared<RenderCommandOptions>();
     auto* render = app.add_subcommand("render", "render a volume with a transfer function (DVR) to PNG");
     render->add_option("--volume", rc->volume, "the CT")->required();
-    render->add_option("--tf", rc->tf, "TF file: cbrtf JSON, Slicer .vp / .vp.json or ParaView JSON")->required();
-    render->add_option("--tf-format", rc->tfFormat, "cbrtf, slicer-vp, slicer-vp-json or paraview (default: detected)");
+    render->add_option("--tf", rc->tf, kTfHelp)->required();
+    render->add_option("--tf-format", rc->tfFormat,
+                       "cbrtf, slicer-vp, slicer-vp-json, slicer-presets or paraview (default: detected)");
     render->add_option("--azimuth", rc->camera.azimuthDeg, "degrees about the superior axis (90: from the patient's left)")->capture_default_str();
     render->add_option("--elevation", rc->camera.elevationDeg, "degrees, -90..90 (90: from above the head)")->capture_default_str();
     render->add_option("--roll", rc->camera.rollDeg, "degrees about the viewing direction")->capture_default_str();
@@ -109,7 +128,7 @@ void addTfCommands(CLI::App& app) {
     tf->require_subcommand(1);
     auto te = std::make_shared<TfExportOptions>();
     auto* exportCmd = tf->add_subcommand("export", "convert a TF to 3D Slicer (.vp, .vp.json) or ParaView JSON");
-    exportCmd->add_option("--tf", te->tf, "TF file (any supported format)")->required();
+    exportCmd->add_option("--tf", te->tf, kTfHelp)->required();
     exportCmd->add_option("--out", te->out, "file to write")->required();
     exportCmd->add_option("--format", te->format, "slicer-vp, slicer-vp-json, paraview or cbrtf (default: from --out's name)");
     exportCmd->add_flag("--force", te->force, "replace an existing file");
@@ -120,11 +139,15 @@ void addTfCommands(CLI::App& app) {
     auto to = std::make_shared<TfOptimiseOptions>();
     auto* optimise = tf->add_subcommand("optimise", "tune a TF's apex opacities to visibility targets (anterior view)");
     optimise->add_option("--volume", to->volume, "the CT")->required();
-    optimise->add_option("--tf", to->tf, "starting TF (any supported format)")->required();
+    optimise->add_option("--tf", to->tf, kTfHelp)->required();
     optimise->add_option("--target", to->targets, "e.g. bone=0.7,lung=0.3 (default: uniform)");
     optimise->add_option("--out", to->out, "TF JSON to write")->required();
     optimise->add_flag("--force", to->force, "replace an existing file");
     optimise->callback([to] { runTfOptimise(*to); });
+    auto presetsFile = std::make_shared<fs::path>();
+    auto* presets = tf->add_subcommand("presets", "list the presets of a 3D Slicer presets file (presets.xml)");
+    presets->add_option("file", *presetsFile, "the presets file")->required();
+    presets->callback([presetsFile] { runTfPresets(*presetsFile); });
 }
 
 }  // namespace cbr

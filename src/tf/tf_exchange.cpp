@@ -1,14 +1,19 @@
 // Slicer .vp / .vp.json and ParaView colour-map JSON: the union curve out, one imported
-// component in.
+// component in; Slicer's presets file (MRML, through expat) in only.
 #include "tf/tf_exchange.h"
 
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <climits>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <utility>
 
+#include <expat.h>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -119,7 +124,8 @@ std::vector<std::string> splitLines(const std::string& text) {
     return lines;
 }
 
-std::vector<double> numbersOf(const std::string& line, const std::string& what, const std::string& where) {
+// Blank-separated numbers, or nothing where a word is not a number.
+std::optional<std::vector<double>> parseNumbers(const std::string& line) {
     std::vector<double> v;
     const char* p = line.data();
     const char* end = p + line.size();
@@ -128,26 +134,31 @@ std::vector<double> numbersOf(const std::string& line, const std::string& what, 
         if (p == end) break;
         double x = 0;
         const auto r = std::from_chars(p, end, x);
-        if (r.ec != std::errc() || (r.ptr < end && *r.ptr != ' ' && *r.ptr != '\t'))
-            throw Error(what + ": not a list of numbers", where);
+        if (r.ec != std::errc() || (r.ptr < end && *r.ptr != ' ' && *r.ptr != '\t')) return std::nullopt;
         v.push_back(x);
         p = r.ptr;
     }
     return v;
 }
 
-double scalarLine(const std::vector<std::string>& lines, std::size_t i, const std::string& what, const std::string& where) {
-    const std::string label = "line " + std::to_string(i + 1) + " (" + what + ")";
-    const auto v = numbersOf(lines[i], label, where);
+std::vector<double> numbersOf(const std::string& line, const std::string& what, const std::string& where) {
+    auto v = parseNumbers(line);
+    if (!v) throw Error(what + ": not a list of numbers", where);
+    return std::move(*v);
+}
+
+double scalarOf(const std::string& text, const std::string& label, const std::string& where) {
+    const auto v = numbersOf(text, label, where);
     if (v.size() != 1 || !std::isfinite(v[0])) throw Error(label + " must hold one number", where);
     return v[0];
 }
 
+std::string lineLabel(std::size_t i, const std::string& what) { return "line " + std::to_string(i + 1) + " (" + what + ")"; }
+
 // "count v1 v2 ...": count values in groups of `group`.
-std::vector<double> functionLine(const std::vector<std::string>& lines, std::size_t i, const std::string& what,
-                                 std::size_t group, const std::string& where) {
-    const std::string label = "line " + std::to_string(i + 1) + " (" + what + ")";
-    auto v = numbersOf(lines[i], label, where);
+std::vector<double> countedValues(const std::string& text, const std::string& label, std::size_t group,
+                                  const std::string& where) {
+    auto v = numbersOf(text, label, where);
     if (v.empty()) throw Error(label + " is empty", where);
     const double count = v.front();
     v.erase(v.begin());
@@ -160,6 +171,42 @@ std::vector<double> functionLine(const std::vector<std::string>& lines, std::siz
     return v;
 }
 
+Curves curvesFromValues(const std::vector<double>& opacity, const std::vector<double>& colour) {
+    Curves c;
+    for (std::size_t i = 0; i < opacity.size(); i += 2) c.opacity.push_back({opacity[i], opacity[i + 1], {}});
+    for (std::size_t i = 0; i < colour.size(); i += 4)
+        c.colour.push_back({colour[i], 0, {colour[i + 1], colour[i + 2], colour[i + 3]}});
+    return c;
+}
+
+std::vector<GradientOpacityPoint> gradientOpacityOf(const std::vector<double>& v, const std::string& label,
+                                                    const std::string& where) {
+    if (v.empty()) throw Error(label + " has no points", where);
+    std::vector<TfPoint> points;
+    for (std::size_t i = 0; i < v.size(); i += 2) {
+        if (!std::isfinite(v[i]) || !std::isfinite(v[i + 1])) throw Error(label + " holds a non-finite value", where);
+        if (v[i + 1] < 0 || v[i + 1] > 1) throw Error(label + ": opacity " + num(v[i + 1]) + " outside [0,1]", where);
+        points.push_back({v[i], v[i + 1], {}});
+    }
+    sortAsSlicerDoes(points);
+    std::vector<GradientOpacityPoint> out;
+    for (const TfPoint& p : points) out.push_back({p.hu, p.opacity});
+    return out;
+}
+
+// The .vp's first six lines, in its order: interpolation, shade, diffuse, ambient,
+// specular, specular power.
+void setLighting(SlicerVolumeProperty& vp, const std::array<double, 6>& v, const std::array<std::string, 6>& labels,
+                 const std::string& where) {
+    if (v[0] != 0 && v[0] != 1) throw Error(labels[0] + " must be 0 (nearest) or 1 (linear), not " + num(v[0]), where);
+    if (v[1] != 0 && v[1] != 1) throw Error(labels[1] + " must be 0 or 1, not " + num(v[1]), where);
+    for (std::size_t i = 2; i < 5; ++i)
+        if (v[i] < 0 || v[i] > 1) throw Error(labels[i] + " " + num(v[i]) + " is outside [0,1]", where);
+    if (v[5] < 0 || v[5] > 128) throw Error(labels[5] + " " + num(v[5]) + " is outside [0,128]", where);
+    vp.linearInterpolation = v[0] == 1;
+    vp.shading = {v[1] == 1, v[3], v[2], v[4], v[5]};
+}
+
 std::string functionText(const std::vector<double>& values) {
     std::string s = std::to_string(values.size());
     for (const double v : values) {
@@ -167,6 +214,159 @@ std::string functionText(const std::vector<double>& values) {
         s += num(v);
     }
     return s;
+}
+
+// ---- Slicer presets (MRML) ----
+
+using Attributes = std::vector<std::pair<std::string, std::string>>;
+
+// The attributes of every <VolumeProperty>; expat decodes entities and normalises blanks.
+struct MrmlScan {
+    XML_Parser parser = nullptr;
+    std::string root;
+    std::vector<Attributes> properties;
+    int depth = 0;
+    bool outOfMemory = false;
+};
+
+void XMLCALL onStartElement(void* data, const XML_Char* name, const XML_Char** atts) {
+    auto& scan = *static_cast<MrmlScan*>(data);
+    if (scan.depth++ == 0) {
+        scan.root = name;
+        if (scan.root != "MRML") XML_StopParser(scan.parser, XML_FALSE);  // the caller says what it is
+        return;
+    }
+    if (std::strcmp(name, "VolumeProperty") != 0) return;
+    try {  // no exception may cross expat's C frames
+        Attributes a;
+        for (std::size_t i = 0; atts[i]; i += 2) a.emplace_back(atts[i], atts[i + 1]);
+        scan.properties.push_back(std::move(a));
+    } catch (const std::bad_alloc&) {
+        scan.outOfMemory = true;
+        XML_StopParser(scan.parser, XML_FALSE);
+    }
+}
+
+void XMLCALL onEndElement(void* data, const XML_Char*) { --static_cast<MrmlScan*>(data)->depth; }
+
+MrmlScan scanMrml(const std::string& text, const std::string& where) {
+    if (text.size() > std::size_t(INT_MAX)) throw Error("the file is too large for a presets file", where);
+    const std::unique_ptr<XML_ParserStruct, void (*)(XML_Parser)> parser(XML_ParserCreate("UTF-8"), XML_ParserFree);
+    if (!parser) throw std::bad_alloc();
+    MrmlScan scan;
+    scan.parser = parser.get();
+    XML_SetUserData(parser.get(), &scan);
+    XML_SetElementHandler(parser.get(), onStartElement, onEndElement);
+    const bool parsed = XML_Parse(parser.get(), text.data(), int(text.size()), XML_TRUE) == XML_STATUS_OK;
+    if (scan.outOfMemory) throw std::bad_alloc();
+    if (!scan.root.empty() && scan.root != "MRML")
+        throw Error("not a 3D Slicer MRML file: its root element is <" + scan.root + ">, not <MRML>", where);
+    if (!parsed)
+        throw Error(std::string("not well-formed XML: ") + XML_ErrorString(XML_GetErrorCode(parser.get())) + " at line " +
+                        std::to_string(XML_GetCurrentLineNumber(parser.get())),
+                    where);
+    if (scan.properties.empty()) throw Error("the MRML file holds no <VolumeProperty>", where);
+    return scan;
+}
+
+const std::string* attribute(const Attributes& a, const std::string& key) {
+    for (const auto& [k, v] : a)
+        if (k == key) return &v;
+    return nullptr;
+}
+
+std::string presetName(const Attributes& a) {
+    const std::string* name = attribute(a, "name");
+    return name ? *name : std::string();
+}
+
+std::optional<std::array<double, 2>> effectiveRangeOf(const std::string* text) {
+    if (!text) return std::nullopt;
+    const auto v = parseNumbers(*text);
+    if (!v || v->size() != 2 || !std::isfinite((*v)[0]) || !std::isfinite((*v)[1]) || (*v)[0] > (*v)[1])
+        return std::nullopt;
+    return std::array<double, 2>{(*v)[0], (*v)[1]};
+}
+
+SlicerVolumeProperty presetOf(const Attributes& a, std::size_t index, const std::string& where) {
+    const std::string name = presetName(a);
+    if (name.empty()) throw Error("<VolumeProperty> number " + std::to_string(index + 1) + " has no name", where);
+    const std::string label = "preset '" + name + "'";
+    auto text = [&](const char* key) -> const std::string& {
+        const std::string* v = attribute(a, key);
+        if (!v) throw Error(label + " has no " + key + " attribute", where);
+        return *v;
+    };
+    const char* keys[] = {"interpolation", "shade", "diffuse", "ambient", "specular", "specularPower"};
+    std::array<double, 6> lighting{};
+    std::array<std::string, 6> labels;
+    for (std::size_t i = 0; i < 6; ++i) {
+        labels[i] = label + " " + keys[i];
+        lighting[i] = scalarOf(text(keys[i]), labels[i], where);
+    }
+    SlicerVolumeProperty vp;
+    setLighting(vp, lighting, labels, where);
+    const auto opacity = countedValues(text("scalarOpacity"), label + " scalarOpacity", 2, where);
+    const auto colour = countedValues(text("colorTransfer"), label + " colorTransfer", 4, where);
+    const auto gradient = countedValues(text("gradientOpacity"), label + " gradientOpacity", 2, where);
+    vp.gradientOpacity = gradientOpacityOf(gradient, label + " gradientOpacity", where);
+    try {
+        vp.tf = fromCurves(curvesFromValues(opacity, colour), name, where);
+    } catch (const Error& e) {
+        throw Error(label + ": " + e.reason(), where);
+    }
+    vp.effectiveRange = effectiveRangeOf(attribute(a, "effectiveRange"));
+    return vp;
+}
+
+// A few names to offer: those holding `wanted` (any case), else the first ones.
+std::string someNames(const MrmlScan& scan, const std::string& wanted) {
+    std::vector<std::string> names, close;
+    for (const Attributes& a : scan.properties) {
+        names.push_back(presetName(a));
+        if (!wanted.empty() && lower(names.back()).find(lower(wanted)) != std::string::npos) close.push_back(names.back());
+    }
+    const std::vector<std::string>& offer = close.empty() ? names : close;
+    std::string s;
+    for (std::size_t i = 0; i < offer.size() && i < 5; ++i) s += (i ? ", " : "") + offer[i];
+    return s + (offer.size() > 5 ? ", ..." : "");
+}
+
+// `name` empty: the file's only preset.
+SlicerVolumeProperty selectPreset(const std::string& text, const std::string& name, const std::string& where) {
+    const MrmlScan scan = scanMrml(text, where);
+    const std::size_t count = scan.properties.size();
+    if (name.empty()) {
+        if (count == 1) return presetOf(scan.properties[0], 0, where);
+        throw Error("the file holds " + std::to_string(count) + " presets; name one as <file>#<name> (" +
+                        someNames(scan, "") + ")",
+                    where);
+    }
+    std::vector<std::size_t> hits;
+    for (std::size_t i = 0; i < count; ++i)
+        if (presetName(scan.properties[i]) == name) hits.push_back(i);
+    if (hits.size() > 1) throw Error(std::to_string(hits.size()) + " presets are named '" + name + "'", where);
+    if (hits.empty())
+        throw Error("no preset named '" + name + "' among the file's " + std::to_string(count) + " (" +
+                        someNames(scan, name) + ")",
+                    where);
+    return presetOf(scan.properties[hits[0]], hits[0], where);
+}
+
+// "presets.xml#CT-AAA" -> the file and the preset's name; a file that exists is taken whole.
+struct PresetRef {
+    fs::path file;
+    std::optional<std::string> preset;
+};
+
+PresetRef presetRef(const fs::path& path) {
+    const std::string name = path.filename().string();
+    const auto hash = name.find('#');
+    std::error_code ec;
+    if (hash == std::string::npos || fs::exists(path, ec)) return {path, std::nullopt};
+    PresetRef ref{path.parent_path() / name.substr(0, hash), name.substr(hash + 1)};
+    if (ref.preset->empty()) throw Error("no preset name after '#'", path.string());
+    return ref;
 }
 
 // ---- JSON helpers ----
@@ -247,6 +447,31 @@ std::string stemWithout(const fs::path& path, TfFormat f) {
     return name;
 }
 
+struct LoadedFile {
+    PresetRef ref;
+    std::string text, where;
+    TfFormat format;
+};
+
+LoadedFile loadTfFile(const fs::path& path, std::optional<TfFormat> format) {
+    LoadedFile f{presetRef(path), {}, {}, TfFormat::cbrtf};
+    f.text = readTextFile(f.ref.file);
+    f.where = f.ref.file.string();
+    f.format = format ? *format : detectTfFormat(f.ref.file, f.text);
+    if (f.ref.preset && f.format != TfFormat::slicerPresets)
+        throw Error("'#" + *f.ref.preset + "' names a preset, and only a Slicer presets file (MRML) holds presets",
+                    f.where);
+    return f;
+}
+
+// A .vp or one preset.
+SlicerVolumeProperty slicerPropertyOf(const LoadedFile& f) {
+    if (f.format == TfFormat::slicerPresets) return selectPreset(f.text, f.ref.preset.value_or(""), f.where);
+    SlicerVolumeProperty vp = slicerVolumePropertyFromVp(f.text, f.where);
+    vp.tf.name = stemWithout(f.ref.file, f.format);
+    return vp;
+}
+
 }  // namespace
 
 std::string tfFormatName(TfFormat f) {
@@ -254,15 +479,17 @@ std::string tfFormatName(TfFormat f) {
         case TfFormat::cbrtf: return "cbrtf";
         case TfFormat::slicerVp: return "slicer-vp";
         case TfFormat::slicerVpJson: return "slicer-vp-json";
+        case TfFormat::slicerPresets: return "slicer-presets";
         case TfFormat::paraview: return "paraview";
     }
     return "cbrtf";
 }
 
 TfFormat parseTfFormat(const std::string& name) {
-    for (const TfFormat f : {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::paraview})
+    for (const TfFormat f :
+         {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::slicerPresets, TfFormat::paraview})
         if (tfFormatName(f) == name) return f;
-    throw Error("unknown TF format '" + name + "' (cbrtf, slicer-vp, slicer-vp-json, paraview)");
+    throw Error("unknown TF format '" + name + "' (cbrtf, slicer-vp, slicer-vp-json, slicer-presets, paraview)");
 }
 
 TfFormat tfFormatForPath(const fs::path& path) {
@@ -274,6 +501,9 @@ TfFormat tfFormatForPath(const fs::path& path) {
 
 TfFormat detectTfFormat(const fs::path& path, const std::string& text) {
     if (const TfFormat byName = tfFormatForPath(path); byName != TfFormat::cbrtf) return byName;
+    const auto first = text.find_first_not_of(" \t\r\n");
+    if (endsWith(lower(path.filename().string()), ".xml") || (first != std::string::npos && text[first] == '<'))
+        return TfFormat::slicerPresets;
     const json j = json::parse(text, nullptr, false);
     if (j.is_array() || (j.is_object() && j.contains("RGBPoints"))) return TfFormat::paraview;
     if (j.is_object() && j.contains("volumeProperties")) return TfFormat::slicerVpJson;
@@ -296,6 +526,10 @@ std::string toSlicerVp(const TransferFunction& tf) {
 }
 
 TransferFunction fromSlicerVp(const std::string& text, const std::string& where) {
+    return slicerVolumePropertyFromVp(text, where).tf;
+}
+
+SlicerVolumeProperty slicerVolumePropertyFromVp(const std::string& text, const std::string& where) {
     const std::vector<std::string> lines = splitLines(text);
     if (lines.size() < 9)
         throw Error("a volume property file has 9 lines, this one " + std::to_string(lines.size()), where);
@@ -303,15 +537,20 @@ TransferFunction fromSlicerVp(const std::string& text, const std::string& where)
         if (lines[i].find_first_not_of(" \t") != std::string::npos)
             throw Error("unexpected content after line 9 (line " + std::to_string(i + 1) + ")", where);
     const char* scalars[] = {"interpolation type", "shading", "diffuse", "ambient", "specular", "specular power"};
-    for (std::size_t i = 0; i < 6; ++i) scalarLine(lines, i, scalars[i], where);
-    Curves c;
-    const auto opacity = functionLine(lines, 6, "scalar opacity", 2, where);
-    functionLine(lines, 7, "gradient opacity", 2, where);
-    const auto colour = functionLine(lines, 8, "colour transfer function", 4, where);
-    for (std::size_t i = 0; i < opacity.size(); i += 2) c.opacity.push_back({opacity[i], opacity[i + 1], {}});
-    for (std::size_t i = 0; i < colour.size(); i += 4)
-        c.colour.push_back({colour[i], 0, {colour[i + 1], colour[i + 2], colour[i + 3]}});
-    return fromCurves(std::move(c), "", where);
+    std::array<double, 6> lighting{};
+    std::array<std::string, 6> labels;
+    for (std::size_t i = 0; i < 6; ++i) {
+        labels[i] = lineLabel(i, scalars[i]);
+        lighting[i] = scalarOf(lines[i], labels[i], where);
+    }
+    SlicerVolumeProperty vp;
+    setLighting(vp, lighting, labels, where);
+    const auto opacity = countedValues(lines[6], lineLabel(6, "scalar opacity"), 2, where);
+    const auto gradient = countedValues(lines[7], lineLabel(7, "gradient opacity"), 2, where);
+    const auto colour = countedValues(lines[8], lineLabel(8, "colour transfer function"), 4, where);
+    vp.gradientOpacity = gradientOpacityOf(gradient, lineLabel(7, "gradient opacity"), where);
+    vp.tf = fromCurves(curvesFromValues(opacity, colour), "", where);
+    return vp;
 }
 
 std::string toSlicerVpJson(const TransferFunction& tf) {
@@ -420,24 +659,52 @@ void exportTransferFunction(const TransferFunction& tf, const fs::path& path, Tf
         case TfFormat::cbrtf: text = formatTransferFunctionJson(tf); break;
         case TfFormat::slicerVp: text = toSlicerVp(tf); break;
         case TfFormat::slicerVpJson: text = toSlicerVpJson(tf); break;
+        case TfFormat::slicerPresets:
+            throw Error("cbrtf does not write Slicer presets files; write a .vp (slicer-vp), which Slicer loads",
+                        path.string());
         case TfFormat::paraview: text = toParaViewJson(tf); break;
     }
     writeTextFileAtomically(path, text, force);
 }
 
+std::vector<SlicerVolumeProperty> slicerPresetsFromXml(const std::string& text, const std::string& where) {
+    const MrmlScan scan = scanMrml(text, where);
+    std::vector<SlicerVolumeProperty> out;
+    for (std::size_t i = 0; i < scan.properties.size(); ++i) out.push_back(presetOf(scan.properties[i], i, where));
+    return out;
+}
+
+SlicerVolumeProperty slicerPresetFromXml(const std::string& text, const std::string& name, const std::string& where) {
+    if (name.empty()) throw Error("an empty preset name", where);
+    return selectPreset(text, name, where);
+}
+
 TransferFunction importTransferFunction(const fs::path& path, std::optional<TfFormat> format) {
-    const std::string text = readTextFile(path);
-    const std::string where = path.string();
-    const TfFormat f = format ? *format : detectTfFormat(path, text);
-    TransferFunction tf;
-    switch (f) {
-        case TfFormat::cbrtf: return parseTransferFunctionJson(text, where);
-        case TfFormat::slicerVp: tf = fromSlicerVp(text, where); break;
-        case TfFormat::slicerVpJson: tf = fromSlicerVpJson(text, where); break;
-        case TfFormat::paraview: return fromParaViewJson(text, where);
+    const LoadedFile f = loadTfFile(path, format);
+    switch (f.format) {
+        case TfFormat::cbrtf: return parseTransferFunctionJson(f.text, f.where);
+        case TfFormat::slicerVp:
+        case TfFormat::slicerPresets: return slicerPropertyOf(f).tf;
+        case TfFormat::slicerVpJson: {
+            TransferFunction tf = fromSlicerVpJson(f.text, f.where);
+            tf.name = stemWithout(f.ref.file, f.format);
+            return tf;
+        }
+        case TfFormat::paraview: return fromParaViewJson(f.text, f.where);
     }
-    tf.name = stemWithout(path, f);
-    return tf;
+    throw Error("unknown TF format", f.where);
+}
+
+SlicerVolumeProperty importSlicerVolumeProperty(const fs::path& path) {
+    const LoadedFile f = loadTfFile(path, std::nullopt);
+    if (f.format != TfFormat::slicerVp && f.format != TfFormat::slicerPresets)
+        throw Error("lighting is read from a Slicer .vp or presets file, and this is a " + tfFormatName(f.format) + " file",
+                    f.where);
+    return slicerPropertyOf(f);
+}
+
+std::vector<SlicerVolumeProperty> readSlicerPresets(const fs::path& path) {
+    return slicerPresetsFromXml(readTextFile(path), path.string());
 }
 
 }  // namespace cbr

@@ -1,7 +1,8 @@
 // TFs in the formats users already have: 3D Slicer's volume property text (.vp) and JSON
-// (.vp.json, schema volume-property-schema-v1.0.0) and ParaView's colour-map JSON (an
-// array of presets with "ColorSpace", "Name", "Points", "RGBPoints"), plus dispatch by
-// format for cbrtf's own JSON.
+// (.vp.json, schema volume-property-schema-v1.0.0), Slicer's presets file (presets.xml: an
+// <MRML> document of <VolumeProperty> elements whose attributes hold the .vp lines; read
+// only) and ParaView's colour-map JSON (an array of presets with "ColorSpace", "Name",
+// "Points", "RGBPoints"), plus dispatch by format for cbrtf's own JSON.
 //
 // Mapping. Those formats hold one opacity curve and one colour curve, not per-SOI
 // components. Export writes unionCurve(): opacity and colour at the same strictly
@@ -14,32 +15,66 @@
 // again gives the same bytes. Approximations on import, for files made elsewhere: midpoint
 // and sharpness are read but interpolated linearly; ColorSpace other than RGB is
 // interpolated in RGB; outside the file's first and last points the TF is empty (VTK
-// would extend the end values); shading, lighting and gradient opacity are checked for
-// form but not kept (export writes Slicer's CT-preset lighting and a constant gradient
-// opacity of 1). Points out of order are sorted, and an x not above the one before moves
+// would extend the end values); in a .vp.json, shading, lighting and gradient opacity are
+// not read; from a .vp or a preset they are validated and kept beside the TF in a
+// SlicerVolumeProperty, not in the TransferFunction (export writes Slicer's CT-preset
+// lighting and a constant gradient opacity of 1). Points out of order are sorted, and an x not above the one before moves
 // to the next double, as Slicer does. Values are HU as written: ParaView rescales a preset
 // to the data range unless told to keep the preset's range.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tf/transfer_function.h"
 
 namespace cbr {
 
-enum class TfFormat { cbrtf, slicerVp, slicerVpJson, paraview };
+enum class TfFormat { cbrtf, slicerVp, slicerVpJson, slicerPresets, paraview };
 
-std::string tfFormatName(TfFormat f);             // "cbrtf", "slicer-vp", "slicer-vp-json", "paraview"
+// "cbrtf", "slicer-vp", "slicer-vp-json", "slicer-presets", "paraview"
+std::string tfFormatName(TfFormat f);
 TfFormat parseTfFormat(const std::string& name);  // throws Error on an unknown name
 // For writing: ".vp" or ".txt" -> slicerVp, ".vp.json" -> slicerVpJson, otherwise cbrtf
 // (ParaView's files are plain ".json": ask for that format by name).
 TfFormat tfFormatForPath(const std::filesystem::path& path);
-// For reading: by file name as tfFormatForPath for Slicer's names; otherwise by content:
-// a JSON array (or an object with "RGBPoints") is ParaView's, an object with
-// "volumeProperties" Slicer's, anything else cbrtf's.
+// For reading: by file name as tfFormatForPath for Slicer's names, ".xml" -> slicerPresets;
+// otherwise by content: XML (first non-blank character '<') is a presets file, a JSON
+// array (or an object with "RGBPoints") is ParaView's, an object with "volumeProperties"
+// Slicer's, anything else cbrtf's.
 TfFormat detectTfFormat(const std::filesystem::path& path, const std::string& text);
+
+// What a Slicer volume property holds beside its two curves: vtkVolumeProperty's lighting.
+// VTK does not clamp it; cbrtf requires each coefficient in [0,1] and the power in [0,128]
+// (vtkProperty's ranges). cbrtf's renderer does not take it yet.
+struct SlicerShading {
+    bool shade = false;
+    double ambient = 0, diffuse = 0, specular = 0, specularPower = 0;
+    friend bool operator==(const SlicerShading&, const SlicerShading&) = default;
+};
+
+// Opacity factor over gradient magnitude, on the file's own scale (Slicer's CT presets:
+// constant 1 over 0..255). Kept for gradient-opacity rendering, which cbrtf does not do yet.
+struct GradientOpacityPoint {
+    double gradient = 0, opacity = 0;
+    friend bool operator==(const GradientOpacityPoint&, const GradientOpacityPoint&) = default;
+};
+
+// A whole .vp or presets entry. Kept apart from TransferFunction so that the TF's ==, its
+// JSON and the round trips stay what they are.
+struct SlicerVolumeProperty {
+    TransferFunction tf;  // named after the preset (presets file) or the file's stem (.vp)
+    SlicerShading shading;
+    bool linearInterpolation = true;                    // interpolation 1; 0 is nearest
+    std::vector<GradientOpacityPoint> gradientOpacity;  // increasing gradient, as Slicer orders them
+    // Slicer's TF editor range; absent from .vp files, and unset where Slicer leaves it
+    // unset (min > max, its default "0 -1") or where it is not two numbers (Slicer's own
+    // CT-X-ray ships "-250.0.0 1550.0"): it plays no part in rendering.
+    std::optional<std::array<double, 2>> effectiveRange;
+};
 
 inline constexpr const char* kSlicerVolumePropertySchema =
     "https://raw.githubusercontent.com/slicer/slicer/main/Modules/Loadable/VolumeRendering/Resources/Schema/"
@@ -47,16 +82,31 @@ inline constexpr const char* kSlicerVolumePropertySchema =
 
 // Text in each format; the readers throw Error(reason, where) on malformed input.
 std::string toSlicerVp(const TransferFunction& tf);
-TransferFunction fromSlicerVp(const std::string& text, const std::string& where);
+TransferFunction fromSlicerVp(const std::string& text, const std::string& where);  // slicerVolumePropertyFromVp().tf
+SlicerVolumeProperty slicerVolumePropertyFromVp(const std::string& text, const std::string& where);
+// Every <VolumeProperty> of an MRML document, in file order, each validated (parsed with
+// expat). Throws for: not XML, a root other than <MRML>, no VolumeProperty, a missing
+// name or curve or lighting attribute, numbers that do not parse, a count that does not
+// match its values, values out of range.
+std::vector<SlicerVolumeProperty> slicerPresetsFromXml(const std::string& text, const std::string& where);
+// The one named `name`; an unknown name is an error listing names that do exist.
+SlicerVolumeProperty slicerPresetFromXml(const std::string& text, const std::string& name, const std::string& where);
 std::string toSlicerVpJson(const TransferFunction& tf);
 TransferFunction fromSlicerVpJson(const std::string& text, const std::string& where);
 std::string toParaViewJson(const TransferFunction& tf);  // preset "Name": tf.name, or "cbrtf"
 TransferFunction fromParaViewJson(const std::string& text, const std::string& where);  // the first preset
 
-// Atomic (refuses an existing file unless `force`).
+// Atomic (refuses an existing file unless `force`); slicerPresets is read-only.
 void exportTransferFunction(const TransferFunction& tf, const std::filesystem::path& path, TfFormat format, bool force);
-// The TF's name is the preset's "Name" (ParaView) or the file name without its format
-// extension (Slicer); cbrtf files keep their own.
+// The TF's name is the preset's "Name" (ParaView), the preset's name (presets file) or the
+// file name without its format extension (Slicer); cbrtf files keep their own. A presets
+// file's entry is chosen as "presets.xml#CT-AAA" (a file whose own name holds '#' is taken
+// whole); a file holding one preset needs no name.
 TransferFunction importTransferFunction(const std::filesystem::path& path, std::optional<TfFormat> format = {});
+// The same for the Slicer files that hold lighting: a .vp, or "presets.xml#NAME". Other
+// formats are an error.
+SlicerVolumeProperty importSlicerVolumeProperty(const std::filesystem::path& path);
+// Every preset of a presets file (`cbrtf tf presets`).
+std::vector<SlicerVolumeProperty> readSlicerPresets(const std::filesystem::path& path);
 
 }  // namespace cbr
