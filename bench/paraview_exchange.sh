@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# ParaView and 3D Slicer as real clients of cbrtf's TF exchange:
+#  1. the demo's designed TF (tf_optimised.json) exported with `cbrtf tf export --format
+#     paraview`, imported by ParaView's pvbatch (ImportPresets, ApplyPreset without rescaling),
+#     its colour and opacity points checked against the file, and the demo's query phantom
+#     rendered with it (bench/paraview_exchange.py), beside cbrtf's rendering of the same;
+#  2. Slicer's shipped presets (../shared/data/slicer/presets.xml) CT-AAA and CT-Bone read by
+#     cbrtf and rendered on the shared real CT, and CT-AAA carried on to ParaView the same way.
+# Writes bench/results/paraview_exchange/{README.md,*.png}. ParaView (Debian's paraview, 5.11)
+# and xvfb are bench-only dependencies, installed here if missing (as root); not part of CI.
+# Usage: bash bench/paraview_exchange.sh [work-folder]   (default: a temporary one; a demo
+# already in <work-folder>/demo is reused)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=bench/results/paraview_exchange
+shared=../shared/data
+cbrtf=build/cbrtf
+ct=$shared/realct/example_ct.nii.gz
+presets=$shared/slicer/presets.xml
+
+if ! command -v pvbatch >/dev/null || { [ -z "${DISPLAY:-}" ] && ! command -v xvfb-run >/dev/null; }; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq paraview xvfb xauth
+fi
+[ -x "$cbrtf" ] || { cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null && cmake --build build -j "$(nproc)"; }
+for f in "$ct" "$presets"; do [ -f "$f" ] || { echo "paraview_exchange: $f is missing" >&2; exit 1; }; done
+
+if [ $# -ge 1 ]; then work=$1; mkdir -p "$work"; else work=$(mktemp -d); trap 'rm -rf "$work"' EXIT; fi
+mkdir -p "$out"
+[ -f "$work/demo/tf_optimised.json" ] || "$cbrtf" demo --out "$work/demo" --force >"$work/demo.log"
+
+# Debian's ParaView draws through GLX, so it needs a display; xvfb-run gives one. ParaView keeps
+# imported presets in its user settings: a private HOME leaves the user's alone.
+pv() { if [ -n "${DISPLAY:-}" ]; then HOME=$work/pvhome pvbatch "$@"; else HOME=$work/pvhome xvfb-run -a pvbatch "$@"; fi; }
+# pvbatch logs to stderr; keep it apart, and keep only the script's own lines.
+check() { pv bench/paraview_exchange.py "$@" 2>"$work/pvbatch.log" | tee -a "$work/check.txt"; }
+: >"$work/check.txt"
+
+phantom=$work/demo/query/phantom_000_ct.nii.gz
+"$cbrtf" tf export --tf "$work/demo/tf_optimised.json" --format paraview --out "$work/designed-paraview.json" --force
+"$cbrtf" convert --in "$phantom" --out "$work/phantom_lps.mha" --order LPS --force >/dev/null
+check --preset "$work/designed-paraview.json" --volume "$work/phantom_lps.mha" --png "$out/paraview.png"
+"$cbrtf" render --volume "$phantom" --tf "$work/demo/tf_optimised.json" --no-shading --out "$out/cbrtf.png" --force
+
+for p in CT-AAA CT-Bone; do
+  "$cbrtf" render --volume "$ct" --tf "$presets#$p" --out "$out/slicer-$p.png" --force
+done
+"$cbrtf" tf presets "$presets" >"$work/presets.txt"
+"$cbrtf" tf export --tf "$presets#CT-AAA" --format paraview --out "$work/ct-aaa-paraview.json" --force
+"$cbrtf" convert --in "$ct" --out "$work/example_ct_lps.mha" --order LPS --force >/dev/null
+check --preset "$work/ct-aaa-paraview.json" --volume "$work/example_ct_lps.mha" --png "$out/paraview-CT-AAA.png"
+
+pvversion=$(pv --version 2>/dev/null | head -1 || true)
+{
+  cat <<EOF
+# ParaView and 3D Slicer as clients of cbrtf's TF exchange
+
+Written by \`bash bench/paraview_exchange.sh\` ($(date -u +%Y-%m-%d), ${pvversion:-pvbatch}, offscreen under Xvfb).
+
+## A designed TF into ParaView
+
+The demo's visibility-optimised TF (\`cbrtf demo\`: 20 phantoms of seed 1, the query line
+across the unseen phantom; \`demo/tf_optimised.json\`) exported with
+\`cbrtf tf export --format paraview\`, then in pvbatch: \`ImportPresets(file)\`, and
+\`ApplyPreset(name, False)\` on the colour and on the opacity transfer function (ParaView
+applies a preset's \`Points\` only through the opacity function), with automatic rescaling
+off so the HU stay HU. Checked after rendering, against the file's numbers
+(\`bench/paraview_exchange.py\`):
+
+\`\`\`
+$(sed -n 1,4p "$work/check.txt")
+\`\`\`
+
+ParaView (\`paraview.png\`, its default volume mapper on Mesa's software OpenGL, scalar
+opacity unit distance 1 mm as cbrtf's opacities are per mm, shading off) and cbrtf (\`cbrtf.png\`,
+\`cbrtf render --no-shading\`) from the patient's anterior side, orthographic. The volume
+goes to ParaView as a MetaImage stored LPS (\`cbrtf convert --order LPS\`), as ParaView's
+reader keeps no direction cosines; Debian's ParaView 5.11 has no NIfTI reader.
+
+| ParaView | cbrtf |
+|---|---|
+| ![ParaView](paraview.png) | ![cbrtf](cbrtf.png) |
+
+## Slicer's presets through cbrtf
+
+\`../shared/data/slicer/presets.xml\` (the file Slicer ships) read by cbrtf: a preset is
+chosen as \`presets.xml#NAME\` wherever a TF is read, and \`cbrtf tf presets FILE\` lists
+them. The first lines of that listing:
+
+\`\`\`
+$(head -4 "$work/presets.txt")
+\`\`\`
+
+\`cbrtf render --volume ../shared/data/realct/example_ct.nii.gz --tf presets.xml#CT-AAA\`
+(and \`#CT-Bone\`), anterior view. The presets' lighting (shade, ambient, diffuse, specular,
+specular power) is read and kept (\`importSlicerVolumeProperty\`) but not yet passed to the
+renderer, so these use cbrtf's default shading; gradient opacity is read and not rendered.
+The CT is native (no contrast), so CT-AAA, made for a contrast-filled aorta, shows mostly bone.
+
+| CT-AAA | CT-Bone |
+|---|---|
+| ![CT-AAA](slicer-CT-AAA.png) | ![CT-Bone](slicer-CT-Bone.png) |
+
+CT-AAA carried on to ParaView (\`cbrtf tf export --tf presets.xml#CT-AAA --format paraview\`,
+the same pvbatch script, shading off):
+
+\`\`\`
+$(sed -n 5,8p "$work/check.txt")
+\`\`\`
+
+![CT-AAA in ParaView](paraview-CT-AAA.png)
+EOF
+} >"$out/README.md"
+echo "paraview_exchange: wrote $out"
