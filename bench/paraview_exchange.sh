@@ -18,22 +18,40 @@ cbrtf=build/cbrtf
 ct=$shared/realct/example_ct.nii.gz
 presets=$shared/slicer/presets.xml
 
-if ! command -v pvbatch >/dev/null || { [ -z "${DISPLAY:-}" ] && ! command -v xvfb-run >/dev/null; }; then
+if ! command -v pvbatch >/dev/null || { [ -z "${DISPLAY:-}" ] && ! command -v Xvfb >/dev/null; }; then
   apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq paraview xvfb xauth
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq paraview xvfb
 fi
 [ -x "$cbrtf" ] || { cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null && cmake --build build -j "$(nproc)"; }
 for f in "$ct" "$presets"; do [ -f "$f" ] || { echo "paraview_exchange: $f is missing" >&2; exit 1; }; done
 
-if [ $# -ge 1 ]; then work=$1; mkdir -p "$work"; else work=$(mktemp -d); trap 'rm -rf "$work"' EXIT; fi
+xvfb= scratch=
+cleanup() {
+  if [ -n "$xvfb" ]; then kill "$xvfb" 2>/dev/null || true; fi
+  if [ -n "$scratch" ]; then rm -rf "$scratch"; fi
+}
+trap cleanup EXIT
+if [ $# -ge 1 ]; then work=$1; mkdir -p "$work"; else work=$(mktemp -d); scratch=$work; fi
 mkdir -p "$out"
 [ -f "$work/demo/tf_optimised.json" ] || "$cbrtf" demo --out "$work/demo" --force >"$work/demo.log"
 
-# Debian's ParaView draws through GLX, so it needs a display; xvfb-run gives one. ParaView keeps
-# imported presets in its user settings: a private HOME leaves the user's alone.
-pv() { if [ -n "${DISPLAY:-}" ]; then HOME=$work/pvhome pvbatch "$@"; else HOME=$work/pvhome xvfb-run -a pvbatch "$@"; fi; }
+# Debian's ParaView draws through GLX, so it needs a display: one private Xvfb for the run
+# (xvfb-run per call raced here: a second pvbatch found no server), which picks a free display
+# number and writes it to fd 3. ParaView keeps imported presets in its user settings: a private
+# HOME leaves the user's alone.
+if [ -z "${DISPLAY:-}" ]; then
+  Xvfb -displayfd 3 -screen 0 1280x1024x24 -nolisten tcp 3>"$work/display" 2>"$work/xvfb.log" &
+  xvfb=$!
+  for _ in $(seq 100); do [ -s "$work/display" ] && break; sleep 0.1; done
+  [ -s "$work/display" ] || { echo "paraview_exchange: Xvfb did not start (see $work/xvfb.log)" >&2; exit 1; }
+  export DISPLAY=:$(head -1 "$work/display")
+fi
+pv() { HOME=$work/pvhome pvbatch "$@"; }
 # pvbatch logs to stderr; keep it apart, and keep only the script's own lines.
-check() { pv bench/paraview_exchange.py "$@" 2>"$work/pvbatch.log" | tee -a "$work/check.txt"; }
+check() {
+  pv bench/paraview_exchange.py "$@" 2>"$work/pvbatch.log" | tee -a "$work/check.txt" ||
+    { grep -v '^ *[0-9]* *0x' "$work/pvbatch.log" | tail -5 >&2; exit 1; }
+}
 : >"$work/check.txt"
 
 phantom=$work/demo/query/phantom_000_ct.nii.gz

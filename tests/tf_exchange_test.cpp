@@ -395,6 +395,11 @@ TEST(TfExchange, PresetsByNameDetectionAndEntities) {
     EXPECT_EQ(parseTfFormat("slicer-presets"), TfFormat::slicerPresets);
     EXPECT_EQ(importTransferFunction((dir / "scene.mrml").string() + "#A & B").name, "A & B");
     EXPECT_EQ(slicerPresetFromXml(text, "CT-Other", "x").tf.name, "CT-Other");
+    // A presets file under a .vp name needs its format named (render's --tf-format).
+    writeFile(dir / "presets.txt", text);
+    EXPECT_EQ(importTransferFunction((dir / "presets.txt").string() + "#CT-Other", TfFormat::slicerPresets).name,
+              "CT-Other");
+    EXPECT_NE(errorOf([&] { importTransferFunction((dir / "presets.txt").string() + "#CT-Other"); }), "");
     // A file whose own name holds '#' is read whole.
     writeFile(dir / "odd#name.xml", mrml(volumeProperty("Only")));
     EXPECT_EQ(importTransferFunction(dir / "odd#name.xml").name, "Only");

@@ -231,13 +231,13 @@ struct MrmlScan {
 
 void XMLCALL onStartElement(void* data, const XML_Char* name, const XML_Char** atts) {
     auto& scan = *static_cast<MrmlScan*>(data);
-    if (scan.depth++ == 0) {
-        scan.root = name;
-        if (scan.root != "MRML") XML_StopParser(scan.parser, XML_FALSE);  // the caller says what it is
-        return;
-    }
-    if (std::strcmp(name, "VolumeProperty") != 0) return;
     try {  // no exception may cross expat's C frames
+        if (scan.depth++ == 0) {
+            scan.root = name;
+            if (scan.root != "MRML") XML_StopParser(scan.parser, XML_FALSE);  // the caller says what it is
+            return;
+        }
+        if (std::strcmp(name, "VolumeProperty") != 0) return;
         Attributes a;
         for (std::size_t i = 0; atts[i]; i += 2) a.emplace_back(atts[i], atts[i + 1]);
         scan.properties.push_back(std::move(a));
