@@ -3,6 +3,7 @@
 // speed features (empty-space skipping, early termination, threads) against the plain march.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <numbers>
 #include <random>
@@ -544,4 +545,212 @@ TEST(RenderDvr, RejectsBadInput) {
     EXPECT_EQ(where(lut, tiny, o), "(camera)");
     const BrickMap other = buildBrickMap(CtVolume(makeGeometry({8, 8, 8}, {1, 1, 1})));
     EXPECT_NE(errorOf([&] { renderDvr(ct, other, lut, cam, o); }).find("(bricks)"), std::string::npos);
+}
+
+TEST(RenderDvr, RejectsABadMaterial) {
+    const Geometry g = makeGeometry({16, 16, 16}, {1, 1, 1});
+    const CtVolume ct(g, 0);
+    const TransferLut lut = boxLut(-100, 100, 0.5f, {1, 1, 1});
+    CameraSpec s;
+    s.width = s.height = 16;
+    const Camera cam = makeCamera(g, s);
+    auto error = [&](const Material& m) {
+        RenderOptions o;
+        o.material = m;
+        return errorOf([&] { renderDvr(ct, lut, cam, o); });
+    };
+    const double nan = std::nan(""), inf = INFINITY;
+    for (double bad : {-0.1, nan, inf}) {
+        Material m;
+        m.ambient = bad;
+        EXPECT_EQ(error(m), "must be a finite number >= 0 (material.ambient)");
+        m = {};
+        m.diffuse = bad;
+        EXPECT_EQ(error(m), "must be a finite number >= 0 (material.diffuse)");
+        m = {};
+        m.specular = bad;
+        EXPECT_EQ(error(m), "must be a finite number >= 0 (material.specular)");
+    }
+    for (double bad : {0.99, 0.0, nan, inf}) {
+        Material m;
+        m.specularPower = bad;
+        EXPECT_EQ(error(m), "must be a finite number >= 1 (material.specularPower)");
+    }
+    EXPECT_EQ(error({0, 0, 0, 1}), "") << "the limits themselves are accepted";
+    EXPECT_EQ(error({2, 3, 4, 500}), "");
+}
+
+TEST(RenderDvr, MaterialTermsWeightTheShading) {
+    // The lit sphere of the test above, seen from the front: at the centre the normal faces the
+    // headlight (|cos| ~ 1), towards the rim it grazes it.
+    const Geometry g = makeGeometry({40, 40, 40}, {1, 1, 1});
+    CtVolume ct(g, -1000);
+    for (int k = 0; k < 40; ++k)
+        for (int j = 0; j < 40; ++j)
+            for (int i = 0; i < 40; ++i) {
+                const double r = norm(Vec3{i - 19.5, j - 19.5, k - 19.5});
+                ct.at(i, j, k) = float(300 - 1300 * std::clamp((r - 12) / 4, 0.0, 1.0));  // a smooth 4 mm edge
+            }
+    const TransferLut lut = boxLut(0, 700, 0.9f, {0.4f, 0.4f, 0.4f});
+    CameraSpec s;
+    s.width = s.height = 64;
+    const Camera cam = makeCamera(g, s);
+    RenderOptions o;
+    o.shading = false;
+    const RgbImage flat = renderDvr(ct, lut, cam, o);
+    o.shading = true;
+    o.material = {1, 0, 0, 20};
+    EXPECT_LE(maxChannelDifference(renderDvr(ct, lut, cam, o), flat), 1) << "ambient 1 alone is the unshaded image";
+    o.material = {0, 1, 0, 20};
+    const RgbImage diffuse = renderDvr(ct, lut, cam, o);
+    EXPECT_NEAR(diffuse.pixel(32, 32)[0], flat.pixel(32, 32)[0], 4) << "facing the light: |cos| ~ 1";
+    ASSERT_GT(flat.pixel(32 + 10, 32)[0], 90);
+    EXPECT_LT(diffuse.pixel(32 + 10, 32)[0], 0.75 * flat.pixel(32 + 10, 32)[0]) << "grazing";
+    o.material = {0, 0, 1, 1};
+    const RgbImage broad = renderDvr(ct, lut, cam, o);
+    o.material = {0, 0, 1, 100};
+    const RgbImage narrow = renderDvr(ct, lut, cam, o);
+    // Specular light is white and scales with opacity: near 255 * 1 at the centre either way.
+    EXPECT_GT(broad.pixel(32, 32)[2], 200);
+    EXPECT_GT(narrow.pixel(32, 32)[2], 100);
+    EXPECT_GT(broad.pixel(32 + 9, 32)[2], narrow.pixel(32 + 9, 32)[2] + 60) << "a higher power narrows the highlight";
+}
+
+TEST(RenderSampler, GradientIsCentralDifferencesOfTheInterpolant) {
+    // The fast path (voxel differences blended) against its definition, (at(p + e) - at(p - e)) / 2,
+    // everywhere: the outermost cells take the definition itself.
+    const CtVolume ct = blobVolume(29);
+    const VoxelSampler s(ct);
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<float> u(0, 1);
+    int inner = 0;
+    for (int n = 0; n < 5000; ++n) {
+        const Float4 p{u(rng) * 39, u(rng) * 35, u(rng) * 29, 0};
+        const Float4 grad = s.gradient(p);
+        EXPECT_EQ(grad[3], 0);
+        for (int a = 0; a < 3; ++a) {
+            Float4 e{0, 0, 0, 0};
+            e[a] = 1;
+            const double want = 0.5 * (double(s.at(p + e)) - double(s.at(p - e)));
+            ASSERT_NEAR(grad[a], want, 1e-3 * (1 + std::abs(want))) << "axis " << a;
+        }
+        inner += p[0] >= 1 && p[0] < 38 && p[1] >= 1 && p[1] < 34 && p[2] >= 1 && p[2] < 28;
+    }
+    EXPECT_GT(inner, 4000) << "most points take the fast path";
+    // A linear field's central differences are its slopes, wherever both neighbours exist.
+    CtVolume ramp(makeGeometry({9, 7, 5}, {1, 1, 1}));
+    for (int k = 0; k < 5; ++k)
+        for (int j = 0; j < 7; ++j)
+            for (int i = 0; i < 9; ++i) ramp.at(i, j, k) = float(3 * i - 5 * j + 11 * k);
+    const VoxelSampler r(ramp);
+    for (const Float4 p : {Float4{1, 1, 1, 0}, Float4{7, 5, 3, 0}, Float4{3.5f, 2.25f, 1.75f, 0}}) {
+        const Float4 grad = r.gradient(p);
+        EXPECT_FLOAT_EQ(grad[0], 3);
+        EXPECT_FLOAT_EQ(grad[1], -5);
+        EXPECT_FLOAT_EQ(grad[2], 11);
+    }
+}
+
+TEST(RenderJitter, OffsetsAreFixedPerPixelAndSpreadOverAStep) {
+    double sum = 0;
+    int low = 0;
+    for (int j = 0; j < 64; ++j)
+        for (int i = 0; i < 64; ++i) {
+            const double o = pixelJitter(i, j);
+            ASSERT_GE(o, 0);
+            ASSERT_LT(o, 1);
+            ASSERT_EQ(o, pixelJitter(i, j));
+            sum += o;
+            low += o < 0.25;
+        }
+    EXPECT_NEAR(sum / 4096, 0.5, 0.02);
+    EXPECT_NEAR(low / 4096.0, 0.25, 0.03);
+    // Every 2 x 2 block of pixels covers the step widely, not one clump of offsets.
+    for (int j = 0; j < 63; j += 2)
+        for (int i = 0; i < 63; i += 2) {
+            const auto [lo, hi] = std::minmax({pixelJitter(i, j), pixelJitter(i + 1, j), pixelJitter(i, j + 1), pixelJitter(i + 1, j + 1)});
+            EXPECT_GT(hi - lo, 0.25) << i << "," << j;
+        }
+}
+
+TEST(RenderJitter, SegmentsStartLaterByTheOffsetOnTheSameRay) {
+    const Geometry g = makeGeometry({30, 30, 30}, {1, 1, 3});
+    CameraSpec s;
+    s.width = s.height = 32;
+    s.elevationDeg = 35;
+    s.zoom = 2.5;
+    const Camera cam = makeCamera(g, s);
+    const double step = 0.5;
+    for (int i : {12, 16, 21}) {
+        const RaySegment plain = pixelSegment(g, cam, i, 17, step, false), shifted = pixelSegment(g, cam, i, 17, step, true);
+        const double o = pixelJitter(i, 17);
+        for (int a = 0; a < 3; ++a) {
+            EXPECT_NEAR(shifted.origin[a], plain.origin[a] + o * plain.delta[a], 1e-4);
+            EXPECT_EQ(shifted.delta[a], plain.delta[a]);
+        }
+        // The same stretch of ray, one sample more or less at an end.
+        EXPECT_NEAR(shifted.first, plain.first, 1);
+        EXPECT_NEAR(shifted.last, plain.last, 1);
+        EXPECT_GT(shifted.last - shifted.first, 20);
+    }
+}
+
+namespace {
+
+// The RMS of the difference image blurred over 5 x 5 pixels: coherent errors (bands) survive
+// the blur, per-pixel noise mostly averages away.
+double lowFrequencyError(const RgbImage& a, const RgbImage& b) {
+    double sum = 0;
+    int n = 0;
+    for (int y = 2; y < a.height - 2; ++y)
+        for (int x = 2; x < a.width - 2; ++x) {
+            double d = 0;
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx) d += double(a.pixel(x + dx, y + dy)[0]) - double(b.pixel(x + dx, y + dy)[0]);
+            d /= 25;
+            sum += d * d;
+            ++n;
+        }
+    return std::sqrt(sum / n);
+}
+
+}  // namespace
+
+TEST(RenderJitter, RemovesWoodGrainBanding) {
+    // A smooth field stored with 3 mm slices, seen obliquely: 40 HU per mm along a direction 3
+    // degrees off the view axis, and a TF that shows only its 0..25 HU layer, 0.63 mm deep
+    // along the rays. Rays without jitter share sample planes, so each crosses the layer in one
+    // or two samples, in stripes across the image: wood grain. (The field is linear, so
+    // trilinear interpolation reproduces it exactly and only the sampling can draw stripes.)
+    const Geometry g = makeGeometry({48, 48, 16}, {1, 1, 3});
+    CameraSpec s;
+    s.width = s.height = 96;
+    s.elevationDeg = 35;
+    s.azimuthDeg = 20;
+    s.zoom = 1.4;
+    const Camera cam = makeCamera(g, s);
+    const Vec3 n = normalized(cam.forward + 0.05 * cam.right), centre = g.indexToPhysical({23.5, 23.5, 7.5});
+    CtVolume ct(g);
+    for (int k = 0; k < 16; ++k)
+        for (int j = 0; j < 48; ++j)
+            for (int i = 0; i < 48; ++i) ct.at(i, j, k) = float(40 * dot(g.indexToPhysical({double(i), double(j), double(k)}) - centre, n));
+    const TransferLut lut = boxLut(0, 25, 0.4f, {1, 1, 1});
+    RenderOptions o;
+    o.shading = false;
+    o.earlyTermination = 1;
+    // The reference: a step 16 times finer, where the stripes are 16 times narrower and fainter.
+    o.jitter = false;
+    o.stepMm = 0.5 / 16;
+    const RgbImage reference = renderDvr(ct, lut, cam, o);
+    o.stepMm = 0;  // the default, 0.5 mm
+    const RgbImage banded = renderDvr(ct, lut, cam, o);
+    o.jitter = true;
+    const RgbImage jittered = renderDvr(ct, lut, cam, o);
+    const double before = lowFrequencyError(banded, reference), after = lowFrequencyError(jittered, reference);
+    std::printf("low-frequency error against a 16x finer step (0..255): %.2f without jitter, %.2f with\n", before, after);
+    EXPECT_GT(before, 8) << "the unjittered image is striped";
+    EXPECT_LT(after, 0.3 * before);
+    EXPECT_EQ(renderDvr(ct, lut, cam, o).rgb, jittered.rgb) << "jittered renders are reproducible";
+    o.threads = 1;
+    EXPECT_EQ(renderDvr(ct, lut, cam, o).rgb, jittered.rgb);
 }

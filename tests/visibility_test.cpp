@@ -129,6 +129,7 @@ TEST(Visibility, LayeredSlabsMatchHandComputedValues) {
         VisibilityOptions o;
         o.stepMm = step;
         o.earlyTermination = 1;  // the sums run over every sample, as written in METHOD.md
+        o.jitter = false;        // the counts below need samples on the slab faces, at t = k * step
         // Step 1: 20 samples per slab. Step 0.5: 39, since the half-way samples at the slab
         // faces (-450, 200 and -350 HU) fall in neither box.
         const int n = step == 1 ? 20 : 39;
@@ -146,6 +147,7 @@ TEST(Visibility, LayeredSlabsMatchHandComputedValues) {
         ro.stepMm = step;
         ro.earlyTermination = 1;
         ro.shading = false;
+        ro.jitter = false;
         const RgbImage im = renderDvr(ct, lut, cam, ro);
         for (int y = 0; y < 16; ++y)
             for (int x = 0; x < 16; ++x) {

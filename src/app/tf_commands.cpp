@@ -36,7 +36,7 @@ struct RenderCommandOptions {
     CameraSpec camera;
     RenderOptions render;
     int size = 512;
-    bool perspective = false, noShading = false, force = false;
+    bool perspective = false, noShading = false, noJitter = false, force = false;
 };
 
 void runRender(const RenderCommandOptions& o) {
@@ -49,6 +49,7 @@ void runRender(const RenderCommandOptions& o) {
     spec.projection = o.perspective ? Projection::perspective : Projection::orthographic;
     RenderOptions render = o.render;
     render.shading = !o.noShading;
+    render.jitter = !o.noJitter;
     Camera camera;
     try {
         camera = makeCamera(ct.geom, spec);
@@ -101,6 +102,7 @@ void addTfCommands(CLI::App& app) {
     render->add_option("--step", rc->render.stepMm, "sample step in mm (0: half the smallest spacing)")->capture_default_str();
     render->add_flag("--perspective", rc->perspective, "perspective instead of orthographic projection");
     render->add_flag("--no-shading", rc->noShading, "no gradient (Phong) shading");
+    render->add_flag("--no-jitter", rc->noJitter, "start every ray on the same sample planes (shows wood-grain banding)");
     render->add_option("--out", rc->out, "PNG to write")->required();
     render->add_flag("--force", rc->force, "replace an existing PNG");
     render->callback([rc] { runRender(*rc); });

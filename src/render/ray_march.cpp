@@ -19,8 +19,9 @@ double sampleStepMm(const Geometry& g, double requestedMm) {
     return requestedMm;
 }
 
-RaySegment raySegment(const Geometry& g, const Ray& ray, double stepMm) {
+RaySegment raySegment(const Geometry& g, const Ray& unshifted, double stepMm, double startOffset) {
     RaySegment s;
+    const Ray ray{unshifted.at(startOffset * stepMm), unshifted.direction};
     const auto clipped = clipToVolume(ray, g);
     if (!clipped) return s;
     const Vec3 o = g.physicalToIndex(ray.origin);
@@ -35,8 +36,14 @@ RaySegment raySegment(const Geometry& g, const Ray& ray, double stepMm) {
     return s;
 }
 
-RaySegment pixelSegment(const Geometry& g, const Camera& camera, int i, int j, double stepMm) {
-    return raySegment(g, pixelRay(camera, i + 0.5, j + 0.5), stepMm);
+double pixelJitter(int i, int j) {
+    const double inner = 0.06711056 * i + 0.00583715 * j;
+    const double v = 52.9829189 * (inner - std::floor(inner));
+    return v - std::floor(v);
+}
+
+RaySegment pixelSegment(const Geometry& g, const Camera& camera, int i, int j, double stepMm, bool jitter) {
+    return raySegment(g, pixelRay(camera, i + 0.5, j + 0.5), stepMm, jitter ? pixelJitter(i, j) : 0);
 }
 
 void checkLut(const TransferLut& lut, const char* where) {

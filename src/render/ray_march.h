@@ -1,6 +1,6 @@
 // How viewing rays are sampled, shared by the ray caster and the visibility pass so both see
 // exactly the same samples: the sample grid along a pixel's ray (fixed mm steps counted from
-// the ray origin, so neighbouring rays sample on common planes or shells), trilinear
+// the ray origin, optionally started a per-pixel fraction of a step later: jitter), trilinear
 // interpolation of float HU voxels, the nearest-bin LUT index and the opacity correction,
 // empty-space skipping over min/max bricks and their octants, and marching a few rays in
 // turn to keep the core busy. Compositing is the callers' job.
@@ -36,10 +36,22 @@ struct RaySegment {
 // absurdly small step (under 1/100 of the smallest spacing).
 double sampleStepMm(const Geometry& volume, double requestedMm);
 
-// Throws Error for a ray that would need 2^24 samples or more.
-RaySegment raySegment(const Geometry& volume, const Ray& ray, double stepMm);
-// The segment of pixel (i, j): the ray through its centre.
-RaySegment pixelSegment(const Geometry& volume, const Camera& camera, int i, int j, double stepMm);
+// Samples at t = (k + startOffset) * stepMm for integer k; the offset is folded into the
+// segment's origin, so positions stay origin + k * delta and skipping stays exact. Throws
+// Error for a ray that would need 2^24 samples or more.
+RaySegment raySegment(const Geometry& volume, const Ray& ray, double stepMm, double startOffset = 0);
+
+// The start offset of pixel (i, j) in [0, 1) of a step: interleaved gradient noise (Jimenez
+// 2014), a fixed function of the pixel, so renders stay reproducible. Without it, rays of an
+// orthographic view sample on common planes, which beat against the voxel grid into
+// wood-grain bands wherever the step and the spacing are not commensurate; offsets that differ
+// between neighbours turn those bands into fine noise. Unlike white noise, any few
+// neighbouring pixels get well spread offsets, so the noise has little low-frequency energy.
+double pixelJitter(int i, int j);
+
+// The segment of pixel (i, j): the ray through its centre, started pixelJitter(i, j) of a step
+// late when `jitter` is set.
+RaySegment pixelSegment(const Geometry& volume, const Camera& camera, int i, int j, double stepMm, bool jitter);
 
 // Throws Error(reason, where) unless the LUT is usable: at least 2 entries (at most 65536,
 // so bins fit 16 bits), huMax > huMin, a positive reference step, values finite, and a
@@ -134,11 +146,7 @@ struct VoxelSampler {
     }
     float atCell(Int4 c, Float4 f) const {
         const float* v = voxels + offset(c);
-        const Float4 lo = pairs(v, v + sy), hi = pairs(v + sz, v + sz + sy);
-        // Along z: (x0 y0, x1 y0, x0 y1, x1 y1); then y in the low pair; then x.
-        const Float4 e = lo + __builtin_shufflevector(f, f, 2, 2, 2, 2) * (hi - lo);
-        const Float4 g = e + __builtin_shufflevector(f, f, 1, 1, 1, 1) * (__builtin_shufflevector(e, e, 2, 3, 2, 3) - e);
-        return g[0] + f[0] * (g[1] - g[0]);
+        return blend(pairs(v, v + sy), pairs(v + sz, v + sz + sy), f);
     }
     // The index of voxel c (non-negative lanes). On x86-64 the two products are one SSE2
     // 32 x 32 -> 64-bit multiply of lanes 0 and 2, which needs sy and sz below 2^32 (a
@@ -162,6 +170,47 @@ struct VoxelSampler {
         std::memcpy(&y, b, sizeof y);
         return std::bit_cast<Float4>(Double2{x, y});
     }
+    // The gradient at index-space point p (HU per voxel along each index axis; lane 3 is 0):
+    // central differences of the interpolant one voxel either side of p, (at(p + e) -
+    // at(p - e)) / 2 per axis. Inside the volume that equals the voxels' own central
+    // differences blended with p's trilinear weights, which takes 12 loads next to the
+    // cell's instead of six more samples; the outermost cells, whose neighbours the loads
+    // would miss, take the six samples.
+    Float4 gradient(Float4 p) const {
+        Float4 f;
+        const Int4 c = cell(p, f);
+        return gradientAtCell(c, f);
+    }
+    Float4 gradientAtCell(Int4 c, Float4 f) const {
+        const Int4 one{1, 1, 1, 0};
+        const Int4 inner = (c >= one) & (c < __builtin_convertvector(lastCell, Int4));
+        if (!(inner[0] && inner[1] && inner[2])) {
+            const Float4 p = __builtin_convertvector(c, Float4) + f;
+            const Float4 ex{1, 0, 0, 0}, ey{0, 1, 0, 0}, ez{0, 0, 1, 0};
+            return Float4{at(p + ex) - at(p - ex), at(p + ey) - at(p - ey), at(p + ez) - at(p - ez), 0} * 0.5f;
+        }
+        const float* v = voxels + offset(c);
+        Float4 r00, r10, r01, r11;  // voxels x-1 .. x+2 of the cell's four rows
+        std::memcpy(&r00, v - 1, sizeof r00);
+        std::memcpy(&r10, v + sy - 1, sizeof r10);
+        std::memcpy(&r01, v + sz - 1, sizeof r01);
+        std::memcpy(&r11, v + sz + sy - 1, sizeof r11);
+        // Per axis, the differences at the cell's corners in atCell's lane order, for z0 and z1.
+        const Float4 loX = __builtin_shufflevector(r00, r10, 2, 3, 6, 7) - __builtin_shufflevector(r00, r10, 0, 1, 4, 5);
+        const Float4 hiX = __builtin_shufflevector(r01, r11, 2, 3, 6, 7) - __builtin_shufflevector(r01, r11, 0, 1, 4, 5);
+        const Float4 lo = pairs(v, v + sy), hi = pairs(v + sz, v + sz + sy);
+        const Float4 loY = pairs(v + sy, v + 2 * sy) - pairs(v - sy, v);
+        const Float4 hiY = pairs(v + sz + sy, v + sz + 2 * sy) - pairs(v + sz - sy, v + sz);
+        const Float4 loZ = hi - pairs(v - sz, v - sz + sy), hiZ = pairs(v + 2 * sz, v + 2 * sz + sy) - lo;
+        return Float4{blend(loX, hiX, f), blend(loY, hiY, f), blend(loZ, hiZ, f), 0} * 0.5f;
+    }
+    // Trilinear weights f applied to a cell's corners, (x0 y0, x1 y0, x0 y1, x1 y1) at z0 and
+    // at z1: along z, then y in the low pair, then x.
+    static float blend(Float4 lo, Float4 hi, Float4 f) {
+        const Float4 e = lo + __builtin_shufflevector(f, f, 2, 2, 2, 2) * (hi - lo);
+        const Float4 g = e + __builtin_shufflevector(f, f, 1, 1, 1, 1) * (__builtin_shufflevector(e, e, 2, 3, 2, 3) - e);
+        return g[0] + f[0] * (g[1] - g[0]);
+    }
     // Any point; outside the box of voxel centres the nearest point of the box is sampled.
     float at(Float4 p) const {
         const Float4 zero{0, 0, 0, 0};
@@ -184,10 +233,18 @@ struct SkipMap {
     const std::uint8_t* subOccupied = nullptr;
 };
 
+// The cells and fractions (VoxelSampler::cell) of four samples taken together, for visitors
+// that need more of a sample than its value.
+struct FourCells {
+    std::array<Int4, 4> cell;
+    std::array<Float4, 4> fraction;
+};
+
 // One ray's march, front to back, a step at a time: a jump over empty bricks (and the empty
 // bricks around them), or up to four samples, each passed to visit(hu, p) -> keep going,
 // with p the index-space position; or, where the visitor has it, four at once to
-// visit.four(hu0, hu1, hu2, hu3) -> keep going, which must act as the four calls would,
+// visit.four(hu0, hu1, hu2, hu3) -> keep going (or visit.four(hu0, hu1, hu2, hu3, FourCells)
+// -> keep going), which must act as the four calls would,
 // stopping where one of them would. The values are exactly those of a march without
 // skipping, since each position is computed from its sample number. Four samples are
 // fetched together so that their trilinear loads overlap. Occupancy is looked up once
@@ -247,7 +304,9 @@ public:
         const Float4 p3 = o_ + __builtin_shufflevector(k, k, 3, 3, 3, 3) * d_;
         const Int4 c1 = s.cell(p1, f1), c2 = s.cell(p2, f2), c3 = s.cell(p3, f3);
         const float v = s.atCell(c, f), v1 = s.atCell(c1, f1), v2 = s.atCell(c2, f2), v3 = s.atCell(c3, f3);
-        if constexpr (requires { visit.four(v, v1, v2, v3); }) {
+        if constexpr (requires { visit.four(v, v1, v2, v3, FourCells{}); }) {
+            if (!visit.four(v, v1, v2, v3, FourCells{{c, c1, c2, c3}, {f, f1, f2, f3}})) return false;
+        } else if constexpr (requires { visit.four(v, v1, v2, v3); }) {
             if (!visit.four(v, v1, v2, v3)) return false;
         } else if (!visit(v, p) || !visit(v1, p1) || !visit(v2, p2) || !visit(v3, p3)) {
             return false;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -15,9 +16,16 @@ namespace {
 
 constexpr int kTile = 16;  // square pixel tiles keep neighbouring rays on the same cache lines
 
-// Headlight Phong terms; two-sided, since CT gradients point either way across a boundary.
-constexpr float kAmbient = 0.25f, kDiffuse = 0.75f, kSpecular = 0.35f;
-constexpr int kShininess = 20;
+// |cos|^specularPower tabulated over |cos| in [0, 1] and read with linear interpolation: a
+// pow() per shaded sample would cost as much as the rest of its shading.
+constexpr int kSpecularBins = 1024;
+
+std::vector<float> specularTable(double power) {
+    std::vector<float> t(kSpecularBins + 2);  // one past |cos| = 1, read with weight 0
+    for (int i = 0; i <= kSpecularBins; ++i) t[std::size_t(i)] = float(std::pow(double(i) / kSpecularBins, power));
+    t[kSpecularBins + 1] = 1;
+    return t;
+}
 
 // Per LUT bin: colour times corrected opacity, and the transmittance 1 - opacity that a
 // sample multiplies the ray's by.
@@ -31,36 +39,58 @@ std::vector<Float4> premultipliedTable(const TransferLut& lut, double stepMm) {
     return t;
 }
 
+// Headlight shading of one sample: the Phong factors from the normal at index-space point
+// p. The gradient and the light are taken into physical space (index components over the
+// spacing; the index axes are orthonormal there); where the field is flat and no normal
+// exists, |cos| is 1.
+struct Shader {
+    float ambient = 0, diffuse = 0, specular = 0;
+    const float* powTable = nullptr;
+    Float4 invSpacing{0, 0, 0, 0};
+
+    // (ambient + diffuse |cos|, specular |cos|^power) of four samples, from their gradients
+    // (index components) and the light direction, all lanes at once.
+    void terms(const std::array<Float4, 4>& g, Float4 light, Float4& lit, Float4& spec) const {
+        const Float4 x = Float4{g[0][0], g[1][0], g[2][0], g[3][0]} * invSpacing[0];
+        const Float4 y = Float4{g[0][1], g[1][1], g[2][1], g[3][1]} * invSpacing[1];
+        const Float4 z = Float4{g[0][2], g[1][2], g[2][2], g[3][2]} * invSpacing[2];
+        const Float4 g2 = x * x + y * y + z * z, gl = x * light[0] + y * light[1] + z * light[2];
+        const Float4 zero{0, 0, 0, 0}, one{1, 1, 1, 1}, flat = zero + 1e-6f;
+        const Float4 absGl = gl < zero ? -gl : gl;
+        Float4 c = absGl / sqrt4(g2 < flat ? one : g2);
+        c = g2 < flat ? one : c;
+        c = c < one ? c : one;
+        const Float4 at = c * float(kSpecularBins);
+        const Int4 i = __builtin_convertvector(at, Int4);
+        const Float4 frac = at - __builtin_convertvector(i, Float4);
+        const Float4 p0{powTable[i[0]], powTable[i[1]], powTable[i[2]], powTable[i[3]]};
+        const Float4 p1{powTable[i[0] + 1], powTable[i[1] + 1], powTable[i[2] + 1], powTable[i[3] + 1]};
+        lit = ambient + diffuse * c;
+        spec = specular * (p0 + frac * (p1 - p0));
+    }
+    static Float4 sqrt4(Float4 v) {
+#if defined(__x86_64__)
+        return Float4(_mm_sqrt_ps(__m128(v)));
+#else
+        return Float4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
+#endif
+    }
+};
+
 struct Frame {
     const CtVolume* ct;
     VoxelSampler sampler;
     SkipMap skip;
     const Float4* table;
     BinIndex bin;
+    Shader shader;
     const Camera* camera;
     double stepMm;
+    bool jitter;
     float stopTransmittance;
     std::array<float, 3> background;
     RgbImage* image;
 };
-
-float powInt(float x, int n) {
-    float r = 1;
-    for (; n > 0; n >>= 1, x *= x)
-        if (n & 1) r *= x;
-    return r;
-}
-
-// |cos| between the gradient at index-space point p and the direction to the light, both
-// taken into physical space; 1 where the field is flat and no normal exists.
-float headlight(const VoxelSampler& s, Float4 halfInvSpacing, Float4 light, Float4 p) {
-    const Float4 ex{1, 0, 0, 0}, ey{0, 1, 0, 0}, ez{0, 0, 1, 0};
-    const Float4 g = Float4{s.at(p + ex) - s.at(p - ex), s.at(p + ey) - s.at(p - ey), s.at(p + ez) - s.at(p - ez), 0} *
-                     halfInvSpacing;
-    const float g2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-    if (g2 < 1e-6f) return 1;
-    return std::abs(g[0] * light[0] + g[1] * light[1] + g[2] * light[2]) / std::sqrt(g2);
-}
 
 // One pixel's ray: its segment, the light direction and the compositing state; called on
 // each sample as ray_march.h's visitor.
@@ -69,26 +99,25 @@ struct PixelRay {
     const Frame* f = nullptr;
     RaySegment seg;
     Float4 light{0, 0, 0, 0};  // towards the eye, in index-axis components (the normal's frame)
-    Float4 halfInvSpacing{0, 0, 0, 0};
     Float4 colour{0, 0, 0, 0};
     float t = 1;
 
     PixelRay() = default;
     PixelRay(const Frame& frame, int i, int j) : f(&frame) {
         const Geometry& g = frame.ct->geom;
+        seg = pixelSegment(g, *frame.camera, i, j, frame.stepMm, frame.jitter);
         const Ray ray = pixelRay(*frame.camera, i + 0.5, j + 0.5);
-        seg = raySegment(g, ray, frame.stepMm);
         for (int a = 0; a < 3; ++a) light[a] = float(-dot(ray.direction, g.axisDirection(a)));
-        halfInvSpacing = Float4{float(0.5 / g.spacing.x), float(0.5 / g.spacing.y), float(0.5 / g.spacing.z), 0};
     }
     bool operator()(float hu, Float4 p) {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
         const Float4 e = f->table[f->bin(hu)];
         if constexpr (kShade) {
             if (e[3] == 1) return true;
-            const float c = headlight(f->sampler, halfInvSpacing, light, p);
-            const float lit = kAmbient + kDiffuse * c, spec = kSpecular * powInt(c, kShininess) * (1 - e[3]);
-            colour += t * (e * lit + spec);
+            Float4 lit, spec;
+            const Float4 g = f->sampler.gradient(p);
+            f->shader.terms({g, g, g, g}, light, lit, spec);
+            colour += t * (e * lit[0] + spec[0] * (1 - e[3]));
         } else {  // branch-free: a clear sample adds exactly 0 and keeps t
             colour += t * e;
         }
@@ -106,6 +135,29 @@ struct PixelRay {
             const Float4 e = tt > stop ? f->table[f->bin(hu)] : clear;
             c += tt * e;
             tt *= __builtin_shufflevector(e, e, 3, 3, 3, 3);
+        }
+        colour = c;
+        t = tt[0];
+        return t > f->stopTransmittance;
+    }
+    // Four shaded samples likewise. Four clear ones (most of empty and unclassified tissue)
+    // change nothing; otherwise all four are shaded, a clear one adding exactly 0.
+    bool four(float hu0, float hu1, float hu2, float hu3, const FourCells& at)
+        requires kShade
+    {
+        const std::array<Float4, 4> e{f->table[f->bin(hu0)], f->table[f->bin(hu1)], f->table[f->bin(hu2)],
+                                      f->table[f->bin(hu3)]};
+        if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
+        std::array<Float4, 4> g;
+        for (int k = 0; k < 4; ++k) g[k] = f->sampler.gradientAtCell(at.cell[k], at.fraction[k]);
+        Float4 lit, spec;
+        f->shader.terms(g, light, lit, spec);
+        const Float4 clear{0, 0, 0, 1}, stop = Float4{0, 0, 0, 0} + f->stopTransmittance;
+        Float4 c = colour, tt = Float4{0, 0, 0, 0} + t;
+        for (int k = 0; k < 4; ++k) {
+            const Float4 ek = tt > stop ? e[k] : clear;
+            c += tt * (ek * lit[k] + spec[k] * (1 - ek[3]));
+            tt *= __builtin_shufflevector(ek, ek, 3, 3, 3, 3);
         }
         colour = c;
         t = tt[0];
@@ -141,6 +193,12 @@ void renderTile(const Frame& f, int tx, int ty) {
 void checkOptions(const RenderOptions& o, const Camera& camera) {
     if (!std::isfinite(o.earlyTermination) || !(o.earlyTermination > 0 && o.earlyTermination <= 1))
         throw Error("early termination threshold must be in (0, 1]", "earlyTermination");
+    const Material& m = o.material;
+    for (const auto& [value, name] : {std::pair{m.ambient, "material.ambient"}, std::pair{m.diffuse, "material.diffuse"},
+                                      std::pair{m.specular, "material.specular"}})
+        if (!std::isfinite(value) || !(value >= 0)) throw Error("must be a finite number >= 0", name);
+    if (!std::isfinite(m.specularPower) || !(m.specularPower >= 1))
+        throw Error("must be a finite number >= 1", "material.specularPower");
     if (camera.width < 16 || camera.width > 4096 || camera.height < 16 || camera.height > 4096)
         throw Error("image size must be 16..4096 pixels", "camera");
 }
@@ -170,14 +228,20 @@ RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut
         }
     }
     RgbImage image(camera.width, camera.height, options.background);
+    const Material& m = options.material;
+    const std::vector<float> powTable = options.shading ? specularTable(m.specularPower) : std::vector<float>{};
+    const Geometry& g = ct.geom;
     const Frame f{&ct,
                   VoxelSampler(ct),
                   SkipMap{options.emptySpaceSkipping ? distance.data() : nullptr, bricks.count, bricks.dims,
                           subOccupied.empty() ? nullptr : subOccupied.data()},
                   table.data(),
                   BinIndex(lut),
+                  Shader{float(m.ambient), float(m.diffuse), float(m.specular), powTable.data(),
+                         Float4{float(1 / g.spacing.x), float(1 / g.spacing.y), float(1 / g.spacing.z), 0}},
                   &camera,
                   step,
+                  options.jitter,
                   float(1 - options.earlyTermination),
                   {float(options.background[0]), float(options.background[1]), float(options.background[2])},
                   &image};

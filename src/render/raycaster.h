@@ -16,17 +16,28 @@
 
 namespace cbr {
 
+// Phong terms of the headlight shading, as a volume property (3D Slicer's, VTK's) states
+// them: lit colour = (ambient + diffuse |cos|) colour + specular |cos|^specularPower, with
+// cos between the gradient and the viewing ray (two-sided: CT gradients point either way
+// across a boundary).
+struct Material {
+    double ambient = 0.25, diffuse = 0.75, specular = 0.35;  // each finite and >= 0
+    double specularPower = 20;                                // finite and >= 1
+};
+
 struct RenderOptions {
     double stepMm = 0;               // 0: half the smallest voxel spacing
-    bool shading = true;             // gradient (central differences) Phong with a headlight
+    bool shading = true;             // Phong with a headlight, normals from the trilinear gradient
+    Material material;
     double earlyTermination = 0.99;  // stop a ray once its accumulated opacity reaches this (0..1]
     bool emptySpaceSkipping = true;
+    bool jitter = true;              // per-pixel ray start offsets against wood-grain banding (pixelJitter)
     unsigned threads = 0;            // 0: the hardware's count
     std::array<std::uint8_t, 3> background{0, 0, 0};
 };
 
-// Throws Error for an unusable LUT, options out of range, or a camera whose image size is
-// not a sane one (see makeCamera).
+// Throws Error for an unusable LUT, options out of range (naming the option, e.g.
+// "material.specularPower"), or a camera whose image size is not a sane one (see makeCamera).
 RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& camera, const RenderOptions& options);
 
 // The same image with a brick map built once for this volume (buildBrickMap), for

@@ -191,7 +191,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
             std::array<RayMarch, kRays> marches;
             std::array<KeptBins, kRays> visitors;
             for (int r = 0; r < n; ++r) {
-                segs[r] = pixelSegment(ct.geom, camera, i + r, j, view.stepMm);
+                segs[r] = pixelSegment(ct.geom, camera, i + r, j, view.stepMm, options.jitter);
                 marches[r] = RayMarch(segs[r]);
                 streams[r].clear();
                 visitors[r] = {view.kept.data(), bin, &streams[r]};
@@ -283,7 +283,7 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
             std::array<RayMarch, kRays> marches;
             std::array<CompositeKept, kRays> visitors;
             for (int r = 0; r < n; ++r) {
-                segs[r] = pixelSegment(ct.geom, camera, i + r, j, step);
+                segs[r] = pixelSegment(ct.geom, camera, i + r, j, step, options.jitter);
                 marches[r] = RayMarch(segs[r]);
                 visitors[r] = {kept.data(), table.data(), bin, stop, v, {}};
             }

@@ -26,6 +26,7 @@ struct VisibilityOptions {
     double earlyTermination = 0.99;  // as RenderOptions: a ray ends once A reaches this (0..1]
     bool emptySpaceSkipping = true;  // exact either way; only speed changes
     unsigned threads = 0;            // 0: the hardware's count
+    bool jitter = true;              // as RenderOptions: per-pixel start offsets (pixelJitter)
 };
 
 struct VisibilityResult {
