@@ -1,6 +1,7 @@
 // The DVR quarter: frames rendered by the server for the current TF and camera. Dragging
-// rotates (azimuth, elevation) with small unshaded frames, so each arrives quickly; on
-// release, and after a wheel zoom settles, the full shaded frame follows. Only the newest
+// rotates (azimuth, elevation) with small frames, shaded like the full one (at 128 x 128
+// shading adds a few ms), so each arrives quickly; on release, and after a wheel zoom
+// settles, the full-size frame follows. Only the newest
 // request waits: an older frame still in flight is shown but nothing queues behind it. A
 // click (no drag) picks the viewing ray under the pointer.
 import { DRAG_PIXELS, canvasPoint } from './pointer.js';
@@ -28,7 +29,7 @@ export class DvrView {
   request(preview) {
     const size = preview ? PREVIEW_SIZE : null;
     const camera = { ...this.camera, width: size || this.canvas.width, height: size || this.canvas.height };
-    this.pending = { camera, shading: !preview, kind: preview ? 'preview' : 'full' };
+    this.pending = { camera, shading: true, kind: preview ? 'preview' : 'full' };
     this.pump();
   }
 

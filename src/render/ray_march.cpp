@@ -36,10 +36,20 @@ RaySegment raySegment(const Geometry& g, const Ray& unshifted, double stepMm, do
     return s;
 }
 
+namespace {
+
+// The PCG hash (Jarzynski and Olano 2020): one LCG step and a permutation of its output.
+std::uint32_t pcgHash(std::uint32_t v) {
+    const std::uint32_t state = v * 747796405u + 2891336453u;
+    const std::uint32_t word = ((state >> ((state >> 28) + 4)) ^ state) * 277803737u;
+    return (word >> 22) ^ word;
+}
+
+}  // namespace
+
 double pixelJitter(int i, int j) {
-    const double inner = 0.06711056 * i + 0.00583715 * j;
-    const double v = 52.9829189 * (inner - std::floor(inner));
-    return v - std::floor(v);
+    const std::uint32_t h = pcgHash(std::uint32_t(i) ^ pcgHash(std::uint32_t(j)));
+    return double(h >> 8) / double(1 << 24);
 }
 
 RaySegment pixelSegment(const Geometry& g, const Camera& camera, int i, int j, double stepMm, bool jitter) {

@@ -41,12 +41,12 @@ double sampleStepMm(const Geometry& volume, double requestedMm);
 // Error for a ray that would need 2^24 samples or more.
 RaySegment raySegment(const Geometry& volume, const Ray& ray, double stepMm, double startOffset = 0);
 
-// The start offset of pixel (i, j) in [0, 1) of a step: interleaved gradient noise (Jimenez
-// 2014), a fixed function of the pixel, so renders stay reproducible. Without it, rays of an
-// orthographic view sample on common planes, which beat against the voxel grid into
-// wood-grain bands wherever the step and the spacing are not commensurate; offsets that differ
-// between neighbours turn those bands into fine noise. Unlike white noise, any few
-// neighbouring pixels get well spread offsets, so the noise has little low-frequency energy.
+// The start offset of pixel (i, j) in [0, 1) of a step: a hash of (i, j), a fixed function of
+// the pixel, so renders stay reproducible. Without it, rays of an orthographic view sample on
+// common planes, which beat against thin layers of the TF and the voxel grid into wood-grain
+// bands; offsets that differ between neighbours turn those bands into fine noise. White
+// noise, not a low-discrepancy pattern (interleaved gradient noise was tried): a regular
+// pattern beats against smooth surfaces into moire contours of its own.
 double pixelJitter(int i, int j);
 
 // The segment of pixel (i, j): the ray through its centre, started pixelJitter(i, j) of a step
