@@ -84,6 +84,14 @@ struct BinIndex {
         t = t < top ? t : top;
         return int(t[0]);
     }
+    // Four at once, lane for lane as operator() computes them.
+    Int4 four(Float4 hu) const {
+        const Float4 zero{0, 0, 0, 0}, top = zero + lastBin;
+        Float4 t = hu * scale + offset;
+        t = t > zero ? t : zero;
+        t = t < top ? t : top;
+        return __builtin_convertvector(t, Int4);
+    }
 };
 
 // Min/max HU per brick of kBrick^3 cells (a cell is the 2x2x2 voxels trilinear sampling
@@ -173,36 +181,48 @@ struct VoxelSampler {
     // The gradient at index-space point p (HU per voxel along each index axis; lane 3 is 0):
     // central differences of the interpolant one voxel either side of p, (at(p + e) -
     // at(p - e)) / 2 per axis. Inside the volume that equals the voxels' own central
-    // differences blended with p's trilinear weights, which takes 12 loads next to the
-    // cell's instead of six more samples; the outermost cells, whose neighbours the loads
-    // would miss, take the six samples.
+    // differences at the cell's corners (differences(), 12 loads beside the cell's own)
+    // blended with p's trilinear weights, instead of six more samples; samples along a ray
+    // often share a cell, and then its differences. The outermost cells, whose neighbours
+    // those loads would miss, take the six samples.
+    struct CellDifferences {
+        Float4 loX, hiX, loY, hiY, loZ, hiZ;  // per axis, atCell's corner lanes at z0 and z1
+        bool inner = false;
+    };
     Float4 gradient(Float4 p) const {
         Float4 f;
         const Int4 c = cell(p, f);
-        return gradientAtCell(c, f);
+        return gradient(differences(c), c, f);
     }
-    Float4 gradientAtCell(Int4 c, Float4 f) const {
+    CellDifferences differences(Int4 c) const {
         const Int4 one{1, 1, 1, 0};
         const Int4 inner = (c >= one) & (c < __builtin_convertvector(lastCell, Int4));
-        if (!(inner[0] && inner[1] && inner[2])) {
-            const Float4 p = __builtin_convertvector(c, Float4) + f;
-            const Float4 ex{1, 0, 0, 0}, ey{0, 1, 0, 0}, ez{0, 0, 1, 0};
-            return Float4{at(p + ex) - at(p - ex), at(p + ey) - at(p - ey), at(p + ez) - at(p - ez), 0} * 0.5f;
-        }
+        CellDifferences d;
+        d.inner = inner[0] && inner[1] && inner[2];
+        if (!d.inner) return d;
         const float* v = voxels + offset(c);
         Float4 r00, r10, r01, r11;  // voxels x-1 .. x+2 of the cell's four rows
         std::memcpy(&r00, v - 1, sizeof r00);
         std::memcpy(&r10, v + sy - 1, sizeof r10);
         std::memcpy(&r01, v + sz - 1, sizeof r01);
         std::memcpy(&r11, v + sz + sy - 1, sizeof r11);
-        // Per axis, the differences at the cell's corners in atCell's lane order, for z0 and z1.
-        const Float4 loX = __builtin_shufflevector(r00, r10, 2, 3, 6, 7) - __builtin_shufflevector(r00, r10, 0, 1, 4, 5);
-        const Float4 hiX = __builtin_shufflevector(r01, r11, 2, 3, 6, 7) - __builtin_shufflevector(r01, r11, 0, 1, 4, 5);
+        d.loX = __builtin_shufflevector(r00, r10, 2, 3, 6, 7) - __builtin_shufflevector(r00, r10, 0, 1, 4, 5);
+        d.hiX = __builtin_shufflevector(r01, r11, 2, 3, 6, 7) - __builtin_shufflevector(r01, r11, 0, 1, 4, 5);
         const Float4 lo = pairs(v, v + sy), hi = pairs(v + sz, v + sz + sy);
-        const Float4 loY = pairs(v + sy, v + 2 * sy) - pairs(v - sy, v);
-        const Float4 hiY = pairs(v + sz + sy, v + sz + 2 * sy) - pairs(v + sz - sy, v + sz);
-        const Float4 loZ = hi - pairs(v - sz, v - sz + sy), hiZ = pairs(v + 2 * sz, v + 2 * sz + sy) - lo;
-        return Float4{blend(loX, hiX, f), blend(loY, hiY, f), blend(loZ, hiZ, f), 0} * 0.5f;
+        d.loY = pairs(v + sy, v + 2 * sy) - pairs(v - sy, v);
+        d.hiY = pairs(v + sz + sy, v + sz + 2 * sy) - pairs(v + sz - sy, v + sz);
+        d.loZ = hi - pairs(v - sz, v - sz + sy);
+        d.hiZ = pairs(v + 2 * sz, v + 2 * sz + sy) - lo;
+        return d;
+    }
+    // The gradient in cell c (with differences d of that cell) at fraction f.
+    Float4 gradient(const CellDifferences& d, Int4 c, Float4 f) const {
+        if (!d.inner) {
+            const Float4 p = __builtin_convertvector(c, Float4) + f;
+            const Float4 ex{1, 0, 0, 0}, ey{0, 1, 0, 0}, ez{0, 0, 1, 0};
+            return Float4{at(p + ex) - at(p - ex), at(p + ey) - at(p - ey), at(p + ez) - at(p - ez), 0} * 0.5f;
+        }
+        return Float4{blend(d.loX, d.hiX, f), blend(d.loY, d.hiY, f), blend(d.loZ, d.hiZ, f), 0} * 0.5f;
     }
     // Trilinear weights f applied to a cell's corners, (x0 y0, x1 y0, x0 y1, x1 y1) at z0 and
     // at z1: along z, then y in the low pair, then x.

@@ -39,10 +39,9 @@ std::vector<Float4> premultipliedTable(const TransferLut& lut, double stepMm) {
     return t;
 }
 
-// Headlight shading of one sample: the Phong factors from the normal at index-space point
-// p. The gradient and the light are taken into physical space (index components over the
-// spacing; the index axes are orthonormal there); where the field is flat and no normal
-// exists, |cos| is 1.
+// Headlight shading: the Phong factors of samples from their gradients. Gradient and light
+// are taken into physical space (index components over the spacing; the index axes are
+// orthonormal there); where the field is flat and no normal exists, |cos| is 1.
 struct Shader {
     float ambient = 0, diffuse = 0, specular = 0;
     const float* powTable = nullptr;
@@ -124,44 +123,54 @@ struct PixelRay {
         t *= e[3];
         return t > f->stopTransmittance;
     }
-    // Four unshaded samples, as four calls would composite them, without a branch per
-    // sample: once the ray is opaque enough, the rest count as clear.
+    // Four samples, as four calls would composite them, without a branch per sample: the
+    // transmittance before each is a product of the ones before, and a sample counts while
+    // that is above the stop threshold (as it falls, the counted ones are a prefix), so the
+    // decision is taken off the chain of multiplications that links the samples. `lit` and
+    // `spec` are the samples' shading terms (1 and 0 unshaded).
+    bool composite(const std::array<Float4, 4>& e, Float4 lit, Float4 spec) {
+        const float t1 = t * e[0][3], t2 = t1 * e[1][3], t3 = t2 * e[2][3], t4 = t3 * e[3][3];
+        const Float4 before{t, t1, t2, t3}, zero{0, 0, 0, 0};
+        const Int4 counts = before > zero + f->stopTransmittance;
+        const Float4 w = counts ? before : zero;
+        Float4 c = colour;
+        for (int k = 0; k < 4; ++k) {
+            if constexpr (kShade)
+                c += w[k] * (e[k] * lit[k] + spec[k] * (1 - e[k][3]));
+            else
+                c += w[k] * e[k];
+        }
+        colour = c;
+        t = counts[3] ? t4 : counts[2] ? t3 : counts[1] ? t2 : t1;  // counts[0]: the ray is live
+        return t > f->stopTransmittance;
+    }
+    std::array<Float4, 4> entries(float hu0, float hu1, float hu2, float hu3) const {
+        const Int4 b = f->bin.four(Float4{hu0, hu1, hu2, hu3});
+        return {f->table[b[0]], f->table[b[1]], f->table[b[2]], f->table[b[3]]};
+    }
     bool four(float hu0, float hu1, float hu2, float hu3)
         requires(!kShade)
     {
-        const Float4 clear{0, 0, 0, 1}, stop = Float4{0, 0, 0, 0} + f->stopTransmittance;
-        Float4 c = colour, tt = Float4{0, 0, 0, 0} + t;
-        for (float hu : {hu0, hu1, hu2, hu3}) {
-            const Float4 e = tt > stop ? f->table[f->bin(hu)] : clear;
-            c += tt * e;
-            tt *= __builtin_shufflevector(e, e, 3, 3, 3, 3);
-        }
-        colour = c;
-        t = tt[0];
-        return t > f->stopTransmittance;
+        return composite(entries(hu0, hu1, hu2, hu3), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
-    // Four shaded samples likewise. Four clear ones (most of empty and unclassified tissue)
-    // change nothing; otherwise all four are shaded, a clear one adding exactly 0.
+    // Shaded: four clear samples (most of empty and unclassified tissue) change nothing;
+    // otherwise all four are shaded, a clear one adding exactly 0.
     bool four(float hu0, float hu1, float hu2, float hu3, const FourCells& at)
         requires kShade
     {
-        const std::array<Float4, 4> e{f->table[f->bin(hu0)], f->table[f->bin(hu1)], f->table[f->bin(hu2)],
-                                      f->table[f->bin(hu3)]};
+        const std::array<Float4, 4> e = entries(hu0, hu1, hu2, hu3);
         if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
         std::array<Float4, 4> g;
-        for (int k = 0; k < 4; ++k) g[k] = f->sampler.gradientAtCell(at.cell[k], at.fraction[k]);
+        VoxelSampler::CellDifferences d = f->sampler.differences(at.cell[0]);
+        g[0] = f->sampler.gradient(d, at.cell[0], at.fraction[0]);
+        for (int k = 1; k < 4; ++k) {
+            const Int4 moved = at.cell[k] != at.cell[k - 1];
+            if (moved[0] | moved[1] | moved[2]) d = f->sampler.differences(at.cell[k]);
+            g[k] = f->sampler.gradient(d, at.cell[k], at.fraction[k]);
+        }
         Float4 lit, spec;
         f->shader.terms(g, light, lit, spec);
-        const Float4 clear{0, 0, 0, 1}, stop = Float4{0, 0, 0, 0} + f->stopTransmittance;
-        Float4 c = colour, tt = Float4{0, 0, 0, 0} + t;
-        for (int k = 0; k < 4; ++k) {
-            const Float4 ek = tt > stop ? e[k] : clear;
-            c += tt * (ek * lit[k] + spec[k] * (1 - ek[3]));
-            tt *= __builtin_shufflevector(ek, ek, 3, 3, 3, 3);
-        }
-        colour = c;
-        t = tt[0];
-        return t > f->stopTransmittance;
+        return composite(e, lit, spec);
     }
     void write(int i, int j) const {
         std::uint8_t* px = f->image->pixel(i, j);
