@@ -1,12 +1,14 @@
 // One frame for the cbrtf-vs-VTK comparison (bench/render_vs_vtk.sh).
 //   render_frame write DIR [STEP]  the bench volume as DIR/volume.mhd + volume.raw (float32),
-//                                  the LUT as DIR/tf.txt (hu r g b a per bin) and the view and
-//                                  sample step (mm; default: the renderer's) as DIR/camera.txt,
-//                                  for bench/vtk_render.py
+//                                  the LUT as DIR/tf.txt (hu r g b a per bin) and the view,
+//                                  sample step (mm; default: the renderer's) and shading
+//                                  material (RenderOptions' defaults) as DIR/camera.txt, for
+//                                  bench/vtk_render.py
 //   render_frame render DIR RUNS   reads DIR/volume.mhd and the step of DIR/camera.txt, renders
-//                                  the frame unshaded RUNS times after a warm-up, writes
-//                                  DIR/cbrtf.png and prints the median wall-clock milliseconds
-//                                  with and without a prebuilt brick map, and the median CPU
+//                                  the frame RUNS times after a warm-up, unshaded and shaded,
+//                                  writes DIR/cbrtf.png and DIR/cbrtf_shaded.png and prints the
+//                                  median wall-clock milliseconds with and without a prebuilt
+//                                  brick map (unshaded), with it (shaded), and the median CPU
 //                                  time of all threads with it
 #include <algorithm>
 #include <chrono>
@@ -60,6 +62,9 @@ void writeFrameInputs(const fs::path& dir, double stepMm) {
         << "focal " << c.target.x << " " << c.target.y << " " << c.target.z << "\n"
         << "viewup " << c.up.x << " " << c.up.y << " " << c.up.z << "\n"
         << "parallel_scale " << 0.5 * c.height * c.pixelSize << "\n";
+    const Material m;
+    cam << "ambient " << m.ambient << "\ndiffuse " << m.diffuse << "\nspecular " << m.specular << "\nspecular_power "
+        << m.specularPower << "\n";
 }
 
 double medianMs(std::vector<double> v) {
@@ -100,17 +105,26 @@ void renderFrame(const fs::path& dir, int runs) {
     o.shading = false;
     o.stepMm = stepOf(dir / "camera.txt");
     RgbImage im = renderDvr(ct, lut, cam, o);  // warm-up
-    std::vector<double> full, cached, cachedCpu;
+    std::vector<double> full;
     double cpu = 0;
     for (int r = 0; r < runs; ++r) full.push_back(timeMs([&] { im = renderDvr(ct, lut, cam, o); }, cpu));
     const BrickMap bricks = buildBrickMap(ct);
+    // Unshaded and shaded frames alternate, so that a change of load on the machine hits both.
+    RenderOptions shaded = o;
+    shaded.shading = true;
+    RgbImage lit = renderDvr(ct, bricks, lut, cam, shaded);  // warm-up
+    std::vector<double> cached, cachedCpu, shadedMs, shadedCpu;
     for (int r = 0; r < runs; ++r) {
         cached.push_back(timeMs([&] { im = renderDvr(ct, bricks, lut, cam, o); }, cpu));
         cachedCpu.push_back(cpu);
+        shadedMs.push_back(timeMs([&] { lit = renderDvr(ct, bricks, lut, cam, shaded); }, cpu));
+        shadedCpu.push_back(cpu);
     }
     writePng(im, dir / "cbrtf.png");
-    std::printf("full_ms %.2f\ncached_ms %.2f\ncached_cpu_ms %.2f\nstep_mm %.4f\nruns %d\n", medianMs(full),
-                medianMs(cached), medianMs(cachedCpu), o.stepMm, runs);
+    writePng(lit, dir / "cbrtf_shaded.png");
+    std::printf("full_ms %.2f\ncached_ms %.2f\ncached_cpu_ms %.2f\nshaded_ms %.2f\nshaded_cpu_ms %.2f\nstep_mm %.4f\nruns %d\n",
+                medianMs(full), medianMs(cached), medianMs(cachedCpu), medianMs(shadedMs), medianMs(shadedCpu), o.stepMm,
+                runs);
 }
 
 }  // namespace

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # cbrtf's CPU ray caster against VTK's (vtkFixedPointVolumeRayCastMapper) on one frame: a
-# 512 x 512 unshaded anterior view of the 512 x 512 x 200 bench volume (phantom patient 0 of
-# seed 1, resampled; bench/render_fixture.h) with the abdominal tent TF, at the renderer's
-# default sample step and at 1 mm. Both sides time RUNS renders inside their own process
-# after a warm-up (file loading excluded) and report medians. Writes
-# bench/results/render_vs_vtk/{README.md,cbrtf.png,vtk.png} (images at the default step).
+# 512 x 512 anterior view of the 512 x 512 x 200 bench volume (phantom patient 0 of seed 1,
+# resampled; bench/render_fixture.h) with the abdominal tent TF, unshaded and shaded (the same
+# Phong material on both sides), at the renderer's default sample step and at 1 mm. Both
+# sides time RUNS renders inside their own process after a warm-up (file loading excluded)
+# and report medians. Writes bench/results/render_vs_vtk/{README.md,cbrtf.png,vtk.png,
+# cbrtf_shaded.png,vtk_shaded.png} (images at the default step).
 # VTK is a bench-only dependency (Debian's python3-vtk9, installed here if missing, as root).
 # Usage: bash bench/render_vs_vtk.sh   (BUILD=folder of a -DCBRTF_BENCH=ON build, RUNS=n)
 set -euo pipefail
@@ -28,21 +29,27 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 value() { awk -v k="$1" '$1 == k { print $2 }' "$2"; }
 
-rows=""
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", a / b }'; }
+rows="" shadedRows=""
 for step in default 1; do
   if [ "$step" = default ]; then "$BUILD/bench/render_frame" write "$work"; else "$BUILD/bench/render_frame" write "$work" "$step"; fi
   "$BUILD/bench/render_frame" render "$work" "$RUNS" >"$work/cbrtf.txt"
   vtk_python bench/vtk_render.py "$work" "$RUNS" >"$work/vtk.txt"
-  full=$(value full_ms "$work/cbrtf.txt"); cached=$(value cached_ms "$work/cbrtf.txt")
-  vtkms=$(value vtk_ms "$work/vtk.txt"); mm=$(value step_mm "$work/cbrtf.txt")
-  cpu=$(value cached_cpu_ms "$work/cbrtf.txt"); vtkcpu=$(value vtk_cpu_ms "$work/vtk.txt")
-  ratioCpu=$(awk -v v="$vtkcpu" -v c="$cpu" 'BEGIN { printf "%.2f", v / c }')
-  ratio=$(awk -v v="$vtkms" -v c="$cached" 'BEGIN { printf "%.2f", v / c }')
-  ratioFull=$(awk -v v="$vtkms" -v c="$full" 'BEGIN { printf "%.2f", v / c }')
-  rows+="| $mm | $full | $cached | $vtkms | $ratioFull | $ratio | $cpu | $vtkcpu | $ratioCpu | $(value mean_abs_diff "$work/vtk.txt") | $(value max_abs_diff "$work/vtk.txt") |"$'\n'
+  vtk_python bench/vtk_render.py "$work" "$RUNS" shaded >"$work/vtk_shaded.txt"
+  c=$work/cbrtf.txt
+  mm=$(value step_mm "$c"); full=$(value full_ms "$c")
+  cached=$(value cached_ms "$c"); cpu=$(value cached_cpu_ms "$c")
+  lit=$(value shaded_ms "$c"); litCpu=$(value shaded_cpu_ms "$c")
+  for mode in unshaded shaded; do
+    if [ "$mode" = unshaded ]; then v=$work/vtk.txt; ms=$cached; msCpu=$cpu; fullCell="$full | $(ratio "$(value vtk_ms "$v")" "$full")"
+    else v=$work/vtk_shaded.txt; ms=$lit; msCpu=$litCpu; fullCell="- | -"; fi
+    vtkms=$(value vtk_ms "$v"); vtkcpu=$(value vtk_cpu_ms "$v")
+    rows+="| $mm | $mode | $fullCell | $ms | $vtkms | $(ratio "$vtkms" "$ms") | $msCpu | $vtkcpu | $(ratio "$vtkcpu" "$msCpu") | $(value mean_abs_diff "$v") | $(value max_abs_diff "$v") |"$'\n'
+  done
+  shadedRows+="| $mm | $cached | $lit | $(ratio "$lit" "$cached") | $cpu | $litCpu | $(ratio "$litCpu" "$cpu") |"$'\n'
   if [ "$step" = default ]; then
     mkdir -p "$out"
-    cp "$work/cbrtf.png" "$work/vtk.png" "$out/"
+    cp "$work/cbrtf.png" "$work/vtk.png" "$work/cbrtf_shaded.png" "$work/vtk_shaded.png" "$out/"
   fi
 done
 
@@ -60,25 +67,37 @@ Written by \`bench/render_vs_vtk.sh\` on $(date -u +%Y-%m-%d), $(nproc) cores
 $(cut -d' ' -f1-3 /proc/loadavg).
 
 Frame: 512 x 512 pixels, orthographic anterior view of a 512 x 512 x 200 float CT volume
-(phantom patient 0 of population seed 1 resampled to 0.79 x 0.79 x 1.92 mm), the abdominal
+(phantom patient 0 of population seed 1 resampled to 0.79 x 0.79 x 1.98 mm), the abdominal
 tent TF of \`bench/render_fixture.cpp\` (lung, liver, contrast, bone; opacity per 1 mm),
-no shading, trilinear interpolation, black background. VTK: \`vtkFixedPointVolumeRayCastMapper\`
-with the same sample distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance
-adjustment off, 2 threads, offscreen (Xvfb). cbrtf: \`renderDvr\`, default options otherwise
-(early termination at 0.99, empty-space skipping, all cores). Medians of $RUNS renders
-measured inside each process after one warm-up render; file loading is not timed. "cached"
-reuses the volume's brick map (built once per volume, as VTK keeps its min/max volume
-between frames); "full" builds it in every call.
+trilinear interpolation, black background; unshaded, and shaded with the same Phong material
+on both sides (ambient 0.25, diffuse 0.75, specular 0.35, specular power 20: cbrtf's
+defaults) and a headlight. VTK: \`vtkFixedPointVolumeRayCastMapper\` with the same sample
+distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance adjustment off, 2
+threads, offscreen (Xvfb), its default light (a headlight); shaded, it takes normals from
+a gradient volume it precomputes on the warm-up frame (directions encoded in 2 bytes per voxel). cbrtf:
+\`renderDvr\`, default options otherwise (early termination at 0.99, empty-space skipping,
+jittered ray starts, all cores); shaded, normals are the analytic gradient of the trilinear
+interpolant at each non-clear sample. Medians of $RUNS renders measured inside each process
+after one warm-up render; file loading is not timed. "cached" reuses the volume's brick map
+(built once per volume, as VTK keeps its min/max volume between frames); "full" builds it in
+every call (unshaded only). cbrtf's unshaded and shaded frames alternate in one process.
 
 Wall-clock medians, then the CPU time of all threads per frame (cbrtf cached vs VTK), which
 other jobs on the machine disturb less than the wall clock:
 
-| step (mm) | cbrtf full (ms) | cbrtf cached (ms) | VTK (ms) | VTK / cbrtf full | VTK / cbrtf cached | cbrtf CPU (ms) | VTK CPU (ms) | CPU ratio | mean abs diff (0..255) | max abs diff |
-|---|---|---|---|---|---|---|---|---|---|---|
+| step (mm) | shading | cbrtf full (ms) | VTK / cbrtf full | cbrtf cached (ms) | VTK (ms) | VTK / cbrtf cached | cbrtf CPU (ms) | VTK CPU (ms) | CPU ratio | mean abs diff (0..255) | max abs diff |
+|---|---|---|---|---|---|---|---|---|---|---|---|
 ${rows}
-The default step is half the smallest voxel spacing. Differences between the two images
-(\`cbrtf.png\`, \`vtk.png\`, default step) come from VTK's 15-bit fixed-point arithmetic and
-its own sample placement; they are largest at the body outline.
+What shading costs cbrtf (cached brick map, the same process, frames alternating):
+
+| step (mm) | unshaded (ms) | shaded (ms) | shaded / unshaded | unshaded CPU (ms) | shaded CPU (ms) | CPU ratio |
+|---|---|---|---|---|---|---|
+${shadedRows}
+The default step is half the smallest voxel spacing. Differences between the images
+(\`cbrtf.png\`, \`vtk.png\`, \`cbrtf_shaded.png\`, \`vtk_shaded.png\`, default step) come
+from VTK's 15-bit fixed-point arithmetic and its own sample placement (no jitter), and shaded
+also from its normals (precomputed per voxel and quantised, where cbrtf's come from the
+trilinear interpolant at each sample) and its lighting model; they are largest at the body outline.
 The machine is shared: other jobs ran at the same time, so absolute times vary between runs;
 both renderers ran back to back under the same conditions.
 

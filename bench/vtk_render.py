@@ -1,10 +1,13 @@
 #!/usr/bin/python3
 # The VTK side of bench/render_vs_vtk.sh: renders DIR/volume.mhd with the LUT of DIR/tf.txt
 # and the view of DIR/camera.txt through vtkFixedPointVolumeRayCastMapper (VTK's CPU ray
-# caster): same image size, sample distance, opacity unit distance and TF, no shading,
-# offscreen. Times RUNS renders after a warm-up inside this process (file loading is not
-# timed), writes DIR/vtk.png, prints the median wall-clock and CPU milliseconds and, where DIR/cbrtf.png exists,
-# how far the two images differ (per RGB channel, 0..255). Bench tooling only.
+# caster): same image size, sample distance, opacity unit distance and TF, offscreen;
+# unshaded, or with MODE "shaded" shading on with camera.txt's ambient, diffuse, specular and
+# specular power (VTK's default headlight). Times RUNS renders after a warm-up inside this
+# process (file loading is not timed), writes DIR/vtk.png (shaded: DIR/vtk_shaded.png),
+# prints the median wall-clock and CPU milliseconds and, where DIR/cbrtf.png (cbrtf_shaded.png)
+# exists, how far the two images differ (per RGB channel, 0..255). Bench tooling only.
+# Usage: vtk_render.py DIR RUNS [shaded]
 import statistics
 import sys
 import time
@@ -38,6 +41,8 @@ def read_tf(path):
 
 def main():
     folder, runs = sys.argv[1], int(sys.argv[2])
+    shaded = len(sys.argv) > 3 and sys.argv[3] == "shaded"
+    suffix = "_shaded" if shaded else ""
     cam = read_camera(f"{folder}/camera.txt")
     reader = vtk.vtkMetaImageReader()
     reader.SetFileName(f"{folder}/volume.mhd")
@@ -49,7 +54,14 @@ def main():
     prop.SetScalarOpacity(opacity)
     prop.SetScalarOpacityUnitDistance(1.0)  # the LUT's opacities are per 1 mm, as cbrtf's
     prop.SetInterpolationTypeToLinear()
-    prop.ShadeOff()
+    if shaded:
+        prop.ShadeOn()
+        prop.SetAmbient(cam["ambient"][0])
+        prop.SetDiffuse(cam["diffuse"][0])
+        prop.SetSpecular(cam["specular"][0])
+        prop.SetSpecularPower(cam["specular_power"][0])
+    else:
+        prop.ShadeOff()
 
     mapper = vtk.vtkFixedPointVolumeRayCastMapper()
     mapper.SetInputConnection(reader.GetOutputPort())
@@ -95,13 +107,13 @@ def main():
     grab.ReadFrontBufferOff()
     grab.Update()
     writer = vtk.vtkPNGWriter()
-    writer.SetFileName(f"{folder}/vtk.png")
+    writer.SetFileName(f"{folder}/vtk{suffix}.png")
     writer.SetInputConnection(grab.GetOutputPort())
     writer.Write()
     print(f"vtk_ms {statistics.median(times):.2f}")
     print(f"vtk_cpu_ms {statistics.median(cpu):.2f}")
     print(f"runs {runs}")
-    compare(f"{folder}/cbrtf.png", grab.GetOutput())
+    compare(f"{folder}/cbrtf{suffix}.png", grab.GetOutput())
 
 
 def compare(png, image):
