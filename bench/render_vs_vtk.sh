@@ -76,8 +76,8 @@ distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance adjustment 
 threads, offscreen (Xvfb), its default light (a headlight); shaded, it takes normals from
 a gradient volume it precomputes on the warm-up frame (directions encoded in 2 bytes per voxel). cbrtf:
 \`renderDvr\`, default options otherwise (early termination at 0.99, empty-space skipping,
-jittered ray starts, all cores); shaded, normals are the analytic gradient of the trilinear
-interpolant at each non-clear sample. Medians of $RUNS renders measured inside each process
+jittered ray starts, all cores); shaded, normals are the voxels' central differences blended with each
+non-clear sample's trilinear weights. Medians of $RUNS renders measured inside each process
 after one warm-up render; file loading is not timed. "cached" reuses the volume's brick map
 (built once per volume, as VTK keeps its min/max volume between frames); "full" builds it in
 every call (unshaded only). cbrtf's unshaded and shaded frames alternate in one process.
