@@ -33,20 +33,38 @@ struct RenderCommandOptions {
     CameraSpec camera;
     RenderOptions render;
     int size = 512;
-    bool perspective = false, noShading = false, noLegend = false, force = false;
+    bool perspective = false, noShading = false, noJitter = false, noLegend = false, force = false;
     bool directionGiven = false;  // --azimuth, --elevation or --roll given
 };
 
+// Slicer's .vp files and presets carry shade, ambient, diffuse, specular and power.
+bool carriesLighting(const fs::path& tf, const std::optional<TfFormat>& format) {
+    if (format) return *format == TfFormat::slicerVp || *format == TfFormat::slicerPresets;
+    const std::string name = tf.filename().string();
+    const std::string file = name.substr(0, name.find('#'));
+    return file.ends_with(".vp") || file.ends_with(".txt") || file.ends_with(".xml");
+}
+
 void runRender(const RenderCommandOptions& o) {
     requireNewOutput(o.out, o.force);
-    const TransferFunction tf = importTransferFunction(
-        o.tf, o.tfFormat.empty() ? std::nullopt : std::optional<TfFormat>(parseTfFormat(o.tfFormat)));
+    const std::optional<TfFormat> format =
+        o.tfFormat.empty() ? std::nullopt : std::optional<TfFormat>(parseTfFormat(o.tfFormat));
+    RenderOptions render = o.render;
+    TransferFunction tf;
+    if (carriesLighting(o.tf, format)) {  // a Slicer preset renders with its own lighting
+        const SlicerVolumeProperty p = importSlicerVolumeProperty(o.tf);
+        tf = p.tf;
+        render.material = {p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.specularPower};
+        render.shading = p.shading.shade;
+    } else {
+        tf = importTransferFunction(o.tf, format);
+    }
     const CtVolume ct = readCtVolume(o.volume);
     CameraSpec spec = o.camera;
     spec.width = spec.height = o.size;
     spec.projection = o.perspective ? Projection::perspective : Projection::orthographic;
-    RenderOptions render = o.render;
-    render.shading = !o.noShading;
+    render.shading = render.shading && !o.noShading;
+    render.jitter = !o.noJitter;
     Camera camera;
     try {
         camera = bodyCamera(ct, spec, !o.directionGiven);
@@ -125,6 +143,7 @@ void addTfCommands(CLI::App& app) {
     render->add_flag("--perspective", rc->perspective, "perspective instead of orthographic projection");
     render->add_flag("--no-shading", rc->noShading, "no gradient (Phong) shading");
     render->add_flag("--no-legend", rc->noLegend, "no colour legend in the corner");
+    render->add_flag("--no-jitter", rc->noJitter, "start every ray on the same sample planes (shows wood-grain banding)");
     render->add_option("--out", rc->out, "PNG to write")->required();
     render->add_flag("--force", rc->force, "replace an existing PNG");
     render->callback([rc, render] {

@@ -19,8 +19,9 @@ double sampleStepMm(const Geometry& g, double requestedMm) {
     return requestedMm;
 }
 
-RaySegment raySegment(const Geometry& g, const Ray& ray, double stepMm) {
+RaySegment raySegment(const Geometry& g, const Ray& unshifted, double stepMm, double startOffset) {
     RaySegment s;
+    const Ray ray{unshifted.at(startOffset * stepMm), unshifted.direction};
     const auto clipped = clipToVolume(ray, g);
     if (!clipped) return s;
     const Vec3 o = g.physicalToIndex(ray.origin);
@@ -35,8 +36,24 @@ RaySegment raySegment(const Geometry& g, const Ray& ray, double stepMm) {
     return s;
 }
 
-RaySegment pixelSegment(const Geometry& g, const Camera& camera, int i, int j, double stepMm) {
-    return raySegment(g, pixelRay(camera, i + 0.5, j + 0.5), stepMm);
+namespace {
+
+// The PCG hash (Jarzynski and Olano 2020): one LCG step and a permutation of its output.
+std::uint32_t pcgHash(std::uint32_t v) {
+    const std::uint32_t state = v * 747796405u + 2891336453u;
+    const std::uint32_t word = ((state >> ((state >> 28) + 4)) ^ state) * 277803737u;
+    return (word >> 22) ^ word;
+}
+
+}  // namespace
+
+double pixelJitter(int i, int j) {
+    const std::uint32_t h = pcgHash(std::uint32_t(i) ^ pcgHash(std::uint32_t(j)));
+    return double(h >> 8) / double(1 << 24);
+}
+
+RaySegment pixelSegment(const Geometry& g, const Camera& camera, int i, int j, double stepMm, bool jitter) {
+    return raySegment(g, pixelRay(camera, i + 0.5, j + 0.5), stepMm, jitter ? pixelJitter(i, j) : 0);
 }
 
 void checkLut(const TransferLut& lut, const char* where) {
