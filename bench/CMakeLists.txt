@@ -19,3 +19,6 @@ target_link_libraries(render_frame PRIVATE cbrtf_design)
 
 add_executable(optimise_bench optimise_bench.cpp render_fixture.cpp)
 target_link_libraries(optimise_bench PRIVATE cbrtf_design benchmark::benchmark)
+
+add_executable(tf_readability tf_readability.cpp)
+target_link_libraries(tf_readability PRIVATE cbrtf_design)

@@ -24,7 +24,7 @@ TransferFunction benchTf() {
     return tf;
 }
 
-Camera view() { return makeCamera(volume().geom, bench::benchCameraSpec(volume().geom, 256)); }
+Camera view() { return makeCamera(volume().geom, bench::benchCameraSpec(256)); }
 
 void BM_OptimiseUniformTargets(benchmark::State& state) {
     const TransferFunction tf = benchTf();

@@ -33,7 +33,7 @@ const CtVolume& cubeVolume() {
 void dvr(benchmark::State& state, bool shading, bool cachedBricks) {
     const CtVolume& ct = bigVolume();
     const TransferLut lut = tentLut(benchTents());
-    const Camera cam = makeCamera(ct.geom, benchCameraSpec(ct.geom, 512));
+    const Camera cam = makeCamera(ct.geom, benchCameraSpec(512));
     RenderOptions o;
     o.shading = shading;
     const BrickMap& bricks = bigBricks();
@@ -54,7 +54,7 @@ void BM_BrickMap(benchmark::State& state) {
     for (auto _ : state) benchmark::DoNotOptimize(buildBrickMap(ct).lo.data());
 }
 
-Camera cubeCamera() { return makeCamera(cubeVolume().geom, benchCameraSpec(cubeVolume().geom, 256)); }
+Camera cubeCamera() { return makeCamera(cubeVolume().geom, benchCameraSpec(256)); }
 
 void BM_VisibilityCompile(benchmark::State& state) {
     const TransferLut lut = tentLut(benchTents());

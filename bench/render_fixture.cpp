@@ -47,13 +47,12 @@ TransferFunction tentTf(const std::vector<BenchTent>& tents) {
 
 TransferLut tentLut(const std::vector<BenchTent>& tents) { return toLut(tentTf(tents)); }
 
-CameraSpec benchCameraSpec(const Geometry& g, int size) {
-    const Vec3 last{double(g.dims[0] - 1), double(g.dims[1] - 1), double(g.dims[2] - 1)};
-    const Vec3 extent = g.indexToPhysical(last) - g.indexToPhysical({0, 0, 0});
+CameraSpec benchCameraSpec(int size) {
     CameraSpec s;
     s.width = s.height = size;
-    // Zoom 1 fits the bounding sphere; this fits the larger of the width and height instead.
-    s.zoom = norm(extent) / std::max(std::abs(extent.x), std::abs(extent.z));
+    // Zoom 1 fits the volume's projection with a 3% margin; this drops the margin, so the
+    // larger of its width and height fills the image exactly (the frame of earlier runs).
+    s.zoom = 1.03;
     return s;
 }
 

@@ -30,6 +30,6 @@ TransferFunction tentTf(const std::vector<BenchTent>& tents);
 TransferLut tentLut(const std::vector<BenchTent>& tents);
 
 // Anterior orthographic view zoomed so the volume's width fills the image.
-CameraSpec benchCameraSpec(const Geometry& g, int size);
+CameraSpec benchCameraSpec(int size);
 
 }  // namespace cbr::bench

@@ -54,7 +54,7 @@ void writeFrameInputs(const fs::path& dir, double stepMm) {
         tf << lut.huMin + float(b) * lut.binWidth() << " " << e[0] << " " << e[1] << " " << e[2] << " " << e[3] << "\n";
     }
     tf << "# opacity per " << lut.referenceStepMm << " mm\n";
-    const Camera c = makeCamera(g, benchCameraSpec(g, kSize));
+    const Camera c = makeCamera(g, benchCameraSpec(kSize));
     std::ofstream cam(dir / "camera.txt");
     cam.precision(10);
     cam << "width " << c.width << "\nheight " << c.height << "\nstep " << sampleStepMm(g, stepMm) << "\n"
@@ -100,7 +100,7 @@ double stepOf(const fs::path& cameraFile) {
 void renderFrame(const fs::path& dir, int runs) {
     const CtVolume ct = readCtVolume(dir / "volume.mhd");
     const TransferLut lut = tentLut(benchTents());
-    const Camera cam = makeCamera(ct.geom, benchCameraSpec(ct.geom, kSize));
+    const Camera cam = makeCamera(ct.geom, benchCameraSpec(kSize));
     RenderOptions o;
     o.shading = false;
     o.stepMm = stepOf(dir / "camera.txt");

@@ -610,7 +610,7 @@ TEST(RenderDvr, RejectsABadMaterial) {
 
 TEST(RenderDvr, MaterialTermsWeightTheShading) {
     // The lit sphere of the test above, seen from the front: at the centre the normal faces the
-    // headlight (|cos| ~ 1), towards the rim it grazes it.
+    // headlight (|cos| ~ 1), towards the rim (17 pixels out: 10.7 mm at 0.63 mm per pixel) it grazes it.
     const Geometry g = makeGeometry({40, 40, 40}, {1, 1, 1});
     CtVolume ct(g, -1000);
     for (int k = 0; k < 40; ++k)
@@ -632,8 +632,8 @@ TEST(RenderDvr, MaterialTermsWeightTheShading) {
     o.material = {0, 1, 0, 20};
     const RgbImage diffuse = renderDvr(ct, lut, cam, o);
     EXPECT_NEAR(diffuse.pixel(32, 32)[0], flat.pixel(32, 32)[0], 4) << "facing the light: |cos| ~ 1";
-    ASSERT_GT(flat.pixel(32 + 10, 32)[0], 90);
-    EXPECT_LT(diffuse.pixel(32 + 10, 32)[0], 0.75 * flat.pixel(32 + 10, 32)[0]) << "grazing";
+    ASSERT_GT(flat.pixel(32 + 17, 32)[0], 90);
+    EXPECT_LT(diffuse.pixel(32 + 17, 32)[0], 0.75 * flat.pixel(32 + 17, 32)[0]) << "grazing";
     o.material = {0, 0, 1, 1};
     const RgbImage broad = renderDvr(ct, lut, cam, o);
     o.material = {0, 0, 1, 100};

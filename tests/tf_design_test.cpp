@@ -153,12 +153,13 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
     ASSERT_EQ(q.exitCode, 0) << q.err;
     EXPECT_NE(q.out.find("SOIs: "), std::string::npos);
     EXPECT_NE(q.out.find("residual "), std::string::npos) << q.out;
+    EXPECT_NE(q.out.find("visibility targets"), std::string::npos) << "the verdict on every target" << q.out;
     std::ifstream report(tmp / "r.json");
     const std::string text((std::istreambuf_iterator<char>(report)), {});
     // The keys of the web API's /api/query (design/design_json.h), but for the pictures.
     const nlohmann::json j = nlohmann::json::parse(text);
     for (const char* key : {"tf_initial", "tf", "sample_labels", "shares", "shares_initial", "targets", "tents", "matches",
-                            "soi_confidence", "far_from_kb", "residual", "stop"})
+                            "soi_confidence", "far_from_kb", "residual", "stop", "outcomes", "targets_missed"})
         EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_EQ(j["tf"], nlohmann::json::parse(readTextFile(tf))) << "the report's TF is the one written";
     ASSERT_FALSE(j["matches"].empty());
@@ -188,6 +189,9 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
     expectOneErrorLine(runCbrtf("query --kb " + kb + line + " --target nerve=1 --out " + (tmp / "t1.json").string()),
                        "unknown SOI 'nerve'");
     expectOneErrorLine(runCbrtf("query --kb " + kb + line + " --target bone=0.5 --out " + (tmp / "t2.json").string()), "sum");
+    expectOneErrorLine(runCbrtf("query --kb " + kb + line + " --style fancy --out " + (tmp / "t4.json").string()),
+                       "unknown tent style 'fancy' (readable, paper) (--style)");
+    EXPECT_FALSE(fs::exists(tmp / "t4.json"));
     EXPECT_FALSE(fs::exists(tmp / "t1.json"));
     EXPECT_FALSE(fs::exists(tmp / "t2.json"));
     expectOneErrorLine(runCbrtf("query --kb " + kb + line + " --out " + tf), "exists");

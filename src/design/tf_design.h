@@ -60,7 +60,9 @@ VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction&
                                      const VisibilityOptions& options);
 
 // The initial TF of `tents` (apex opacity 0.3) in `style`; `tissue` is the readable
-// style's rival for overlap resolution (may be absent).
+// style's rival for overlap resolution (may be absent). Priors are equal: weighting the SOIs
+// by their KB voxel counts was tried and drew fewer own voxels and no purer colours on the
+// phantoms (bench/tf_readability.sh).
 TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style);
 
 // Any TF's apex opacities tuned to `targets` (one per component, tf/targets.h) for `view`
