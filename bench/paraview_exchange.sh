@@ -110,9 +110,9 @@ $(head -4 "$work/presets.txt")
 \`\`\`
 
 \`cbrtf render --volume ../shared/data/realct/example_ct.nii.gz --tf presets.xml#CT-AAA\`
-(and \`#CT-Bone\`), anterior view. The presets' lighting (shade, ambient, diffuse, specular,
-specular power) is read and kept (\`importSlicerVolumeProperty\`) but not yet passed to the
-renderer, so these use cbrtf's default shading; gradient opacity is read and not rendered.
+(and \`#CT-Bone\`), the default view framed on the body. Each preset renders with its own
+lighting (shade, ambient, diffuse, specular, specular power, read by
+\`importSlicerVolumeProperty\`); gradient opacity is read and not rendered.
 The CT is native (no contrast), so CT-AAA, made for a contrast-filled aorta, shows mostly bone.
 
 | CT-AAA | CT-Bone |

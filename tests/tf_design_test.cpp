@@ -7,6 +7,8 @@
 
 #include "core/paths.h"
 #include "design/tf_design.h"
+#include "design/tf_legend.h"
+#include "volume/soi_colours.h"
 #include "phantom/phantom.h"
 #include "render/quarter_view.h"
 #include "render/raycaster.h"
@@ -117,6 +119,28 @@ TEST(TfOptimise, ATargetAboveWhatTheViewAllowsSaysHowMuchIsPossible) {
     const OptimiseResult r = optimiseVisibility(tf, {0.9, 0.1}, capped);
     ASSERT_FALSE(r.outcomes[0].met);
     EXPECT_NE(r.outcomes[0].reason.find("reaches at most 0.29"), std::string::npos) << r.outcomes[0].text();
+}
+
+// The legend: a swatch per component in its colour in the top-left corner, the rest of the
+// picture untouched.
+TEST(TfLegend, ASwatchPerComponentInItsColour) {
+    const TransferFunction tf = tentTransferFunction({{3, "bone", 200, 700, 1500, TentSource::kb, 0},
+                                                      {5, "liver", 20, 60, 100, TentSource::kb, 0}});
+    RgbImage image(256, 256, {200, 200, 200});
+    drawTfLegend(image, tf);
+    auto count = [&](std::array<std::uint8_t, 3> c) {
+        int n = 0;
+        for (int y = 0; y < 80; ++y)
+            for (int x = 0; x < 40; ++x)
+                if (image.pixel(x, y)[0] == c[0] && image.pixel(x, y)[1] == c[1] && image.pixel(x, y)[2] == c[2]) ++n;
+        return n;
+    };
+    for (std::uint8_t label : {std::uint8_t(3), std::uint8_t(5)}) {
+        const auto c = soiColour(label);
+        EXPECT_GE(count({c[0], c[1], c[2]}), 25) << "a swatch (at least 5 x 5 pixels) of label " << int(label);
+    }
+    EXPECT_EQ(image.pixel(200, 200)[0], 200) << "outside the legend box nothing changes";
+    EXPECT_LT(image.pixel(2, 2)[0], 200) << "the box darkens what lies under it";
 }
 
 TEST(TfQuarterView, ShowsThreeSlicesWithTheLineAndTheDvr) {

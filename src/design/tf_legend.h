@@ -1,5 +1,6 @@
 // The colour legend of a TF on a rendering or a quarter view: one entry per component, in
-// its apex colour (report/legend.h draws it).
+// its apex colour (report/legend.h draws it); a TF of one component is named as the TF is,
+// where it has a name (an imported preset).
 #pragma once
 
 #include "render/png_image.h"
