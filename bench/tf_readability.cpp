@@ -5,7 +5,8 @@
 //               (owns, with opacity > 0): its own voxels in its own colour;
 //   purity:     of all voxels its component draws, the share labelled as that SOI;
 //   missed:     targets the optimiser reports as not reached (within 0.01).
-// Writes DIR/README.md and, for each volume's first line, DIR/<volume>_<style>.png.
+// Writes DIR/README.md and, for each volume's first line, DIR/<volume>_<style>.png and the
+// whole design as DIR/<volume>_<style>.json (design_json.h, as `query --report` writes it).
 //   tf_readability KB OUT_DIR LINES_PER_VOLUME DATA...
 #include <cstdio>
 #include <filesystem>

@@ -119,6 +119,12 @@ function setTf(tf, targets, shares, outcomes) {
   dvr.request(false);
 }
 
+// "target 40% · reached 38%" for component i, with the targets summing to `total`.
+function shareText(i, total) {
+  const reached = state.shares[i] !== undefined ? `${(state.shares[i] * 100).toFixed(0)}%` : '–';
+  return `target ${(state.targets[i] / total * 100).toFixed(0)}% · reached ${reached}`;
+}
+
 // The SOI panel: colour, name, target slider with the share reached, delete.
 function drawSois() {
   const box = $('sois');
@@ -141,12 +147,12 @@ function drawSois() {
     Object.assign(slider, { type: 'range', min: 0, max: 100, value: Math.round(state.targets[i] / total * 100), title: 'target visibility' });
     const share = document.createElement('span');
     share.className = 'share';
-    const reached = state.shares[i] !== undefined ? `${(state.shares[i] * 100).toFixed(0)}%` : '–';
-    share.textContent = `target ${(state.targets[i] / total * 100).toFixed(0)}% · reached ${reached}`;
+    share.textContent = shareText(i, total);
     slider.oninput = () => {
       state.targets[i] = Number(slider.value) / 100;
+      // Targets are shares of their sum: moving one changes every row's percentage.
       const t = state.targets.reduce((a, b) => a + b, 0) || 1;
-      share.textContent = `target ${(state.targets[i] / t * 100).toFixed(0)}% · reached ${reached}`;
+      box.querySelectorAll('.soi .share').forEach((label, k) => { label.textContent = shareText(k, t); });
     };
     const del = document.createElement('button');
     del.textContent = '×';

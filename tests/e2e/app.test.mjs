@@ -158,6 +158,12 @@ try {
     assert.ok((await page.locator('#sois .soi').evaluateAll((r) => r.map((x) => x.dataset.soi))).includes(name), `${name} was added`);
   }
   await page.locator('#sois .soi').first().locator('input[type=range]').fill('90');
+  const percents = (await page.locator('#sois .soi .share').allInnerTexts()).map((t) => Number(/target (\d+)%/.exec(t)[1]));
+  const expected = await page.evaluate(() => {
+    const t = window.cbrtf.state.targets, sum = t.reduce((a, b) => a + b, 0);
+    return t.map((v) => Number((v / sum * 100).toFixed(0)));
+  });
+  assert.deepEqual(percents, expected, 'moving one target updates every row\'s percentage');
   await page.locator('#optimise').click();
   await page.waitForFunction(() => /Optimising visibility (done|failed)/.test(document.querySelector('#status').textContent));
   assert.match(await page.locator('#status').innerText(), /done/, 'the re-optimisation succeeded');
