@@ -1,6 +1,6 @@
 // The web app's interactive speed in Debian's headless Chromium: slice scrolling (the
 // quarter view's three slices redrawn from the raw voxels per wheel step) and the DVR
-// while dragging (small unshaded frames) against the full frame after release, measured
+// while dragging (small shaded frames) against the full frame after release, measured
 // in the same page. Writes a Markdown table. Usage: node web_speed.mjs URL OUT.md
 import { writeFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
@@ -75,7 +75,7 @@ const md = `# The web app's interactive speed
 Written by \`bash bench/web_speed.sh\` on ${new Date().toISOString().slice(0, 10)}, ${cpus().length} cores, load average at
 the end ${loadavg().map((x) => x.toFixed(2)).join(' ')}. Debian's Chromium, headless, no GPU; \`cbrtf serve\` on
 the same machine. Volume: the unseen phantom of the e2e test (${dims.join(' x ')} voxels), quarter view
-of 400 x 400 canvases, DVR canvas 400 x 400 (previews 128 x 128 unshaded, full frames shaded).
+of 400 x 400 canvases, DVR canvas 400 x 400 (previews 128 x 128 and full frames, both shaded).
 
 | what | median | n | target |
 |---|---|---|---|
