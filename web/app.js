@@ -88,6 +88,21 @@ const dvr = new DvrView($('dvr'), (camera, shading) =>
   onError: (e) => showError(`rendering failed: ${e.message}`),
 });
 
+// Standard views in the server's camera terms: azimuth about the superior axis (+90: from
+// the patient's left), elevation (+90: from above the head); Reset is the volume's own.
+const STANDARD_VIEWS = {
+  anterior: [0, 0], posterior: [180, 0], left: [90, 0], right: [-90, 0], superior: [0, 90], inferior: [0, -90],
+};
+for (const button of document.querySelectorAll('#views button')) {
+  button.onclick = () => {
+    if (!state.volume) return;
+    const d = state.volume.defaultView;
+    const [azimuth, elevation] = button.dataset.view === 'reset' ? [d.azimuth, d.elevation] : STANDARD_VIEWS[button.dataset.view];
+    Object.assign(dvr.camera, { azimuth, elevation, zoom: 1 });
+    dvr.request(false);
+  };
+}
+
 const editor = new TfEditor($('tf'), {
   onChange: () => dvr.request(true),
   onCommit: () => { state.shares = []; state.outcomes = []; dvr.request(false); drawSois(); },  // shares were of the old TF

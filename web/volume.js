@@ -12,6 +12,7 @@ export class Volume {
     this.spacing = info.spacing;
     this.origin = info.origin;
     this.direction = info.direction;
+    this.defaultView = info.default_view;  // {azimuth, elevation} the 3D view starts from
     this.voxels = voxels;
   }
 

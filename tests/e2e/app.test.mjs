@@ -190,6 +190,16 @@ try {
   }
   await page.screenshot({ path: `${outDir}/03-after-refine.png` });
 
+  // Standard views and Reset set the 3D camera (the server frames the body for each).
+  const cameraAfter = async (view) => {
+    await page.locator(`#views button[data-view=${view}]`).click();
+    return page.evaluate(() => ({ ...window.cbrtf.dvr.camera }));
+  };
+  assert.deepEqual(await cameraAfter('posterior'), { azimuth: 180, elevation: 0, zoom: 1 }, 'P looks from behind');
+  assert.deepEqual(await cameraAfter('superior'), { azimuth: 0, elevation: 90, zoom: 1 }, 'S looks down from above the head');
+  const defaultView = await page.evaluate(() => window.cbrtf.state.volume.defaultView);
+  assert.deepEqual(await cameraAfter('reset'), { ...defaultView, zoom: 1 }, 'Reset returns to the volume\'s default view');
+
   step('click a point on the DVR');
   const matchesBefore = await page.locator('#matches').innerHTML();
   const dvrBox = await page.locator('#dvr').boundingBox();
