@@ -428,7 +428,7 @@ ApiResponse ServerApi::optimise(const std::string& body) {
         const auto v = volume(text(j, "volume"));
         const TransferFunction tf = transferFunction(j);
         const std::vector<double> targets = parseTargets(textOr(j, "targets"), tf);
-        return jsonResponse(optimisedJson(optimiseForView(v->ct, tf, targets)));
+        return jsonResponse(optimisedJson(optimiseForView(v->ct, tf, targets, {}, {}, {}, &v->body)));
     });
 }
 

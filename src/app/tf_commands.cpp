@@ -37,27 +37,16 @@ struct RenderCommandOptions {
     bool directionGiven = false;  // --azimuth, --elevation or --roll given
 };
 
-// Slicer's .vp files and presets carry shade, ambient, diffuse, specular and power.
-bool carriesLighting(const fs::path& tf, const std::optional<TfFormat>& format) {
-    if (format) return *format == TfFormat::slicerVp || *format == TfFormat::slicerPresets;
-    const std::string name = tf.filename().string();
-    const std::string file = name.substr(0, name.find('#'));
-    return file.ends_with(".vp") || file.ends_with(".txt") || file.ends_with(".xml");
-}
-
 void runRender(const RenderCommandOptions& o) {
     requireNewOutput(o.out, o.force);
     const std::optional<TfFormat> format =
         o.tfFormat.empty() ? std::nullopt : std::optional<TfFormat>(parseTfFormat(o.tfFormat));
     RenderOptions render = o.render;
-    TransferFunction tf;
-    if (carriesLighting(o.tf, format)) {  // a Slicer preset renders with its own lighting
-        const SlicerVolumeProperty p = importSlicerVolumeProperty(o.tf);
-        tf = p.tf;
-        render.material = {p.shading.ambient, p.shading.diffuse, p.shading.specular, p.shading.specularPower};
-        render.shading = p.shading.shade;
-    } else {
-        tf = importTransferFunction(o.tf, format);
+    const ImportedTf imported = importTransferFunctionAndLighting(o.tf, format);
+    const TransferFunction& tf = imported.tf;
+    if (const auto& l = imported.shading) {  // a Slicer preset renders with its own lighting
+        render.material = {l->ambient, l->diffuse, l->specular, l->specularPower};
+        render.shading = l->shade;
     }
     const CtVolume ct = readCtVolume(o.volume);
     CameraSpec spec = o.camera;

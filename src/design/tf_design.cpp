@@ -41,14 +41,23 @@ VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction&
 
 OptimiseResult optimiseForView(const CtVolume& ct, const TransferFunction& tf, const std::vector<double>& targets,
                                const std::optional<CameraSpec>& view, const VisibilityOptions& visibility,
-                               const OptimiseOptions& optimiser) {
-    const Camera camera = bodyCamera(ct, view.value_or(kOptimisedView), !view);
+                               const OptimiseOptions& optimiser, const BodyBox* body) {
+    const Camera camera = bodyCamera(ct, view.value_or(kOptimisedView), !view, body);
     return optimiseVisibility(tf, targets, visibilitySharesFor(ct, tf, camera, visibility), optimiser);
 }
 
 TfDesign designTransferFunction(QueryContext& c, const CtVolume& ct, Vec3 fromMm, Vec3 toMm, const TfDesignOptions& o,
                                 const BodyBox* body) {
     TfDesign d;
+    // The body box once, for the location prior and the optimiser's view.
+    std::optional<BodyBox> own;
+    if (!body) {
+        try {
+            own = bodyBoxOfVolume(ct);
+            body = &*own;
+        } catch (const Error&) {  // air only: retrieval and the view each handle that as before
+        }
+    }
     try {  // what goes wrong here without a place of its own is the line's doing
         d.query = runQuery(*c.retriever, c.extractor.get(), ct, fromMm, toMm, o.retrieval, 1, o.ray, body);
         if (d.query.sois.empty()) throw Error("retrieval found no structure of interest along the line; draw it across one");
@@ -71,7 +80,7 @@ TfDesign designTransferFunction(QueryContext& c, const CtVolume& ct, Vec3 fromMm
         d.optimised.targets = targets;
         return d;
     }
-    d.optimised = optimiseForView(ct, d.initial, targets, o.view, o.visibility, o.optimiser);
+    d.optimised = optimiseForView(ct, d.initial, targets, o.view, o.visibility, o.optimiser, body);
     return d;
 }
 

@@ -66,9 +66,10 @@ VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction&
 TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style);
 
 // Any TF's apex opacities tuned to `targets` (one per component, tf/targets.h) for `view`
-// of `ct`, framed on the body (nothing: kOptimisedView from the body's default direction).
+// of `ct`, framed on the body (nothing: kOptimisedView from the body's default direction);
+// `body`: the volume's body box where the caller has it.
 OptimiseResult optimiseForView(const CtVolume& ct, const TransferFunction& tf, const std::vector<double>& targets,
                                const std::optional<CameraSpec>& view = {}, const VisibilityOptions& visibility = {},
-                               const OptimiseOptions& optimiser = {});
+                               const OptimiseOptions& optimiser = {}, const BodyBox* body = nullptr);
 
 }  // namespace cbr

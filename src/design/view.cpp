@@ -15,8 +15,8 @@ ViewBox bodyViewBox(const CtVolume& ct) {
     }
 }
 
-Camera bodyCamera(const CtVolume& ct, const CameraSpec& spec, bool defaultDirectionToo) {
-    const ViewBox box = bodyViewBox(ct);
+Camera bodyCamera(const CtVolume& ct, const CameraSpec& spec, bool defaultDirectionToo, const BodyBox* body) {
+    const ViewBox box = body ? viewBoxOf(*body) : bodyViewBox(ct);
     return makeCamera(ct.geom, defaultDirectionToo ? defaultDirection(ct.geom, box, spec) : spec, box);
 }
 

@@ -15,7 +15,8 @@ ViewBox bodyViewBox(const CtVolume& ct);
 ViewBox viewBoxOf(const BodyBox& body);
 
 // makeCamera framed on the body, with `spec`'s direction or, when `defaultDirectionToo`,
-// the default direction for the body's shape.
-Camera bodyCamera(const CtVolume& ct, const CameraSpec& spec, bool defaultDirectionToo);
+// the default direction for the body's shape. `body`: the volume's body box where the
+// caller has it (bodyViewBox otherwise).
+Camera bodyCamera(const CtVolume& ct, const CameraSpec& spec, bool defaultDirectionToo, const BodyBox* body = nullptr);
 
 }  // namespace cbr

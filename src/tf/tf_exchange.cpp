@@ -679,8 +679,9 @@ SlicerVolumeProperty slicerPresetFromXml(const std::string& text, const std::str
     return selectPreset(text, name, where);
 }
 
-TransferFunction importTransferFunction(const fs::path& path, std::optional<TfFormat> format) {
-    const LoadedFile f = loadTfFile(path, format);
+namespace {
+
+TransferFunction transferFunctionOf(const LoadedFile& f) {
     switch (f.format) {
         case TfFormat::cbrtf: return parseTransferFunctionJson(f.text, f.where);
         case TfFormat::slicerVp:
@@ -693,6 +694,19 @@ TransferFunction importTransferFunction(const fs::path& path, std::optional<TfFo
         case TfFormat::paraview: return fromParaViewJson(f.text, f.where);
     }
     throw Error("unknown TF format", f.where);
+}
+
+}  // namespace
+
+TransferFunction importTransferFunction(const fs::path& path, std::optional<TfFormat> format) {
+    return transferFunctionOf(loadTfFile(path, format));
+}
+
+ImportedTf importTransferFunctionAndLighting(const fs::path& path, std::optional<TfFormat> format) {
+    const LoadedFile f = loadTfFile(path, format);
+    if (f.format != TfFormat::slicerVp && f.format != TfFormat::slicerPresets) return {transferFunctionOf(f), std::nullopt};
+    SlicerVolumeProperty p = slicerPropertyOf(f);
+    return {std::move(p.tf), p.shading};
 }
 
 SlicerVolumeProperty importSlicerVolumeProperty(const fs::path& path) {

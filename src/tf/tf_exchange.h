@@ -103,6 +103,13 @@ void exportTransferFunction(const TransferFunction& tf, const std::filesystem::p
 // file's entry is chosen as "presets.xml#CT-AAA" (a file whose own name holds '#' is taken
 // whole); a file holding one preset needs no name.
 TransferFunction importTransferFunction(const std::filesystem::path& path, std::optional<TfFormat> format = {});
+// importTransferFunction, with the lighting where the file holds it (a .vp or a presets
+// entry, whatever its name), read once.
+struct ImportedTf {
+    TransferFunction tf;
+    std::optional<SlicerShading> shading;
+};
+ImportedTf importTransferFunctionAndLighting(const std::filesystem::path& path, std::optional<TfFormat> format = {});
 // The same for the Slicer files that hold lighting: a .vp, or "presets.xml#NAME". Other
 // formats are an error.
 SlicerVolumeProperty importSlicerVolumeProperty(const std::filesystem::path& path);
