@@ -97,7 +97,7 @@ cbrtf_module(tf
   PRIVATE NLopt::nlopt EXPAT::EXPAT)
 cbrtf_module(render
   SOURCES src/render/png_image.cpp src/render/mpr.cpp src/render/quarter_view.cpp src/render/plane_image.cpp
-          src/render/camera.cpp src/render/ray_march.cpp src/render/raycaster.cpp src/render/visibility.cpp
+          src/render/camera.cpp src/render/ray_march.cpp src/render/normal_map.cpp src/render/raycaster.cpp src/render/visibility.cpp
   PUBLIC cbrtf_rays cbrtf_tf
   PRIVATE PNG::PNG)
 cbrtf_module(retrieval

@@ -1,7 +1,8 @@
 // Google Benchmark for the CPU renderer and the visibility pass (issue 4's speed targets):
 // a 512 x 512 DVR of a 512 x 512 x 200 CT-like volume (phantom patient 0 of seed 1,
-// resampled; see render_fixture.h) with and without shading, with the brick map built in
-// the call or once beforehand, and the optimiser's pattern on a 256^3 volume seen at
+// resampled; see render_fixture.h) unshaded, shaded (nearest-voxel normals) and shaded with
+// smooth normals, with the brick and normal maps built in the call or once beforehand
+// (RenderCache), their build times, and the optimiser's pattern on a 256^3 volume seen at
 // 256 x 256: one compileView, then evaluations with changing apex opacities. All threads
 // of the machine, wall-clock time; run with --benchmark_repetitions and read the medians.
 #include <benchmark/benchmark.h>
@@ -21,8 +22,8 @@ const CtVolume& bigVolume() {
     static const CtVolume v = benchVolume({512, 512, 200});
     return v;
 }
-const BrickMap& bigBricks() {
-    static const BrickMap b = buildBrickMap(bigVolume());
+const RenderCache& bigCache() {
+    static const RenderCache b = buildRenderCache(bigVolume());
     return b;
 }
 const CtVolume& cubeVolume() {
@@ -30,15 +31,16 @@ const CtVolume& cubeVolume() {
     return v;
 }
 
-void dvr(benchmark::State& state, bool shading, bool cachedBricks) {
+void dvr(benchmark::State& state, bool shading, bool cached, bool smoothNormals = false) {
     const CtVolume& ct = bigVolume();
     const TransferLut lut = tentLut(benchTents());
     const Camera cam = makeCamera(ct.geom, benchCameraSpec(512));
     RenderOptions o;
     o.shading = shading;
-    const BrickMap& bricks = bigBricks();
+    o.smoothNormals = smoothNormals;
+    const RenderCache& cache = bigCache();
     for (auto _ : state) {
-        RgbImage im = cachedBricks ? renderDvr(ct, bricks, lut, cam, o) : renderDvr(ct, lut, cam, o);
+        RgbImage im = cached ? renderDvr(ct, cache, lut, cam, o) : renderDvr(ct, lut, cam, o);
         benchmark::DoNotOptimize(im.rgb.data());
     }
     state.SetLabel("step " + std::to_string(sampleStepMm(ct.geom, 0)).substr(0, 5) + " mm");
@@ -46,12 +48,18 @@ void dvr(benchmark::State& state, bool shading, bool cachedBricks) {
 
 void BM_DvrUnshaded(benchmark::State& s) { dvr(s, false, false); }
 void BM_DvrShaded(benchmark::State& s) { dvr(s, true, false); }
-void BM_DvrUnshadedCachedBricks(benchmark::State& s) { dvr(s, false, true); }
-void BM_DvrShadedCachedBricks(benchmark::State& s) { dvr(s, true, true); }
+void BM_DvrUnshadedCached(benchmark::State& s) { dvr(s, false, true); }
+void BM_DvrShadedCached(benchmark::State& s) { dvr(s, true, true); }
+void BM_DvrShadedSmoothNormalsCached(benchmark::State& s) { dvr(s, true, true, true); }
 
 void BM_BrickMap(benchmark::State& state) {
     const CtVolume& ct = bigVolume();
     for (auto _ : state) benchmark::DoNotOptimize(buildBrickMap(ct).lo.data());
+}
+
+void BM_NormalMap(benchmark::State& state) {
+    const CtVolume& ct = bigVolume();
+    for (auto _ : state) benchmark::DoNotOptimize(buildNormalMap(ct).code.get());
 }
 
 Camera cubeCamera() { return makeCamera(cubeVolume().geom, benchCameraSpec(256)); }
@@ -101,9 +109,11 @@ void BM_VisibilityOneShot(benchmark::State& state) {
 
 BENCHMARK(BM_DvrUnshaded)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DvrShaded)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DvrUnshadedCachedBricks)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DvrShadedCachedBricks)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DvrUnshadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DvrShadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DvrShadedSmoothNormalsCached)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BrickMap)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_NormalMap)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_VisibilityCompile)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_VisibilityEvaluate)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_VisibilityCompilePlus200Evaluations)->Unit(benchmark::kMillisecond)->UseRealTime();

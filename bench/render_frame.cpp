@@ -5,11 +5,12 @@
 //                                  material (RenderOptions' defaults) as DIR/camera.txt, for
 //                                  bench/vtk_render.py
 //   render_frame render DIR RUNS   reads DIR/volume.mhd and the step of DIR/camera.txt, renders
-//                                  the frame RUNS times after a warm-up, unshaded and shaded,
-//                                  writes DIR/cbrtf.png and DIR/cbrtf_shaded.png and prints the
+//                                  the frame RUNS times after a warm-up, unshaded, shaded and
+//                                  shaded with smooth normals, writes DIR/cbrtf.png,
+//                                  cbrtf_shaded.png and cbrtf_shaded_smooth.png and prints the
 //                                  median wall-clock milliseconds with and without a prebuilt
-//                                  brick map (unshaded), with it (shaded), and the median CPU
-//                                  time of all threads with it
+//                                  RenderCache (unshaded), with it (shaded), the median CPU
+//                                  time of all threads with it, and the cache's build time
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -108,23 +109,32 @@ void renderFrame(const fs::path& dir, int runs) {
     std::vector<double> full;
     double cpu = 0;
     for (int r = 0; r < runs; ++r) full.push_back(timeMs([&] { im = renderDvr(ct, lut, cam, o); }, cpu));
-    const BrickMap bricks = buildBrickMap(ct);
+    const RenderCache cache = buildRenderCache(ct);
     // Unshaded and shaded frames alternate, so that a change of load on the machine hits both.
-    RenderOptions shaded = o;
-    shaded.shading = true;
-    RgbImage lit = renderDvr(ct, bricks, lut, cam, shaded);  // warm-up
-    std::vector<double> cached, cachedCpu, shadedMs, shadedCpu;
+    RenderOptions shaded = o, smooth = o;
+    shaded.shading = smooth.shading = true;
+    smooth.smoothNormals = true;
+    RgbImage lit = renderDvr(ct, cache, lut, cam, shaded);  // warm-up
+    RgbImage smoothLit = renderDvr(ct, cache, lut, cam, smooth);
+    std::vector<double> cached, cachedCpu, shadedMs, shadedCpu, smoothMs, smoothCpu;
     for (int r = 0; r < runs; ++r) {
-        cached.push_back(timeMs([&] { im = renderDvr(ct, bricks, lut, cam, o); }, cpu));
+        cached.push_back(timeMs([&] { im = renderDvr(ct, cache, lut, cam, o); }, cpu));
         cachedCpu.push_back(cpu);
-        shadedMs.push_back(timeMs([&] { lit = renderDvr(ct, bricks, lut, cam, shaded); }, cpu));
+        shadedMs.push_back(timeMs([&] { lit = renderDvr(ct, cache, lut, cam, shaded); }, cpu));
         shadedCpu.push_back(cpu);
+        smoothMs.push_back(timeMs([&] { smoothLit = renderDvr(ct, cache, lut, cam, smooth); }, cpu));
+        smoothCpu.push_back(cpu);
     }
+    double cacheCpu = 0;
+    RenderCache rebuilt;
+    const double cacheMs = timeMs([&] { rebuilt = buildRenderCache(ct); }, cacheCpu);
     writePng(im, dir / "cbrtf.png");
     writePng(lit, dir / "cbrtf_shaded.png");
-    std::printf("full_ms %.2f\ncached_ms %.2f\ncached_cpu_ms %.2f\nshaded_ms %.2f\nshaded_cpu_ms %.2f\nstep_mm %.4f\nruns %d\n",
-                medianMs(full), medianMs(cached), medianMs(cachedCpu), medianMs(shadedMs), medianMs(shadedCpu), o.stepMm,
-                runs);
+    writePng(smoothLit, dir / "cbrtf_shaded_smooth.png");
+    std::printf("full_ms %.2f\ncached_ms %.2f\ncached_cpu_ms %.2f\nshaded_ms %.2f\nshaded_cpu_ms %.2f\n"
+                "smooth_ms %.2f\nsmooth_cpu_ms %.2f\ncache_build_ms %.2f\nstep_mm %.4f\nruns %d\n",
+                medianMs(full), medianMs(cached), medianMs(cachedCpu), medianMs(shadedMs), medianMs(shadedCpu),
+                medianMs(smoothMs), medianMs(smoothCpu), cacheMs, o.stepMm, runs);
 }
 
 }  // namespace

@@ -5,7 +5,8 @@
 # view, with a sharp TF (a thin skin layer and a steep bone ramp). Both images are compared with
 # a reference at an 8 times finer step (no jitter), by the RMS of the difference blurred over
 # 5 x 5 pixels: bands are coherent and survive the blur, jitter's per-pixel noise mostly
-# averages away. Writes bench/results/render_jitter/{before.png,after.png,README.md}.
+# averages away; and the same with the nearest voxel's normals (--nearest-normals). Writes
+# bench/results/render_jitter/{before.png,after.png,nearest.png,README.md}.
 # Usage: bash bench/render_jitter.sh   (BUILD=folder of a build, CT=another volume)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,6 +28,7 @@ TF
 view=(--volume "$CT" --tf "$work/tf.json" --elevation 25 --azimuth 30 --size 512 --force)
 "$BUILD/cbrtf" render "${view[@]}" --no-jitter --out "$out/before.png"
 "$BUILD/cbrtf" render "${view[@]}" --out "$out/after.png"
+"$BUILD/cbrtf" render "${view[@]}" --nearest-normals --out "$out/nearest.png"
 step=$(/usr/bin/python3 - "$CT" <<'PY'
 import gzip, struct, sys
 h = gzip.open(sys.argv[1]).read(348)
@@ -36,7 +38,7 @@ PY
 )
 "$BUILD/cbrtf" render "${view[@]}" --no-jitter --step "$step" --out "$work/reference.png"
 
-stats=$(/usr/bin/python3 - "$work/reference.png" "$out/before.png" "$out/after.png" <<'PY'
+stats=$(/usr/bin/python3 - "$work/reference.png" "$out/before.png" "$out/after.png" "$out/nearest.png" <<'PY'
 import struct, sys, zlib
 
 def read_png(path):
@@ -96,12 +98,11 @@ def mean_abs(a, ref):
     w, h, pa = a
     return sum(abs(pa[y][x] - ref[2][y][x]) for y in range(h) for x in range(w)) / (w * h)
 
-ref, before, after = (grey(read_png(p)) for p in sys.argv[1:4])
-print(f"{low_frequency_error(before, ref):.2f} {low_frequency_error(after, ref):.2f} "
-      f"{mean_abs(before, ref):.2f} {mean_abs(after, ref):.2f}")
+ref, *images = (grey(read_png(p)) for p in sys.argv[1:5])
+print(" ".join(f"{low_frequency_error(i, ref):.2f}" for i in images), " ".join(f"{mean_abs(i, ref):.2f}" for i in images))
 PY
 )
-read -r lfBefore lfAfter maBefore maAfter <<<"$stats"
+read -r lfBefore lfAfter lfNearest maBefore maAfter maNearest <<<"$stats"
 
 cat >"$out/README.md" <<MD
 # Wood-grain banding on a 3 mm CT, without and with jitter
@@ -124,6 +125,7 @@ level (0..255):
 |---|---|---|
 | before (no jitter) | ${lfBefore} | ${maBefore} |
 | after (jitter) | ${lfAfter} | ${maAfter} |
+| nearest.png (jitter, \`--nearest-normals\`: the web app's shading) | ${lfNearest} | ${maNearest} |
 
 The blurred difference keeps what is coherent over several pixels (bands) and averages away
 most per-pixel noise; the mean absolute difference counts both. On this volume and TF jitter
@@ -134,5 +136,10 @@ next. They are in the interpolated field, not in the sample placement, so no sta
 removes them (a smoother reconstruction filter would); the reference shows them too. The unit test
 \`RenderJitter.RemovesWoodGrainBanding\` measures the same on a synthetic field with 3 mm
 slices.
+
+\`nearest.png\` shades each sample with the precomputed normal of its nearest voxel (the
+default of interactive frames, which reuse a normal map per volume) where the stills above
+interpolate the gradient at each sample; on 3 mm voxels its shading changes in 3 mm steps,
+which the last row measures against the same reference.
 MD
 cat "$out/README.md"

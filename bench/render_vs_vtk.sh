@@ -40,16 +40,22 @@ for step in default 1; do
   mm=$(value step_mm "$c"); full=$(value full_ms "$c")
   cached=$(value cached_ms "$c"); cpu=$(value cached_cpu_ms "$c")
   lit=$(value shaded_ms "$c"); litCpu=$(value shaded_cpu_ms "$c")
-  for mode in unshaded shaded; do
-    if [ "$mode" = unshaded ]; then v=$work/vtk.txt; ms=$cached; msCpu=$cpu; fullCell="$full | $(ratio "$(value vtk_ms "$v")" "$full")"
-    else v=$work/vtk_shaded.txt; ms=$lit; msCpu=$litCpu; fullCell="- | -"; fi
+  smooth=$(value smooth_ms "$c"); smoothCpu=$(value smooth_cpu_ms "$c")
+  for mode in unshaded shaded "shaded, smooth normals"; do
+    case $mode in
+      unshaded) v=$work/vtk.txt; ms=$cached; msCpu=$cpu; fullCell="$full | $(ratio "$(value vtk_ms "$v")" "$full")" ;;
+      shaded) v=$work/vtk_shaded.txt; ms=$lit; msCpu=$litCpu; fullCell="- | -" ;;
+      *) v=$work/vtk_shaded.txt; ms=$smooth; msCpu=$smoothCpu; fullCell="- | -" ;;
+    esac
     vtkms=$(value vtk_ms "$v"); vtkcpu=$(value vtk_cpu_ms "$v")
-    rows+="| $mm | $mode | $fullCell | $ms | $vtkms | $(ratio "$vtkms" "$ms") | $msCpu | $vtkcpu | $(ratio "$vtkcpu" "$msCpu") | $(value mean_abs_diff "$v") | $(value max_abs_diff "$v") |"$'\n'
+    diffs="$(value mean_abs_diff "$v") | $(value max_abs_diff "$v")"
+    [ "$mode" = unshaded ] || [ "$mode" = shaded ] || diffs="- | -"
+    rows+="| $mm | $mode | $fullCell | $ms | $vtkms | $(ratio "$vtkms" "$ms") | $msCpu | $vtkcpu | $(ratio "$vtkcpu" "$msCpu") | $diffs |"$'\n'
   done
-  shadedRows+="| $mm | $cached | $lit | $(ratio "$lit" "$cached") | $cpu | $litCpu | $(ratio "$litCpu" "$cpu") |"$'\n'
+  shadedRows+="| $mm | $cached | $lit | $(ratio "$lit" "$cached") | $smooth | $(ratio "$smooth" "$cached") | $cpu | $litCpu | $(ratio "$litCpu" "$cpu") | $smoothCpu | $(ratio "$smoothCpu" "$cpu") | $(value cache_build_ms "$c") |"$'\n'
   if [ "$step" = default ]; then
     mkdir -p "$out"
-    cp "$work/cbrtf.png" "$work/vtk.png" "$work/cbrtf_shaded.png" "$work/vtk_shaded.png" "$out/"
+    cp "$work/cbrtf.png" "$work/vtk.png" "$work/cbrtf_shaded.png" "$work/cbrtf_shaded_smooth.png" "$work/vtk_shaded.png" "$out/"
   fi
 done
 
@@ -76,11 +82,14 @@ distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance adjustment 
 threads, offscreen (Xvfb), its default light (a headlight); shaded, it takes normals from
 a gradient volume it precomputes on the warm-up frame (directions encoded in 2 bytes per voxel). cbrtf:
 \`renderDvr\`, default options otherwise (early termination at 0.99, empty-space skipping,
-jittered ray starts, all cores); shaded, normals are the voxels' central differences blended with each
-non-clear sample's trilinear weights. Medians of $RUNS renders measured inside each process
-after one warm-up render; file loading is not timed. "cached" reuses the volume's brick map
-(built once per volume, as VTK keeps its min/max volume between frames); "full" builds it in
-every call (unshaded only). cbrtf's unshaded and shaded frames alternate in one process.
+jittered ray starts, all cores); shaded, each sample takes the normal of its nearest voxel from
+a normal map built once per volume (central differences, 2 bytes per voxel) and its shading
+from a per-frame table of every code; "shaded, smooth normals" (\`smoothNormals\`, what cbrtf's
+stills use) blends the voxels' central differences with each non-clear sample's trilinear
+weights instead. Medians of $RUNS renders measured inside each process after one warm-up
+render; file loading is not timed. "cached" reuses the volume's brick and normal maps (built
+once per volume, as VTK keeps its min/max and gradient volumes between frames); "full" builds
+the brick map in every call (unshaded only). cbrtf's three kinds of frame alternate in one process.
 
 Wall-clock medians, then the CPU time of all threads per frame (cbrtf cached vs VTK), which
 other jobs on the machine disturb less than the wall clock:
@@ -88,22 +97,26 @@ other jobs on the machine disturb less than the wall clock:
 | step (mm) | shading | cbrtf full (ms) | VTK / cbrtf full | cbrtf cached (ms) | VTK (ms) | VTK / cbrtf cached | cbrtf CPU (ms) | VTK CPU (ms) | CPU ratio | mean abs diff (0..255) | max abs diff |
 |---|---|---|---|---|---|---|---|---|---|---|---|
 ${rows}
-What shading costs cbrtf (cached brick map, the same process, frames alternating):
+What shading costs cbrtf (cached brick and normal maps, the same process, frames alternating;
+"smooth" interpolates the gradient at each sample instead of taking the nearest voxel's
+precomputed normal; the last column builds both maps once, for a new volume):
 
-| step (mm) | unshaded (ms) | shaded (ms) | shaded / unshaded | unshaded CPU (ms) | shaded CPU (ms) | CPU ratio |
-|---|---|---|---|---|---|---|
+| step (mm) | unshaded (ms) | shaded (ms) | shaded / unshaded | smooth (ms) | smooth / unshaded | unshaded CPU (ms) | shaded CPU (ms) | CPU ratio | smooth CPU (ms) | smooth CPU ratio | cache build (ms) |
+|---|---|---|---|---|---|---|---|---|---|---|---|
 ${shadedRows}
 The default step is half the smallest voxel spacing. Differences between the images
-(\`cbrtf.png\`, \`vtk.png\`, \`cbrtf_shaded.png\`, \`vtk_shaded.png\`, default step) come
-from VTK's 15-bit fixed-point arithmetic and its own sample placement (no jitter), and shaded
-also from its normals (precomputed per voxel and quantised, where cbrtf's come from the
-trilinear interpolant at each sample) and its lighting model; they are largest at the body outline.
+(\`cbrtf.png\`, \`vtk.png\`, \`cbrtf_shaded.png\`, \`vtk_shaded.png\`, default step;
+\`cbrtf_shaded_smooth.png\` for the smooth normals) come from VTK's 15-bit fixed-point
+arithmetic and its own sample placement (no jitter), and shaded also from its normals (both
+take the nearest voxel's precomputed normal, VTK's encoded in its own 2-byte scheme and
+cbrtf's on a 255 x 255 octahedral map) and its lighting model; they are largest at the body outline.
 The machine is shared: other jobs ran at the same time, so absolute times vary between runs;
 both renderers ran back to back under the same conditions.
 
 ## bench/render_bench (same build, same run)
 DVR: the frame above (512 x 512, 512 x 512 x 200, default step), unshaded and shaded, with
-the brick map built in the call or beforehand. Visibility: the same phantom resampled to
+the brick and normal maps (RenderCache) built in the call or beforehand, and shaded with
+smooth normals; BM_BrickMap and BM_NormalMap build the two maps. Visibility: the same phantom resampled to
 256^3, anterior view at 256 x 256, one compileView, one evaluate, and one compileView plus
 200 evaluations with changing apex opacities (the optimiser's pattern). Wall-clock time,
 and the CPU time of the benchmark's own thread (one of the workers).

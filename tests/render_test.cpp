@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "render/camera.h"
+#include "render/normal_map.h"
 #include "render/ray_march.h"
 #include "render/raycaster.h"
 #include "test_support.h"
@@ -518,10 +520,13 @@ TEST(RenderDvr, ShadingLightsFacingSurfacesMoreThanGrazingOnes) {
     s.width = s.height = 64;
     const Camera cam = makeCamera(g, s);
     RenderOptions shaded;
-    const RgbImage im = renderDvr(ct, lut, cam, shaded);
-    // Screen centre faces the headlight; x = 32 +- 12 px (~ +-13 mm) grazes the sphere.
-    const int centre = im.pixel(32, 32)[0], rim = std::max(im.pixel(20, 32)[0], im.pixel(44, 32)[0]);
-    EXPECT_GT(centre, rim + 40);
+    for (bool smooth : {false, true}) {
+        shaded.smoothNormals = smooth;
+        const RgbImage im = renderDvr(ct, lut, cam, shaded);
+        // Screen centre faces the headlight; x = 32 +- 12 px (~ +-13 mm) grazes the sphere.
+        const int centre = im.pixel(32, 32)[0], rim = std::max(im.pixel(20, 32)[0], im.pixel(44, 32)[0]);
+        EXPECT_GT(centre, rim + 40) << "smooth normals " << smooth;
+    }
     shaded.shading = false;
     const RgbImage flat = renderDvr(ct, lut, cam, shaded);
     EXPECT_NEAR(flat.pixel(32, 32)[0], 0.6 * 255, 3) << "the TF colour, less <= 1% from early termination";
@@ -571,8 +576,8 @@ TEST(RenderDvr, RejectsBadInput) {
     Camera tiny = cam;
     tiny.width = 8;
     EXPECT_EQ(where(lut, tiny, o), "(camera)");
-    const BrickMap other = buildBrickMap(CtVolume(makeGeometry({8, 8, 8}, {1, 1, 1})));
-    EXPECT_NE(errorOf([&] { renderDvr(ct, other, lut, cam, o); }).find("(bricks)"), std::string::npos);
+    const RenderCache other = buildRenderCache(CtVolume(makeGeometry({8, 8, 8}, {1, 1, 1})));
+    EXPECT_EQ(errorOf([&] { renderDvr(ct, other, lut, cam, o); }), "the render cache was built for another volume (cache)");
 }
 
 TEST(RenderDvr, RejectsABadMaterial) {
@@ -608,21 +613,35 @@ TEST(RenderDvr, RejectsABadMaterial) {
     EXPECT_EQ(error({2, 3, 4, 500}), "");
 }
 
-TEST(RenderDvr, MaterialTermsWeightTheShading) {
-    // The lit sphere of the test above, seen from the front: at the centre the normal faces the
-    // headlight (|cos| ~ 1), towards the rim (17 pixels out: 10.7 mm at 0.63 mm per pixel) it grazes it.
-    const Geometry g = makeGeometry({40, 40, 40}, {1, 1, 1});
-    CtVolume ct(g, -1000);
+namespace {
+
+// A 300 HU sphere of radius 12 mm in air on a 40^3 grid of 1 mm, with a smooth 4 mm edge, a
+// grey TF over it and a 64 x 64 anterior view.
+struct LitSphere {
+    CtVolume ct;
+    TransferLut lut;
+    Camera cam;
+};
+LitSphere litSphere() {
+    CtVolume ct(makeGeometry({40, 40, 40}, {1, 1, 1}), -1000);
     for (int k = 0; k < 40; ++k)
         for (int j = 0; j < 40; ++j)
             for (int i = 0; i < 40; ++i) {
                 const double r = norm(Vec3{i - 19.5, j - 19.5, k - 19.5});
-                ct.at(i, j, k) = float(300 - 1300 * std::clamp((r - 12) / 4, 0.0, 1.0));  // a smooth 4 mm edge
+                ct.at(i, j, k) = float(300 - 1300 * std::clamp((r - 12) / 4, 0.0, 1.0));
             }
-    const TransferLut lut = boxLut(0, 700, 0.9f, {0.4f, 0.4f, 0.4f});
     CameraSpec s;
     s.width = s.height = 64;
-    const Camera cam = makeCamera(g, s);
+    const Camera cam = makeCamera(ct.geom, s);
+    return {std::move(ct), boxLut(0, 700, 0.9f, {0.4f, 0.4f, 0.4f}), cam};
+}
+
+}  // namespace
+
+TEST(RenderDvr, MaterialTermsWeightTheShading) {
+    // The lit sphere of the test above, seen from the front: at the centre the normal faces the
+    // headlight (|cos| ~ 1), towards the rim (17 pixels out: 10.7 mm at 0.63 mm per pixel) it grazes it.
+    const auto [ct, lut, cam] = litSphere();
     RenderOptions o;
     o.shading = false;
     const RgbImage flat = renderDvr(ct, lut, cam, o);
@@ -642,6 +661,85 @@ TEST(RenderDvr, MaterialTermsWeightTheShading) {
     EXPECT_GT(broad.pixel(32, 32)[2], 200);
     EXPECT_GT(narrow.pixel(32, 32)[2], 100);
     EXPECT_GT(broad.pixel(32 + 9, 32)[2], narrow.pixel(32 + 9, 32)[2] + 60) << "a higher power narrows the highlight";
+}
+
+TEST(RenderNormals, CodesKeepTheDirectionWithin0_6DegreesAndIgnoreTheSign) {
+    std::mt19937 rng(12);
+    std::normal_distribution<double> g;
+    double worst = 0;
+    for (int n = 0; n < 50000; ++n) {
+        Vec3 v{g(rng), g(rng), g(rng)};
+        v = v * (1 / norm(v));
+        const std::uint16_t c = encodeNormal(v);
+        ASSERT_LT(c, kNormalCodes);
+        ASSERT_EQ(encodeNormal(v * -3.5), c) << "the sign and the length do not matter";
+        const Vec3 d = decodeNormal(c);
+        ASSERT_NEAR(norm(d), 1, 1e-12);
+        ASSERT_GE(d.z, 0);
+        worst = std::max(worst, std::acos(std::min(1.0, std::abs(dot(d, v)))) * 180 / std::numbers::pi);
+    }
+    EXPECT_LT(worst, 0.6);
+    EXPECT_GT(worst, 0.05) << "quantised, not exact";
+    for (Vec3 axis : {Vec3{1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, 0, 1}})
+        EXPECT_NEAR(dot(decodeNormal(encodeNormal(axis)), axis), 1, 1e-12) << "the axes are exact";
+    EXPECT_EQ(encodeNormal({0, 0, 0}), kFlatNormal);
+    EXPECT_EQ(encodeNormal({5e-4, 0, 0}), kFlatNormal);
+    EXPECT_EQ(encodeNormal({std::nan(""), 1, 0}), kFlatNormal);
+    const Vec3 flat = decodeNormal(kFlatNormal);
+    EXPECT_EQ(norm(flat), 0);
+}
+
+TEST(RenderNormals, MapHoldsEachVoxelsGradientDirection) {
+    // A curved field on an anisotropic grid: central differences inside, one-sided on the
+    // faces, each over the physical spacing.
+    const Geometry g = makeGeometry({12, 10, 7}, {0.8, 1.1, 2.5});
+    CtVolume ct(g, 0);
+    for (int k = 0; k < 7; ++k)
+        for (int j = 0; j < 10; ++j)
+            for (int i = 0; i < 12; ++i) ct.at(i, j, k) = float(3 * i * i - 7 * j * k + 40 * k);
+    const NormalMap m = buildNormalMap(ct, 2);
+    EXPECT_EQ(m.dims, g.dims);
+    auto diff = [&](int a, int i, int j, int k) {
+        std::array<int, 3> lo{i, j, k}, hi{i, j, k};
+        lo[a] = std::max(lo[a] - 1, 0);
+        hi[a] = std::min(hi[a] + 1, g.dims[a] - 1);
+        const double spacing[3] = {g.spacing.x, g.spacing.y, g.spacing.z};
+        return (ct.at(hi[0], hi[1], hi[2]) - ct.at(lo[0], lo[1], lo[2])) / ((hi[a] - lo[a]) * spacing[a]);
+    };
+    int checked = 0;
+    for (int k = 0; k < 7; ++k)
+        for (int j = 0; j < 10; ++j)
+            for (int i = 0; i < 12; ++i) {
+                const Vec3 grad{diff(0, i, j, k), diff(1, i, j, k), diff(2, i, j, k)};
+                const std::uint16_t c = m.code[std::size_t((k * 10 + j) * 12 + i)];
+                if (norm(grad) < 1e-3) {
+                    EXPECT_EQ(c, kFlatNormal);
+                    continue;
+                }
+                const double cosine = std::abs(dot(decodeNormal(c), grad)) / norm(grad);
+                ASSERT_GT(cosine, std::cos(0.6 * std::numbers::pi / 180)) << i << "," << j << "," << k;
+                ++checked;
+            }
+    EXPECT_GT(checked, 800);
+    const NormalMap constant = buildNormalMap(CtVolume(g, 40), 1);
+    EXPECT_EQ(std::count(constant.code.get(), constant.code.get() + 12 * 10 * 7, kFlatNormal), 12 * 10 * 7);
+    EXPECT_THROW(buildNormalMap(CtVolume(makeGeometry({1, 4, 4}, {1, 1, 1}))), Error);
+}
+
+TEST(RenderDvr, NearestVoxelNormalsShadeLikeSmoothOnes) {
+    // The smooth-edged sphere of MaterialTermsWeightTheShading: the precomputed normals of the
+    // nearest voxels against the gradient interpolated at every sample.
+    const auto [ct, lut, cam] = litSphere();
+    RenderOptions nearest, smooth;
+    smooth.smoothNormals = true;
+    const RgbImage a = renderDvr(ct, lut, cam, nearest), b = renderDvr(ct, lut, cam, smooth);
+    double sum = 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i) sum += std::abs(int(a.rgb[i]) - int(b.rgb[i]));
+    EXPECT_LT(sum / double(a.rgb.size()), 2.0);
+    EXPECT_LE(maxChannelDifference(a, b), 40);
+    EXPECT_GT(maxChannelDifference(a, b), 0) << "they are different normals";
+    const RenderCache cache = buildRenderCache(ct, 2);
+    EXPECT_EQ(renderDvr(ct, cache, lut, cam, nearest).rgb, a.rgb) << "the cached maps are the ones a frame builds";
 }
 
 TEST(RenderSampler, GradientIsCentralDifferencesOfTheInterpolant) {

@@ -248,7 +248,7 @@ std::shared_ptr<const ServedVolume> ServerApi::volume(const std::string& id) {
             v->path = path->second;
             v->ct = readCtVolume(path->second);
             v->body = bodyBoxOfVolume(v->ct);
-            v->bricks = buildBrickMap(v->ct);
+            v->render = buildRenderCache(v->ct);
             promise.set_value(std::move(v));
         } catch (const Error& e) {  // a broken file in the data folder is the server's fault
             promise.set_exception(std::make_exception_ptr(ApiError(500, e.reason(), e.where())));
@@ -413,7 +413,7 @@ ApiResponse ServerApi::render(const std::string& body) {
             if (!j["shading"].is_boolean()) throw Error("must be true or false", "shading");
             o.shading = j["shading"].get<bool>();
         }
-        const RgbImage image = renderDvr(v->ct, v->bricks, toLut(tf), cam, o);
+        const RgbImage image = renderDvr(v->ct, v->render, toLut(tf), cam, o);
         try {
             return ApiResponse{200, "image/png", encodePng(image), {}};
         } catch (const Error& e) {

@@ -16,7 +16,7 @@
 
 #include "core/error.h"
 #include "design/query_context.h"
-#include "render/ray_march.h"
+#include "render/raycaster.h"
 #include "retrieval/ray_location.h"
 #include "tf/tents.h"
 #include "volume/volume.h"
@@ -49,7 +49,7 @@ struct ServedVolume {
     std::filesystem::path path;
     CtVolume ct;
     BodyBox body;      // for the fused method's location prior
-    BrickMap bricks;   // for rendering
+    RenderCache render;  // for rendering
 };
 
 class ServerApi {

@@ -33,7 +33,7 @@ struct RenderCommandOptions {
     CameraSpec camera;
     RenderOptions render;
     int size = 512;
-    bool perspective = false, noShading = false, noJitter = false, noLegend = false, force = false;
+    bool perspective = false, noShading = false, noJitter = false, noLegend = false, nearestNormals = false, force = false;
     bool directionGiven = false;  // --azimuth, --elevation or --roll given
 };
 
@@ -54,6 +54,9 @@ void runRender(const RenderCommandOptions& o) {
     spec.projection = o.perspective ? Projection::perspective : Projection::orthographic;
     render.shading = render.shading && !o.noShading;
     render.jitter = !o.noJitter;
+    // A still: a one-off frame would spend on building a NormalMap what interpolating the
+    // gradient costs, so it takes the smoother normals unless asked for the web app's.
+    render.smoothNormals = !o.nearestNormals;
     Camera camera;
     try {
         camera = bodyCamera(ct, spec, !o.directionGiven);
@@ -133,6 +136,9 @@ void addTfCommands(CLI::App& app) {
     render->add_flag("--no-shading", rc->noShading, "no gradient (Phong) shading");
     render->add_flag("--no-legend", rc->noLegend, "no colour legend in the corner");
     render->add_flag("--no-jitter", rc->noJitter, "start every ray on the same sample planes (shows wood-grain banding)");
+    render->add_flag("--nearest-normals", rc->nearestNormals,
+                     "shade with each voxel's precomputed normal, as the web app's frames do, instead of the gradient "
+                     "interpolated at each sample");
     render->add_option("--out", rc->out, "PNG to write")->required();
     render->add_flag("--force", rc->force, "replace an existing PNG");
     render->callback([rc, render] {

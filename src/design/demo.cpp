@@ -134,7 +134,9 @@ void runDemo(const DemoOptions& o) {
     const Camera camera = bodyCamera(q.ct, CameraSpec{}, true);
     const QueryLine drawn{r.ray.profile.entryMm, r.ray.profile.exitMm, r.ray.profile.stepMm, r.sampleLabels};
     for (const auto& [tf, name] : {std::pair{&design.initial, "quarter_initial.png"}, {&design.optimised.tf, "quarter_optimised.png"}}) {
-        RgbImage dvr = renderDvr(q.ct, toLut(*tf), camera, RenderOptions{});
+        RenderOptions still;
+        still.smoothNormals = true;  // a one-off frame: see runRender
+        RgbImage dvr = renderDvr(q.ct, toLut(*tf), camera, still);
         drawTfLegend(dvr, *tf);
         writePng(quarterView(q.ct, drawn, dvr, {40, 400}, 384), folder.path() / name);
     }

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "render/normal_map.h"
 
 namespace cbr {
 namespace {
@@ -76,6 +77,32 @@ struct Shader {
     }
 };
 
+// Per normal code (NormalMap), (ambient + diffuse |cos|, specular |cos|^power) under a
+// light along `light` (axis-frame components), in 16-bit fixed point of `scale` so that the
+// table (256 KiB) stays in the core's cache beside the volume; a flat voxel, like every
+// unused code, gets |cos| = 1, as Shader::terms gives a sample without a gradient.
+struct ShadeTable {
+    std::vector<std::array<std::uint16_t, 2>> terms;
+    std::array<float, 2> scale{0, 0};
+};
+ShadeTable shadeTable(const Material& m, const std::vector<float>& powTable, Vec3 light) {
+    light = light * (1 / norm(light));
+    ShadeTable t;
+    t.scale = {float((m.ambient + m.diffuse) / 65535), float(m.specular / 65535)};
+    auto terms = [&](double c) {
+        c = std::clamp(c, 0.0, 1.0);
+        const double at = c * kSpecularBins;
+        const int i = std::min(int(at), kSpecularBins);
+        const double p = powTable[std::size_t(i)] + (at - i) * (powTable[std::size_t(i) + 1] - powTable[std::size_t(i)]);
+        const double lit = m.ambient + m.diffuse > 0 ? (m.ambient + m.diffuse * c) / (m.ambient + m.diffuse) : 0;
+        return std::array<std::uint16_t, 2>{std::uint16_t(std::lround(65535 * lit)), std::uint16_t(std::lround(65535 * p))};
+    };
+    t.terms.assign(std::size_t(kFlatNormal) + 1, terms(1));
+    for (int code = 0; code < kNormalCodes; ++code)
+        t.terms[std::size_t(code)] = terms(std::abs(dot(decodeNormal(std::uint16_t(code)), light)));
+    return t;
+}
+
 struct Frame {
     const CtVolume* ct;
     VoxelSampler sampler;
@@ -83,6 +110,8 @@ struct Frame {
     const Float4* table;
     BinIndex bin;
     Shader shader;
+    const std::uint16_t* normals;  // the NormalMap's codes; null: smooth normals
+    const ShadeTable* shade;       // of this frame, with `normals`
     const Camera* camera;
     double stepMm;
     bool jitter;
@@ -114,8 +143,16 @@ struct PixelRay {
         if constexpr (kShade) {
             if (e[3] == 1) return true;
             Float4 lit, spec;
-            const Float4 g = f->sampler.gradient(p);
-            f->shader.terms({g, g, g, g}, light, lit, spec);
+            if (f->normals) {
+                Float4 fraction;
+                const Int4 c = f->sampler.cell(p, fraction);  // before `fraction` is read
+                const auto& s = f->shade->terms[nearestCode(c, fraction)];
+                lit[0] = float(s[0]) * f->shade->scale[0];
+                spec[0] = float(s[1]) * f->shade->scale[1];
+            } else {
+                const Float4 g = f->sampler.gradient(p);
+                f->shader.terms({g, g, g, g}, light, lit, spec);
+            }
             colour += t * (e * lit[0] + spec[0] * (1 - e[3]));
         } else {  // branch-free: a clear sample adds exactly 0 and keeps t
             colour += t * e;
@@ -160,6 +197,15 @@ struct PixelRay {
     {
         const std::array<Float4, 4> e = entries(hu0, hu1, hu2, hu3);
         if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
+        Float4 lit, spec;
+        if (f->normals) {
+            for (int k = 0; k < 4; ++k) {
+                const auto& s = f->shade->terms[nearestCode(at.cell[k], at.fraction[k])];
+                lit[k] = float(s[0]);
+                spec[k] = float(s[1]);
+            }
+            return composite(e, lit * f->shade->scale[0], spec * f->shade->scale[1]);
+        }
         std::array<Float4, 4> g;
         VoxelSampler::CellDifferences d = f->sampler.differences(at.cell[0]);
         g[0] = f->sampler.gradient(d, at.cell[0], at.fraction[0]);
@@ -168,9 +214,13 @@ struct PixelRay {
             if (moved[0] | moved[1] | moved[2]) d = f->sampler.differences(at.cell[k]);
             g[k] = f->sampler.gradient(d, at.cell[k], at.fraction[k]);
         }
-        Float4 lit, spec;
         f->shader.terms(g, light, lit, spec);
         return composite(e, lit, spec);
+    }
+    // The normal code of the voxel nearest a sample in cell c at fraction `fraction`.
+    std::uint16_t nearestCode(Int4 c, Float4 fraction) const {
+        const Float4 half{0.5f, 0.5f, 0.5f, 0.5f};
+        return f->normals[f->sampler.offset(c - (fraction >= half))];  // a true lane is -1
     }
     void write(int i, int j) const {
         std::uint8_t* px = f->image->pixel(i, j);
@@ -212,13 +262,10 @@ void checkOptions(const RenderOptions& o, const Camera& camera) {
         throw Error("image size must be 16..4096 pixels", "camera");
 }
 
-}  // namespace
-
-RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut& lut, const Camera& camera,
-                   const RenderOptions& options) {
-    checkLut(lut, "lut");
-    checkOptions(options, camera);
-    if (bricks.dims != ct.geom.dims) throw Error("the brick map was built for another volume", "bricks");
+// The frame, with skipping over `bricks` (built for ct) and shading from `normals` (built for
+// ct; unused with smooth normals or without shading).
+RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& normals, const TransferLut& lut,
+                const Camera& camera, const RenderOptions& options) {
     const double step = sampleStepMm(ct.geom, options.stepMm);
     const std::vector<Float4> table = premultipliedTable(lut, step);
     std::vector<std::uint8_t> distance, subOccupied;
@@ -240,6 +287,14 @@ RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut
     const Material& m = options.material;
     const std::vector<float> powTable = options.shading ? specularTable(m.specularPower) : std::vector<float>{};
     const Geometry& g = ct.geom;
+    const bool nearest = options.shading && !options.smoothNormals;
+    // A headlight along the view axis for every pixel (for a perspective camera, rays off its
+    // centre see it a little obliquely; smooth normals use each ray's own direction).
+    const ShadeTable shade =
+        nearest ? shadeTable(m, powTable,
+                             Vec3{dot(camera.forward, g.axisDirection(0)), dot(camera.forward, g.axisDirection(1)),
+                                  dot(camera.forward, g.axisDirection(2))})
+                : ShadeTable{};
     const Frame f{&ct,
                   VoxelSampler(ct),
                   SkipMap{options.emptySpaceSkipping ? distance.data() : nullptr, bricks.count, bricks.dims,
@@ -248,6 +303,8 @@ RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut
                   BinIndex(lut),
                   Shader{float(m.ambient), float(m.diffuse), float(m.specular), powTable.data(),
                          Float4{float(1 / g.spacing.x), float(1 / g.spacing.y), float(1 / g.spacing.z), 0}},
+                  nearest ? normals.code.get() : nullptr,
+                  &shade,
                   &camera,
                   step,
                   options.jitter,
@@ -265,13 +322,30 @@ RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut
     return image;
 }
 
+}  // namespace
+
+RenderCache buildRenderCache(const CtVolume& ct, unsigned threads) {
+    return {buildBrickMap(ct, threads), buildNormalMap(ct, threads)};
+}
+
+RgbImage renderDvr(const CtVolume& ct, const RenderCache& cache, const TransferLut& lut, const Camera& camera,
+                   const RenderOptions& options) {
+    checkLut(lut, "lut");
+    checkOptions(options, camera);
+    if (cache.bricks.dims != ct.geom.dims || cache.normals.dims != ct.geom.dims)
+        throw Error("the render cache was built for another volume", "cache");
+    return render(ct, cache.bricks, cache.normals, lut, camera, options);
+}
+
 RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& camera, const RenderOptions& options) {
     checkLut(lut, "lut");
     checkOptions(options, camera);
-    if (options.emptySpaceSkipping) return renderDvr(ct, buildBrickMap(ct, options.threads), lut, camera, options);
-    BrickMap none;
-    none.dims = ct.geom.dims;
-    return renderDvr(ct, none, lut, camera, options);
+    BrickMap bricks;
+    bricks.dims = ct.geom.dims;
+    if (options.emptySpaceSkipping) bricks = buildBrickMap(ct, options.threads);
+    NormalMap normals;
+    if (options.shading && !options.smoothNormals) normals = buildNormalMap(ct, options.threads);
+    return render(ct, bricks, normals, lut, camera, options);
 }
 
 }  // namespace cbr

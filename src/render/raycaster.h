@@ -1,14 +1,16 @@
 // The CPU direct volume renderer: one ray per pixel through a float HU volume, trilinear
 // samples at a fixed mm step, nearest-bin lookup in the shared TransferLut with the LUT's
 // opacity correction, front-to-back compositing, early ray termination, empty-space
-// skipping over min/max bricks and optional gradient Phong shading. Multi-threaded over
-// image tiles. Sampling itself is ray_march.h's, shared with the visibility pass.
+// skipping over min/max bricks and optional gradient Phong shading (normals of the nearest
+// voxel from a NormalMap, or interpolated per sample). Multi-threaded over image tiles.
+// Sampling itself is ray_march.h's, shared with the visibility pass.
 #pragma once
 
 #include <array>
 #include <cstdint>
 
 #include "render/camera.h"
+#include "render/normal_map.h"
 #include "render/png_image.h"
 #include "render/ray_march.h"
 #include "tf/transfer_lut.h"
@@ -27,7 +29,11 @@ struct Material {
 
 struct RenderOptions {
     double stepMm = 0;               // 0: half the smallest voxel spacing
-    bool shading = true;             // Phong with a headlight, normals from the trilinear gradient
+    bool shading = true;             // Phong with a headlight, normals from the nearest voxel's NormalMap
+    // Shade with the gradient interpolated at each sample (the voxels' central differences
+    // blended with its trilinear weights) instead: smooth across coarse voxels, about twice
+    // the cost of an unshaded frame where the nearest voxel's normal adds about a tenth.
+    bool smoothNormals = false;
     Material material;
     double earlyTermination = 0.99;  // stop a ray once its accumulated opacity reaches this (0..1]
     bool emptySpaceSkipping = true;
@@ -40,9 +46,16 @@ struct RenderOptions {
 // "material.specularPower"), or a camera whose image size is not a sane one (see makeCamera).
 RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& camera, const RenderOptions& options);
 
-// The same image with a brick map built once for this volume (buildBrickMap), for
-// interactive use where only the LUT or the camera change between frames.
-RgbImage renderDvr(const CtVolume& ct, const BrickMap& bricks, const TransferLut& lut, const Camera& camera,
+// What a frame needs of a volume beyond its voxels, for interactive use where only the LUT
+// or the camera change between frames: built once per volume.
+struct RenderCache {
+    BrickMap bricks;
+    NormalMap normals;
+};
+RenderCache buildRenderCache(const CtVolume& ct, unsigned threads = 0);
+
+// The same image from a cache built for this volume; throws Error for one built for another.
+RgbImage renderDvr(const CtVolume& ct, const RenderCache& cache, const TransferLut& lut, const Camera& camera,
                    const RenderOptions& options);
 
 }  // namespace cbr

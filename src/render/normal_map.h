@@ -1,0 +1,40 @@
+// Per-voxel surface normals for shading, precomputed once per volume in 16 bits each: the
+// direction of the voxel's central-difference gradient in physical space, up to sign (the
+// headlight shading is two-sided), on an octahedral map of the hemisphere quantised to
+// 255 x 255 cells (0.54 degrees off at worst, measured over 50000 directions). A frame then shades a sample with one
+// load and one lookup in a table of every code's shading (as VTK's fixed-point ray caster
+// does), where interpolating a gradient per sample costs as much as the rest of the sample.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include "core/vec3.h"
+#include "volume/volume.h"
+
+namespace cbr {
+
+struct NormalMap {
+    std::array<int, 3> dims{0, 0, 0};  // voxels of the volume it was built for
+    // Per voxel, x fastest. Not a std::vector: zero-filling a hundred megabytes on one
+    // thread before the workers write every code cost as much as computing them.
+    std::unique_ptr<std::uint16_t[]> code;
+};
+
+// Codes are 0 .. kNormalCodes - 1; kFlatNormal marks a voxel without a gradient.
+constexpr int kNormalLevels = 255;
+constexpr int kNormalCodes = kNormalLevels * kNormalLevels;
+constexpr std::uint16_t kFlatNormal = 0xFFFF;
+
+// The code of direction n in the volume's axis frame (n and -n share it); kFlatNormal for a
+// vector shorter than `flat`.
+std::uint16_t encodeNormal(Vec3 n, double flat = 1e-3);
+// The unit direction of a code (z >= 0); (0, 0, 0) for kFlatNormal.
+Vec3 decodeNormal(std::uint16_t code);
+
+// Central differences (one-sided on the volume's faces) over the spacing, per voxel; a
+// gradient under 1e-3 HU/mm is flat. `threads` 0 means the hardware's count.
+NormalMap buildNormalMap(const CtVolume& ct, unsigned threads = 0);
+
+}  // namespace cbr
