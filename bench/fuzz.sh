@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # libFuzzer on cbrtf's readers (issue 12): the NIfTI check, label-map JSON, the TF readers
-# (cbrtf, Slicer .vp/.vp.json, ParaView) and the web API's JSON bodies. Builds the harnesses
+# (cbrtf, Slicer .vp/.vp.json/presets.xml, ParaView) and the web API's JSON bodies. Builds the harnesses
 # with Debian's clang (ASan + UBSan) in build-fuzz/, runs each for SECONDS (default 600)
 # from small seeds, keeps the corpora in build-fuzz/corpus/ and writes
 # bench/results/fuzz.md with the runs and time of each. Crashes are left as
@@ -30,6 +30,11 @@ printf '%s' '{"format":"cbrtf-transfer-function","version":1,"components":[{"nam
 ./build/cbrtf tf export --tf "$seeds/tf_import/tf.json" --out "$seeds/tf_import/tf.vp" --force
 ./build/cbrtf tf export --tf "$seeds/tf_import/tf.json" --out "$seeds/tf_import/tf.vp.json" --force
 ./build/cbrtf tf export --tf "$seeds/tf_import/tf.json" --out "$seeds/tf_import/tf-pv.json" --format paraview --force
+# Two entries of Slicer's own presets file, cut down so that the fuzzer's mutations reach
+# the XML structure rather than only long number lists.
+if [ -f ../shared/data/slicer/presets.xml ]; then
+  awk '/<VolumeProperty/ { n++ } n <= 2 || /<\/MRML>/' ../shared/data/slicer/presets.xml >"$seeds/tf_import/presets.xml"
+fi
 printf '%s' $'\x00{"volume":"phantom_000_ct.nii.gz","from":[-100,0,0],"to":[100,0,0]}' >"$seeds/api/query"
 printf '%s' $'\x04{"format":"slicer-vp","tf":'"$(cat "$seeds/tf_import/tf.json")"'}' >"$seeds/api/export"
 
@@ -48,7 +53,7 @@ describe() {
   case $1 in
     nifti_check) echo "NIfTI-1/-2 header and data pass" ;;
     label_map) echo "label-map JSON and its cases" ;;
-    tf_import) echo "cbrtf TF JSON (and its re-export), Slicer .vp / .vp.json, ParaView JSON" ;;
+    tf_import) echo "cbrtf TF JSON (and its re-export), Slicer .vp / .vp.json / presets.xml, ParaView JSON" ;;
     api) echo "/api/query, pick, render, optimise, export and volume ids" ;;
   esac
 }
