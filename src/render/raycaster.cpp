@@ -249,6 +249,18 @@ void renderTile(const Frame& f, int tx, int ty) {
         }
 }
 
+// One tile, compiled twice with everything it calls inlined: for x86-64-v3 (AVX2, FMA),
+// picked at load time where the CPU has it, and for the baseline x86-64 (SSE2).
+#if defined(__x86_64__) && !defined(__clang__)
+__attribute__((flatten, target_clones("arch=x86-64-v3", "default")))
+#endif
+void renderTileOf(const Frame& f, int tx, int ty, bool shade) {
+    if (shade)
+        renderTile<true>(f, tx, ty);
+    else
+        renderTile<false>(f, tx, ty);
+}
+
 void checkOptions(const RenderOptions& o, const Camera& camera) {
     if (!std::isfinite(o.earlyTermination) || !(o.earlyTermination > 0 && o.earlyTermination <= 1))
         throw Error("early termination threshold must be in (0, 1]", "earlyTermination");
@@ -313,11 +325,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                   &image};
     const int tilesX = (camera.width + kTile - 1) / kTile, tilesY = (camera.height + kTile - 1) / kTile;
     parallelFor(std::size_t(tilesX) * tilesY, options.threads, [&](std::size_t tile) {
-        const int tx = int(tile % tilesX) * kTile, ty = int(tile / tilesX) * kTile;
-        if (options.shading)
-            renderTile<true>(f, tx, ty);
-        else
-            renderTile<false>(f, tx, ty);
+        renderTileOf(f, int(tile % tilesX) * kTile, int(tile / tilesX) * kTile, options.shading);
     });
     return image;
 }
