@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <fstream>
 #include <future>
 #include <thread>
 
@@ -361,6 +362,55 @@ TEST_F(ServerTest, ExportGivesAnAttachment) {
         EXPECT_FALSE(r->body.empty());
     }
     expectError(post("/api/export", {{"tf", tf}, {"format", "blender"}}), 400, "format");
+}
+
+// Each exported file read back by /api/import gives a TF that exports to the same bytes
+// (tf_exchange.h's round trip); cbrtf's own JSON comes back as it was.
+TEST_F(ServerTest, ImportReadsEveryExportFormat) {
+    const json tf = tfOf(designed());
+    for (const auto& [format, name] : {std::pair{"slicer-vp", "a/b/mine.vp"}, {"slicer-vp-json", "mine.vp.json"},
+                                       {"paraview", "mine-paraview.json"}, {"cbrtf", "mine.json"}}) {
+        const auto exported = post("/api/export", {{"tf", tf}, {"format", format}});
+        ASSERT_EQ(exported->status, 200) << format;
+        const auto r = post("/api/import", {{"file", name}, {"text", exported->body}});
+        ASSERT_EQ(r->status, 200) << format << r->body;
+        const json imported = body(r);
+        ASSERT_TRUE(imported.contains("components")) << r->body;
+        const auto again = post("/api/export", {{"tf", imported}, {"format", format}});
+        ASSERT_EQ(again->status, 200) << format << again->body;
+        EXPECT_EQ(again->body, exported->body) << format;
+    }
+    const auto vp = post("/api/export", {{"tf", tf}, {"format", "slicer-vp"}});
+    EXPECT_EQ(body(post("/api/import", {{"file", "../../x/mine.vp"}, {"text", vp->body}})).value("name", ""), "mine")
+        << "only the file name's last part is used";
+}
+
+TEST_F(ServerTest, ImportTakesAPresetFromSlicersPresetsFile) {
+    const fs::path presets = fs::path(CBRTF_SHARED_DIR) / "data" / "slicer" / "presets.xml";
+    std::ifstream in(presets);
+    if (!in) {
+        if (test::underCi()) FAIL() << presets << " is missing under CI";
+        GTEST_SKIP() << presets << " is missing";
+    }
+    const std::string xml{std::istreambuf_iterator<char>(in), {}};
+    const auto r = post("/api/import", {{"file", "presets.xml#CT-AAA"}, {"text", xml}});
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(body(r).value("name", ""), "CT-AAA");
+    expectError(post("/api/import", {{"file", "presets.xml#NoSuchPreset"}, {"text", xml}}), 400, "NoSuchPreset");
+}
+
+TEST_F(ServerTest, BadImportsAre400WithAReason) {
+    expectError(post("/api/import", {{"text", "x"}}), 400, "file");
+    expectError(post("/api/import", {{"file", "tf.vp"}}), 400, "text");
+    expectError(post("/api/import", {{"file", "", }, {"text", "{}"}}), 400, "file");
+    expectError(post("/api/import", {{"file", "tf.vp"}, {"text", "1\n2 3\n"}}), 400, "tf.vp");
+    expectError(post("/api/import", {{"file", "tf.json"}, {"text", "{not json"}}), 400, "tf.json");
+    expectError(post("/api/import", {{"file", "tf.json"}, {"text", R"({"format": "cbrtf-transfer-function", "version": 1, "components": []})"}}),
+                400, "tf.json");
+    expectError(post("/api/import", {{"file", "tf.vp#CT-AAA"}, {"text", "x"}}), 400, "preset");
+    const auto r = post("/api/import", {{"file", "tf.vp"}, {"text", "garbage"}});
+    ASSERT_TRUE(r);
+    EXPECT_EQ(body(r).at("error").get<std::string>().find('\n'), std::string::npos) << "one line: " << r->body;
 }
 
 TEST_F(ServerTest, ConcurrentRequestsAgree) {

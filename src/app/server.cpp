@@ -85,6 +85,7 @@ HttpServer::HttpServer(ServerApi& api, const std::string& host, int port) : impl
     postJson(s, "/api/render", [&api](const std::string& body) { return api.render(body); });
     postJson(s, "/api/optimise", [&api](const std::string& body) { return api.optimise(body); });
     postJson(s, "/api/export", [&api](const std::string& body) { return api.exportTf(body); });
+    postJson(s, "/api/import", [&api](const std::string& body) { return api.importTf(body); });
     // The page: everything outside /api/ is an embedded file or a 404.
     s.Get(R"(/(?!api/)(.*))", [](const httplib::Request& req, httplib::Response& res) {
         const std::string path = req.path == "/" ? "/index.html" : req.path;

@@ -456,4 +456,13 @@ ApiResponse ServerApi::exportTf(const std::string& body) const {
     });
 }
 
+ApiResponse ServerApi::importTf(const std::string& body) const {
+    return answer([&] {
+        const json j = parseBody(body);
+        const std::string file = text(j, "file"), contents = text(j, "text");
+        if (!validUtf8(file)) throw Error("the file name is not valid UTF-8", "file");
+        return jsonResponse(transferFunctionToJson(importTransferFunctionText(contents, file)));
+    });
+}
+
 }  // namespace cbr

@@ -73,6 +73,9 @@ public:
     ApiResponse render(const std::string& body);
     ApiResponse optimise(const std::string& body);
     ApiResponse exportTf(const std::string& body) const;
+    // {"file": name, "text": contents} of a cbrtf, Slicer .vp / .vp.json or ParaView TF file
+    // -> cbrtf TF JSON; writes nothing.
+    ApiResponse importTf(const std::string& body) const;
 
     const std::vector<std::string>& volumeIds() const { return ids_; }
 

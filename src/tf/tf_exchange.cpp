@@ -453,14 +453,18 @@ struct LoadedFile {
     TfFormat format;
 };
 
+void checkPresetRef(const LoadedFile& f) {
+    if (f.ref.preset && f.format != TfFormat::slicerPresets)
+        throw Error("'#" + *f.ref.preset + "' names a preset, and only a Slicer presets file (MRML) holds presets",
+                    f.where);
+}
+
 LoadedFile loadTfFile(const fs::path& path, std::optional<TfFormat> format) {
     LoadedFile f{presetRef(path), {}, {}, TfFormat::cbrtf};
     f.text = readTextFile(f.ref.file);
     f.where = f.ref.file.string();
     f.format = format ? *format : detectTfFormat(f.ref.file, f.text);
-    if (f.ref.preset && f.format != TfFormat::slicerPresets)
-        throw Error("'#" + *f.ref.preset + "' names a preset, and only a Slicer presets file (MRML) holds presets",
-                    f.where);
+    checkPresetRef(f);
     return f;
 }
 
@@ -700,6 +704,21 @@ TransferFunction transferFunctionOf(const LoadedFile& f) {
 
 TransferFunction importTransferFunction(const fs::path& path, std::optional<TfFormat> format) {
     return transferFunctionOf(loadTfFile(path, format));
+}
+
+TransferFunction importTransferFunctionText(const std::string& text, const std::string& fileName) {
+    // Only the name's last part counts, and nothing is looked up on disk: the text is all.
+    const std::string name = fs::path(fileName).filename().string();
+    if (name.empty()) throw Error("no file name", "file");
+    const auto hash = name.find('#');
+    LoadedFile f{{name.substr(0, hash), std::nullopt}, text, name, TfFormat::cbrtf};
+    if (hash != std::string::npos) {
+        f.ref.preset = name.substr(hash + 1);
+        if (f.ref.preset->empty()) throw Error("no preset name after '#'", name);
+    }
+    f.format = detectTfFormat(f.ref.file, f.text);
+    checkPresetRef(f);
+    return transferFunctionOf(f);
 }
 
 ImportedTf importTransferFunctionAndLighting(const fs::path& path, std::optional<TfFormat> format) {

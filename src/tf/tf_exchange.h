@@ -103,6 +103,10 @@ void exportTransferFunction(const TransferFunction& tf, const std::filesystem::p
 // file's entry is chosen as "presets.xml#CT-AAA" (a file whose own name holds '#' is taken
 // whole); a file holding one preset needs no name.
 TransferFunction importTransferFunction(const std::filesystem::path& path, std::optional<TfFormat> format = {});
+// importTransferFunction for a file's text already in memory (an upload): the format from
+// `fileName` (its last part only; "presets.xml#NAME" picks a preset) and the text, as for
+// a file. Reads nothing from disk.
+TransferFunction importTransferFunctionText(const std::string& text, const std::string& fileName);
 // importTransferFunction, with the lighting where the file holds it (a .vp or a presets
 // entry, whatever its name), read once.
 struct ImportedTf {
