@@ -14,14 +14,15 @@ async function call(path, options = {}) {
   try {
     res = await fetch(path, options);
   } catch (e) {
+    if (e.name === 'AbortError') throw e;  // the caller cancelled: not a failure to report
     throw new Error(`cannot reach the cbrtf server (${e.message})`);
   }
   if (!res.ok) throw await failure(res);
   return res;
 }
 
-const post = (path, body) =>
-  call(path, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+const post = (path, body, signal) =>
+  call(path, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body), signal });
 
 const volumePath = (id) => `/api/volumes/${id.split('/').map(encodeURIComponent).join('/')}`;
 
@@ -31,9 +32,11 @@ export const api = {
   volume: async (id) => (await call(volumePath(id))).json(),
   histogram: async (id) => (await call(`${volumePath(id)}/histogram`)).json(),
   voxels: async (id) => new Int16Array(await (await call(`${volumePath(id)}/voxels`)).arrayBuffer()),
-  query: async (body) => (await post('/api/query', body)).json(),
-  pick: async (body) => (await post('/api/pick', body)).json(),
-  optimise: async (body) => (await post('/api/optimise', body)).json(),
+  // `signal`: an AbortSignal that stops waiting for the answer (the server finishes anyway).
+  query: async (body, signal) => (await post('/api/query', body, signal)).json(),
+  pick: async (body, signal) => (await post('/api/pick', body, signal)).json(),
+  optimise: async (body, signal) => (await post('/api/optimise', body, signal)).json(),
+  importTf: async (body) => (await post('/api/import', body)).json(),
   render: async (body) => (await post('/api/render', body)).blob(),
   exportTf: async (body) => {
     const res = await post('/api/export', body);

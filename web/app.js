@@ -15,7 +15,8 @@ const state = {
   cursor: [0, 0, 0],
   window: { level: 40, width: 400 },
   lut: windowLut(40, 400),
-  line: null,        // { from, to, step, labels, colourOf }
+  lines: [],         // the query's lines: { from, to, step, labels, colourOf }
+  results: [],       // the API's answer for each line, in order
   tf: null,          // cbrtf TF JSON
   targets: [],       // per component, as the sliders hold them (normalised when sent)
   shares: [],        // reached visibility per component, when known
@@ -32,13 +33,17 @@ async function withProgress(label, work) {
   const start = performance.now();
   const seconds = () => ((performance.now() - start) / 1000).toFixed(1);
   status.classList.add('busy');
-  const tick = () => { status.textContent = `${label} ${seconds()} s`; };
+  const tick = () => { status.textContent = status.title = `${label} ${seconds()} s`; };
   tick();
   const timer = setInterval(tick, 100);
   let outcome = 'done';
   try {
     return await work();
   } catch (e) {
+    if (e.name === 'AbortError') {
+      outcome = 'cancelled';
+      return undefined;
+    }
     outcome = 'failed';
     showError(`${name} failed: ${e.message}`);
     return undefined;
@@ -46,7 +51,7 @@ async function withProgress(label, work) {
     clearInterval(timer);
     if (--busy === 0) {
       status.classList.remove('busy');
-      status.textContent = `${name} ${outcome} after ${seconds()} s`;
+      status.textContent = status.title = `${name} ${outcome} after ${seconds()} s`;
     }
   }
 }
@@ -63,7 +68,7 @@ const colourOfName = (name) => (state.kb?.colours[name] ? rgb(state.kb.colours[n
 // The views.
 const events = {
   onCursor: (idx) => { state.cursor = idx.map((v, a) => Math.max(0, Math.min(state.volume.dims[a] - 1, v))); drawSlices(); },
-  onLine: (from, to) => query({ from, to }),
+  onLine: (from, to, add) => query({ from, to }, add),
   onWindow: (level, width) => setWindow(level, width),
 };
 const slices = [new SliceView($('axial'), 2, state, events), new SliceView($('coronal'), 1, state, events),
@@ -74,9 +79,16 @@ function drawSlices() {
   drawQueued = true;
   requestAnimationFrame(() => { drawQueued = false; for (const s of slices) s.draw(); });
 }
+// The preset menu names the window shown: a preset's, or "custom" with its numbers.
 function setWindow(level, width) {
   state.window = { level, width };
   state.lut = windowLut(level, width);
+  const menu = $('window-preset');
+  const preset = [...menu.options].find((o) => o.value === `${level},${width}`);
+  const custom = menu.querySelector('option[value=custom]');
+  custom.hidden = Boolean(preset);
+  custom.textContent = `custom (W${Math.round(width)} L${Math.round(level)})`;
+  menu.value = preset ? preset.value : 'custom';
   drawSlices();
 }
 $('window-preset').onchange = (e) => { const [l, w] = e.target.value.split(',').map(Number); setWindow(l, w); };
@@ -86,6 +98,21 @@ const dvr = new DvrView($('dvr'), (camera, shading) =>
   onPick: (x, y, camera) => query({ camera, x, y }),
   onFrame: (kind, ms) => { $('dvr').title = `last ${kind} frame ${ms.toFixed(0)} ms · drag: rotate · wheel: zoom · click: query along the viewing ray`; },
   onError: (e) => showError(`rendering failed: ${e.message}`),
+}, $('orientation'));
+
+// Canvas backing sizes follow their boxes on the page (CSS pixels), so the views use the
+// window whatever its size.
+const sized = new ResizeObserver((entries) => {
+  for (const entry of entries) {
+    const c = entry.target, box = entry.contentBoxSize[0];
+    const w = Math.max(1, Math.round(box.inlineSize)), h = Math.max(1, Math.round(box.blockSize));
+    if (c.width === w && c.height === h) continue;
+    c.width = w;
+    c.height = h;
+    if (c.id === 'dvr') dvr.resized();
+    else if (c.id === 'tf') editor.draw();
+    else for (const s of slices) if (s.canvas === c) { s.resize(); s.draw(); }
+  }
 });
 
 // Standard views in the server's camera terms: azimuth about the superior axis (+90: from
@@ -102,11 +129,54 @@ for (const button of document.querySelectorAll('#views button')) {
     dvr.request(false);
   };
 }
+function resetViews() {
+  document.querySelector('#views button[data-view=reset]').click();
+  for (const s of slices) s.resetView();
+}
 
 const editor = new TfEditor($('tf'), {
   onChange: () => dvr.request(true),
-  onCommit: () => { state.shares = []; state.outcomes = []; dvr.request(false); drawSois(); },  // shares were of the old TF
+  onCommit: () => { state.shares = []; state.outcomes = []; record(); dvr.request(false); drawSois(); },  // shares were of the old TF
 });
+for (const c of [...slices.map((s) => s.canvas), $('dvr'), $('tf')]) sized.observe(c);
+
+// Undo and redo of TF edits: snapshots of the TF with its targets (and the shares and
+// verdicts that belong to it), one per committed change.
+const history = { past: [], future: [], current: null };
+const HISTORY_DEPTH = 200;
+const snapshot = () => JSON.stringify({ tf: state.tf, targets: state.targets, shares: state.shares, outcomes: state.outcomes });
+function record() {
+  if (!state.tf) return;
+  const s = snapshot();
+  if (s === history.current) return;  // a click on a point without moving it
+  if (history.current !== null) history.past.push(history.current);
+  if (history.past.length > HISTORY_DEPTH) history.past.shift();
+  history.current = s;
+  history.future = [];
+  historyButtons();
+}
+function resetHistory() {
+  history.past = [];
+  history.future = [];
+  history.current = null;
+  record();
+}
+function travel(from, to) {
+  if (!from.length) return;
+  to.push(history.current);
+  history.current = from.pop();
+  const { tf, targets, shares, outcomes } = JSON.parse(history.current);
+  applyTf(tf, targets, shares, outcomes);
+  historyButtons();
+}
+const undo = () => travel(history.past, history.future);
+const redo = () => travel(history.future, history.past);
+function historyButtons() {
+  $('undo').disabled = history.past.length === 0;
+  $('redo').disabled = history.future.length === 0;
+}
+$('undo').onclick = undo;
+$('redo').onclick = redo;
 
 // A starting TF before any query: the KB's bone tent, so the DVR shows something familiar.
 function tentComponent(t) {
@@ -124,7 +194,12 @@ function startingTf() {
   return bone ? { format: 'cbrtf-transfer-function', version: 1, components: [tentComponent(bone)] } : null;
 }
 
+// A new TF, recorded for undo; applyTf shows one without recording it.
 function setTf(tf, targets, shares, outcomes) {
+  applyTf(tf, targets, shares, outcomes);
+  record();
+}
+function applyTf(tf, targets, shares, outcomes) {
   state.tf = tf;
   state.targets = targets || tf.components.map(() => 1 / tf.components.length);
   state.shares = shares || [];
@@ -132,6 +207,22 @@ function setTf(tf, targets, shares, outcomes) {
   editor.set(tf);
   drawSois();
   dvr.request(false);
+}
+
+// The 3D view's legend: each component's colour and name, and its reached share when known.
+function drawLegend() {
+  const list = $('legend');
+  list.replaceChildren();
+  state.tf?.components.forEach((c, i) => {
+    const item = document.createElement('li');
+    item.dataset.soi = c.name;
+    const swatch = document.createElement('span');
+    swatch.className = 'swatch';
+    swatch.style.background = rgb(c.colour);
+    const reached = state.shares[i] !== undefined ? ` ${(state.shares[i] * 100).toFixed(0)}%` : '';
+    item.append(swatch, `${c.name}${reached}`);
+    list.append(item);
+  });
 }
 
 // "target 40% · reached 38%" for component i, with the targets summing to `total`.
@@ -145,6 +236,7 @@ function drawSois() {
   const box = $('sois');
   box.replaceChildren();
   const tf = state.tf;
+  drawLegend();
   if (!tf) return;
   const total = state.targets.reduce((a, b) => a + b, 0) || 1;
   tf.components.forEach((c, i) => {
@@ -169,6 +261,7 @@ function drawSois() {
       const t = state.targets.reduce((a, b) => a + b, 0) || 1;
       box.querySelectorAll('.soi .share').forEach((label, k) => { label.textContent = shareText(k, t); });
     };
+    slider.onchange = record;
     const del = document.createElement('button');
     del.textContent = '×';
     del.title = `delete ${c.name}`;
@@ -216,8 +309,19 @@ $('optimise').onclick = () => withProgress('Optimising visibility…', async () 
   setTf(r.tf, state.targets, r.shares, r.outcomes);
 });
 
-$('export').onclick = () => withProgress('Exporting…', async () => {
-  const { blob, file } = await api.exportTf({ tf: state.tf, format: $('format').value });
+// A TF file from elsewhere: the server reads it (cbrtf, Slicer .vp / .vp.json, ParaView)
+// and answers cbrtf's TF JSON; nothing is written on the server.
+$('import').onchange = (e) => {
+  const file = e.target.files[0];
+  e.target.value = '';  // the same file may be chosen again
+  if (!file) return;
+  withProgress('Importing TF…', async () => {
+    const tf = await api.importTf({ file: file.name, text: await file.text() });
+    setTf(tf);
+  });
+};
+
+function download(blob, file) {
   const a = document.createElement('a');
   a.href = URL.createObjectURL(blob);
   a.download = file;
@@ -225,58 +329,122 @@ $('export').onclick = () => withProgress('Exporting…', async () => {
   a.click();
   a.remove();
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);
-});
-
-// A query by a drawn line ({from, to}) or a DVR click ({camera, x, y}). Only the newest
-// query (or volume) counts: an older answer arriving late is dropped.
-let generation = 0;
-function query(what) {
-  const mine = ++generation;
-  return withProgress('Retrieving and optimising…', async () => {
-    const body = { volume: state.volume.id, ...what };
-    const r = what.camera ? await api.pick(body) : await api.query(body);
-    if (mine === generation) showResult(r);
-  });
 }
 
-function showResult(r) {
-  const q = r.query;
-  state.line = { from: q.entry_mm, to: q.exit_mm, step: q.step_mm, labels: r.sample_labels, colourOf: colourOfName };
-  // Bring the slices to the middle of the line, so a picked ray is visible too.
+$('export').onclick = () => withProgress('Exporting…', async () => {
+  const { blob, file } = await api.exportTf({ tf: state.tf, format: $('format').value });
+  download(blob, file);
+});
+
+// A query by a drawn line ({from, to}) or a DVR click ({camera, x, y}); `add`: one more
+// line of the current query (Shift+drag), whose SOIs join the others'. Only the newest
+// query (or volume) counts: an older answer arriving late is dropped, and Cancel (or Esc)
+// stops waiting for the running one.
+let generation = 0;
+let running = null;  // the AbortController of the query in flight
+function query(what, add = false) {
+  const mine = ++generation;
+  running?.abort();
+  const control = new AbortController();
+  running = control;
+  $('cancel').hidden = false;
+  const earlier = add ? state.results : [];
+  return withProgress('Retrieving and optimising…', async () => {
+    try {
+      const body = { volume: state.volume.id, ...what };
+      const r = what.camera ? await api.pick(body, control.signal) : await api.query(body, control.signal);
+      if (mine !== generation) return;
+      if (!earlier.length) { showResults([r], r); return; }
+      // Several lines: the union of their SOIs, each component's tent from the first line
+      // that found it, optimised together.
+      const results = [...earlier, r];
+      const components = [];
+      for (const x of results)
+        for (const c of x.tf.components) if (!components.some((k) => k.name === c.name)) components.push(c);
+      const tf = { ...r.tf, components };
+      const targets = components.map(() => 1 / components.length);
+      const o = await api.optimise({ volume: state.volume.id, tf, targets: components.map((c) => `${c.name}=${1 / components.length}`).join(',') },
+        control.signal);
+      if (mine === generation) showResults(results, { tf: o.tf, targets, shares: o.shares, outcomes: o.outcomes });
+    } finally {
+      if (running === control) { running = null; $('cancel').hidden = true; }
+    }
+  });
+}
+function cancelQuery() { running?.abort(); }
+$('cancel').onclick = cancelQuery;
+
+const lineOf = (r) => ({ from: r.query.entry_mm, to: r.query.exit_mm, step: r.query.step_mm, labels: r.sample_labels, colourOf: colourOfName });
+
+function chip(s, confidence) {
+  const c = document.createElement('span');
+  c.className = 'chip soi-found';
+  c.dataset.soi = s;
+  c.textContent = s;
+  if (confidence !== undefined) {
+    const small = document.createElement('small');
+    small.className = 'confidence';
+    small.textContent = ` ${confidence.toFixed(1)}`;
+    c.append(small);
+    c.title = `confidence ${confidence.toFixed(2)}: the share of the 10 best KB matches that contain ${s}`;
+  }
+  c.style.borderColor = colourOfName(s);
+  return c;
+}
+
+// `results`: each line's answer; `design`: the TF, targets, shares and verdicts for all.
+function showResults(results, design) {
+  state.results = results;
+  state.lines = results.map(lineOf);
+  // Bring the slices to the middle of the newest line, so a picked ray is visible too.
+  const q = results.at(-1).query;
   const mid = state.volume.physicalToIndex(q.entry_mm.map((v, k) => (v + q.exit_mm[k]) / 2));
   state.cursor = mid.map((v, a) => Math.max(0, Math.min(state.volume.dims[a] - 1, Math.round(v))));
   drawSlices();
-  $('hint').hidden = true;
+  $('hint').open = false;
   const found = document.createElement('div');
   found.id = 'found';
   found.append('Found: ');
-  for (const s of r.sois) {
-    const chip = document.createElement('span');
-    chip.className = 'chip soi-found';
-    chip.dataset.soi = s;
-    chip.textContent = s;
-    const confidence = r.soi_confidence?.[s];
-    if (confidence !== undefined) {
-      const c = document.createElement('small');
-      c.className = 'confidence';
-      c.textContent = ` ${confidence.toFixed(1)}`;
-      chip.append(c);
-      chip.title = `confidence ${confidence.toFixed(2)}: the share of the 10 best KB matches that contain ${s}`;
+  // An SOI's confidence over several lines: its best line's.
+  const sois = [], confidence = {};
+  for (const r of results)
+    for (const s of r.sois) {
+      if (!sois.includes(s)) sois.push(s);
+      const c = r.soi_confidence?.[s];
+      if (c !== undefined) confidence[s] = Math.max(confidence[s] ?? 0, c);
     }
-    chip.style.borderColor = colourOfName(s);
-    found.append(chip);
-  }
-  if (r.far_from_kb?.far) {
+  for (const s of sois) found.append(chip(s, confidence[s]));
+  if (results.length > 1)
+    results.forEach((r, i) => {
+      const p = document.createElement('p');
+      p.className = 'line-sois';
+      p.dataset.line = String(i + 1);
+      p.textContent = `line ${i + 1}: ${r.sois.join(', ') || 'none'}`;
+      found.append(p);
+    });
+  results.forEach((r, i) => {
+    if (!r.far_from_kb?.far) return;
     const far = document.createElement('p');
-    far.id = 'far';
     far.className = 'far';
-    far.textContent = r.far_from_kb.message;
+    far.textContent = results.length > 1 ? `line ${i + 1}: ${r.far_from_kb.message}` : r.far_from_kb.message;
     found.append(far);
-  }
+  });
   $('found')?.remove();
   $('sois').before(found);
-  setTf(r.tf, r.targets, r.shares, r.outcomes);
-  renderMatches($('matches'), r, state.kb);
+  setTf(design.tf, design.targets, design.shares, design.outcomes);
+  const box = $('matches');
+  box.replaceChildren();
+  results.forEach((r, i) => {
+    const part = document.createElement('div');
+    part.className = 'line-matches';
+    if (results.length > 1) {
+      const h = document.createElement('h3');
+      h.textContent = `Line ${i + 1}`;
+      box.append(h);
+    }
+    renderMatches(part, r, state.kb);
+    box.append(part);
+  });
 }
 
 async function loadVolume(id) {
@@ -288,16 +456,119 @@ async function loadVolume(id) {
     // Each volume starts from its own default view (anterior, or face-on for a thin slab).
     Object.assign(dvr.camera, { azimuth: info.default_view.azimuth, elevation: info.default_view.elevation, zoom: 1 });
     state.cursor = info.dims.map((d) => Math.floor(d / 2));
-    state.line = null;
-    for (const s of slices) s.setVolume(state.volume);
+    state.lines = [];
+    state.results = [];
+    for (const s of slices) { s.setVolume(state.volume); s.resetView(); }
     editor.setHistogram(histogram);
+    editor.setRange(...kbSpan());
     $('matches').replaceChildren();
     $('found')?.remove();
-    $('hint').hidden = false;
     drawSlices();
-    setTf(startingTf() || state.tf);
+    applyTf(startingTf() || state.tf);
+    resetHistory();
   });
+  return mine === generation;
 }
+
+// The intensities of every KB tent: the TF editor's axis, the same for every query.
+function kbSpan() {
+  const t = state.kb.kb_tents;
+  return t.length ? [Math.min(...t.map((x) => x.low)), Math.max(...t.map((x) => x.high))] : [-1024, 3071];
+}
+
+// A session: the volume, the query's lines, the TF with its targets and shares, and the
+// views (3D camera, crosshair, window, slice zoom and pan), as one JSON file. Matches are
+// not kept: query again to see them.
+const SESSION_FORMAT = 'cbrtf-session';
+function sessionJson() {
+  return {
+    format: SESSION_FORMAT, version: 1, volume: state.volume.id,
+    lines: state.lines.map(({ from, to, step, labels }) => ({ from, to, step, labels })),
+    sois: [...new Set(state.results.flatMap((r) => r.sois))],
+    tf: state.tf, targets: state.targets, shares: state.shares, outcomes: state.outcomes,
+    camera: { ...dvr.camera }, cursor: [...state.cursor], window: { ...state.window },
+    slices: slices.map((s) => ({ zoom: s.zoom, pan: [...s.pan] })),
+  };
+}
+$('session-save').onclick = () => {
+  if (!state.volume) return;
+  download(new Blob([JSON.stringify(sessionJson(), null, 1)], { type: 'application/json' }), 'cbrtf-session.json');
+};
+
+function checkSession(j) {
+  const fail = (why) => { throw new Error(`not a cbrtf session: ${why}`); };
+  if (j?.format !== SESSION_FORMAT) fail('no "format": "cbrtf-session"');
+  if (j.version !== 1) fail(`version ${j.version} (this page reads version 1)`);
+  if (typeof j.volume !== 'string') fail('no volume');
+  if (!j.tf?.components?.length) fail('no TF');
+  if (!Array.isArray(j.lines) || !j.lines.every((l) => l.from?.length === 3 && l.to?.length === 3 && Array.isArray(l.labels))) fail('malformed lines');
+  if (!(j.camera && ['azimuth', 'elevation', 'zoom'].every((k) => Number.isFinite(j.camera[k])))) fail('malformed camera');
+}
+
+$('session-load').onchange = (e) => {
+  const file = e.target.files[0];
+  e.target.value = '';
+  if (!file) return;
+  withProgress('Loading session…', async () => {
+    let j;
+    try { j = JSON.parse(await file.text()); } catch (err) { throw new Error(`${file.name} is not JSON (${err.message})`); }
+    checkSession(j);
+    const select = $('volume');
+    if (![...select.options].some((o) => o.value === j.volume)) throw new Error(`this server has no volume '${j.volume}'`);
+    if (state.volume?.id !== j.volume) {
+      select.value = j.volume;
+      if (!(await loadVolume(j.volume))) return;
+    }
+    state.results = [];
+    state.lines = j.lines.map((l) => ({ ...l, colourOf: colourOfName }));
+    if (j.cursor?.length === 3) state.cursor = j.cursor.map((v, a) => Math.max(0, Math.min(state.volume.dims[a] - 1, Number(v) || 0)));
+    if (j.window) setWindow(j.window.level, j.window.width);
+    (j.slices || []).forEach((v, i) => {
+      if (!slices[i] || !(v.zoom >= 1)) return;
+      Object.assign(slices[i], { zoom: v.zoom, pan: v.pan });
+      slices[i].resize();
+    });
+    Object.assign(dvr.camera, { azimuth: j.camera.azimuth, elevation: j.camera.elevation, zoom: j.camera.zoom });
+    $('matches').replaceChildren();
+    $('found')?.remove();
+    if (j.sois?.length) {
+      const found = document.createElement('div');
+      found.id = 'found';
+      found.append('Found (saved session): ');
+      for (const s of j.sois) found.append(chip(s));
+      $('sois').before(found);
+    }
+    drawSlices();
+    setTf(j.tf, j.targets, j.shares, j.outcomes);
+  });
+};
+
+// Keys for the whole page (the focused slice view takes the arrows, Page Up/Down, Home
+// and End itself).
+function toggleKeys(show = $('keys').hidden) { $('keys').hidden = !show; if (show) $('keys-close').focus(); }
+$('keys-open').onclick = () => toggleKeys(true);
+$('keys-close').onclick = () => toggleKeys(false);
+$('keys').onclick = (e) => { if (e.target === $('keys')) toggleKeys(false); };
+document.addEventListener('keydown', (e) => {
+  if (e.key === 'Escape') {
+    if (!$('keys').hidden) toggleKeys(false);
+    else cancelQuery();
+    return;
+  }
+  if (e.target.closest?.('input, select, textarea')) return;
+  const ctrl = e.ctrlKey || e.metaKey;
+  if (ctrl && e.key.toLowerCase() === 'z') {
+    e.preventDefault();
+    if (e.shiftKey) redo(); else undo();
+  } else if (ctrl && e.key.toLowerCase() === 'y') {
+    e.preventDefault();
+    redo();
+  } else if (e.key === '?') {
+    toggleKeys();
+  } else if (e.key === 'r' && !ctrl && !e.altKey) {
+    resetViews();
+  }
+});
 
 async function main() {
   const ok = await withProgress('Connecting…', async () => {
@@ -315,5 +586,5 @@ async function main() {
   if (ok) await loadVolume($('volume').value);
 }
 
-window.cbrtf = { state, slices, dvr, editor };  // for the end-to-end test and benchmarks
+window.cbrtf = { state, slices, dvr, editor, history };  // for the end-to-end test and benchmarks
 main();

@@ -3,14 +3,24 @@
 // shading adds a few ms), so each arrives quickly; on release, and after a wheel zoom
 // settles, the full-size frame follows. Only the newest
 // request waits: an older frame still in flight is shown but nothing queues behind it. A
-// click (no drag) picks the viewing ray under the pointer.
+// click (no drag) picks the viewing ray under the pointer. A small marker shows the
+// patient's axes as the camera sees them.
 import { DRAG_PIXELS, canvasPoint } from './pointer.js';
+
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+// v rotated by angle a about unit axis k (Rodrigues), as render/camera.cpp does.
+function rotate(v, k, a) {
+  const c = Math.cos(a), s = Math.sin(a), kv = dot(k, v);
+  const cross = [k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]];
+  return [0, 1, 2].map((i) => c * v[i] + s * cross[i] + (1 - c) * kv * k[i]);
+}
 
 const PREVIEW_SIZE = 128;
 
 export class DvrView {
   // events: { onPick(x, y, camera), onFrame(kind, ms) }
-  constructor(canvas, render, events) {
+  constructor(canvas, render, events, marker) {
+    this.marker = marker;   // canvas for the orientation marker
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.render = render;   // (camera, shading) -> Promise<Blob>
@@ -26,7 +36,16 @@ export class DvrView {
     return { ...this.camera, width: this.canvas.width, height: this.canvas.height };
   }
 
+  // After the canvas's backing size changed: the last frame stretched at once, a new one
+  // when the size settles.
+  resized() {
+    if (this.bitmap) this.ctx.drawImage(this.bitmap, 0, 0, this.canvas.width, this.canvas.height);
+    clearTimeout(this.settle);
+    this.settle = setTimeout(() => this.request(false), 200);
+  }
+
   request(preview) {
+    this.drawMarker();
     const size = preview ? PREVIEW_SIZE : null;
     const camera = { ...this.camera, width: size || this.canvas.width, height: size || this.canvas.height };
     this.pending = { camera, shading: true, kind: preview ? 'preview' : 'full' };
@@ -43,10 +62,13 @@ export class DvrView {
       const blob = await this.render(job.camera, job.shading);
       if (blob) {
         const bitmap = await createImageBitmap(blob);
+        this.bitmap?.close();
+        this.bitmap = bitmap;
         this.ctx.imageSmoothingEnabled = true;
         this.ctx.drawImage(bitmap, 0, 0, this.canvas.width, this.canvas.height);
         this.canvas.dataset.frames = String(Number(this.canvas.dataset.frames || 0) + 1);
         this.canvas.dataset.lastFrame = job.kind;
+        this.canvas.dataset.frameSize = `${job.camera.width}x${job.camera.height}`;
         this.events.onFrame(job.kind, performance.now() - start);
       }
     } catch (e) {
@@ -55,6 +77,38 @@ export class DvrView {
       this.inFlight = false;
       this.pump();
     }
+  }
+
+  // The patient's axes (LPS: +x left, +y posterior, +z superior) on the screen, as
+  // render/camera.cpp turns the anterior view by elevation, then azimuth (no roll here).
+  // Letters: the end of each axis nearer the viewer drawn bright, the far one dim.
+  drawMarker() {
+    const m = this.marker;
+    if (!m) return;
+    const ctx = m.getContext('2d'), half = m.width / 2, len = half - 12;
+    const el = this.camera.elevation * Math.PI / 180, az = this.camera.azimuth * Math.PI / 180;
+    const turn = (v) => rotate(rotate(v, [1, 0, 0], -el), [0, 0, 1], az);
+    const right = rotate([1, 0, 0], [0, 0, 1], az), up = turn([0, 0, 1]), forward = turn([0, 1, 0]);
+    ctx.clearRect(0, 0, m.width, m.height);
+    ctx.font = 'bold 11px sans-serif';
+    ctx.textAlign = 'center';
+    const ends = [];
+    for (const [axis, plus, minus] of [[[1, 0, 0], 'L', 'R'], [[0, 1, 0], 'P', 'A'], [[0, 0, 1], 'S', 'I']])
+      for (const [sign, letter] of [[1, plus], [-1, minus]]) {
+        const v = axis.map((c) => c * sign);
+        ends.push({ letter, x: dot(v, right), y: dot(v, up), depth: dot(v, forward) });
+      }
+    ends.sort((a, b) => b.depth - a.depth);  // far ends first, so near ones draw over them
+    for (const e of ends) {
+      const near = e.depth <= 0;
+      ctx.strokeStyle = ctx.fillStyle = near ? '#fc6' : 'rgba(255,204,102,0.35)';
+      ctx.beginPath();
+      ctx.moveTo(half, half);
+      ctx.lineTo(half + e.x * len, half - e.y * len);
+      ctx.stroke();
+      ctx.fillText(e.letter, half + e.x * (len + 6), half - e.y * (len + 6) + 4);
+    }
+    m.dataset.view = ends.filter((e) => Math.abs(e.x) < 1e-6 && Math.abs(e.y) < 1e-6 && e.depth < 0).map((e) => e.letter).join('');
   }
 
   attach() {

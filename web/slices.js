@@ -1,12 +1,13 @@
 // One slice view of the quarter view: the volume's slices scrolled client-side from the raw
 // voxels (a 64 Ki-entry window/level lookup table makes a frame one pass over the slice),
 // the linked crosshair, the rubber-band line that starts a query, and the query line with
-// its per-sample labels.
+// its per-sample labels, the patient directions at the edges, the value under the pointer,
+// and the view's own zoom and pan.
 import { DRAG_PIXELS, canvasPoint } from './pointer.js';
 
 export class SliceView {
-  // `worldAxis`: 2 axial, 1 coronal, 0 sagittal. `events`: { onCursor(idx), onLine(fromMm, toMm),
-  // onWindow(level, width) }.
+  // `worldAxis`: 2 axial, 1 coronal, 0 sagittal. `events`: { onCursor(idx), onLine(fromMm, toMm,
+  // add), onWindow(level, width) }; `add`: the line joins the current query (Shift held).
   constructor(canvas, worldAxis, state, events) {
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
@@ -14,7 +15,11 @@ export class SliceView {
     this.state = state;   // shared: volume, cursor (voxel index), window, lut, line
     this.events = events;
     this.band = null;     // the rubber band being drawn, in canvas pixels
+    this.zoom = 1;        // over the fit of the whole slice
+    this.pan = [0, 0];    // canvas pixels
+    this.hover = null;    // voxel index under the pointer, when over the image
     this.framesDrawn = 0;
+    this.drawQueued = false;
     this.attach();
   }
 
@@ -34,11 +39,36 @@ export class SliceView {
     const { ax, ay } = this.frame;
     const s = this.volume.spacing;
     const wmm = this.cols * s[ax], hmm = this.rows * s[ay];
-    const scale = Math.min(this.canvas.width / wmm, this.canvas.height / hmm);
+    const scale = Math.min(this.canvas.width / wmm, this.canvas.height / hmm) * this.zoom;
     this.sx = scale * s[ax];
     this.sy = scale * s[ay];
-    this.ox = (this.canvas.width - this.cols * this.sx) / 2;
-    this.oy = (this.canvas.height - this.rows * this.sy) / 2;
+    this.ox = (this.canvas.width - this.cols * this.sx) / 2 + this.pan[0];
+    this.oy = (this.canvas.height - this.rows * this.sy) / 2 + this.pan[1];
+  }
+
+  // Zoom by `factor` keeping what is under canvas point (x, y) there.
+  zoomAt(factor, x, y) {
+    const before = this.canvasToIndex(x, y);
+    this.zoom = Math.max(1, Math.min(16, this.zoom * factor));
+    this.resize();
+    const [nx, ny] = this.indexToCanvas(before);
+    this.pan = [this.pan[0] + x - nx, this.pan[1] + y - ny];
+    if (this.zoom === 1) this.pan = [0, 0];
+    this.resize();
+    this.requestDraw();
+  }
+
+  resetView() {
+    this.zoom = 1;
+    this.pan = [0, 0];
+    this.resize();
+    this.requestDraw();
+  }
+
+  requestDraw() {
+    if (this.drawQueued) return;
+    this.drawQueued = true;
+    requestAnimationFrame(() => { this.drawQueued = false; this.draw(); });
   }
 
   get slice() { return Math.round(this.state.cursor[this.frame.normal]); }
@@ -82,10 +112,50 @@ export class SliceView {
     }
     ctx.fillStyle = '#ddd';
     ctx.font = '12px sans-serif';
+    ctx.textAlign = 'left';
     ctx.fillText(`${['sagittal', 'coronal', 'axial'][this.worldAxis]} ${this.slice + 1}/${this.volume.dims[this.frame.normal]}`, 6, 16);
     const w = this.state.window;
     ctx.fillText(`W ${Math.round(w.width)} L ${Math.round(w.level)}`, 6, this.canvas.height - 8);
+    this.drawOrientation();
+    this.drawHover();
     ++this.framesDrawn;
+  }
+
+  // Patient directions at the screen's edges: the display frames are fixed (volume.js), so
+  // the letters are too.
+  drawOrientation() {
+    const [left, right, top, bottom] = ORIENTATION[this.worldAxis];
+    const ctx = this.ctx, W = this.canvas.width, H = this.canvas.height;
+    ctx.font = 'bold 13px sans-serif';
+    ctx.fillStyle = '#fc6';
+    ctx.textAlign = 'center';
+    ctx.fillText(top, W / 2, W < 260 ? 32 : 16);  // below the view's name when they would meet
+    ctx.fillText(bottom, W / 2, H - 6);
+    ctx.textAlign = 'left';
+    ctx.fillText(left, 4, H / 2 + 5);
+    ctx.textAlign = 'right';
+    ctx.fillText(right, W - 4, H / 2 + 5);
+    ctx.textAlign = 'left';
+  }
+
+  // The intensity of the voxel under the pointer, bottom right (also in data-hu for tests).
+  drawHover() {
+    const h = this.hover;
+    if (!h) { delete this.canvas.dataset.hu; return; }
+    const hu = this.volume.at(h[0], h[1], h[2]);
+    this.canvas.dataset.hu = String(hu);
+    const ctx = this.ctx;
+    ctx.font = '12px sans-serif';
+    ctx.fillStyle = '#ddd';
+    ctx.textAlign = 'right';
+    ctx.fillText(`${hu} HU · (${h.join(', ')})`, this.canvas.width - 6, this.canvas.height - 8);
+    ctx.textAlign = 'left';
+  }
+
+  // The voxel under canvas point (x, y), or null outside the volume.
+  voxelAt(x, y) {
+    const idx = this.canvasToIndex(x, y).map(Math.round);
+    return idx.every((v, a) => v >= 0 && v < this.volume.dims[a]) ? idx : null;
   }
 
   fillSlice() {
@@ -105,10 +175,13 @@ export class SliceView {
     }
   }
 
-  // Samples within half a slice of this one, coloured by label; the rest of the line faint.
+  // Each query line: samples within half a slice of this one, coloured by label; the rest
+  // of the line faint.
   drawQueryLine() {
-    const line = this.state.line;
-    if (!line) return;
+    for (const line of this.state.lines) this.drawLine(line);
+  }
+
+  drawLine(line) {
     const ctx = this.ctx;
     const n = this.frame.normal;
     const from = this.volume.physicalToIndex(line.from), to = this.volume.physicalToIndex(line.to);
@@ -153,32 +226,50 @@ export class SliceView {
     const c = this.canvas;
     c.addEventListener('wheel', (e) => {
       e.preventDefault();
+      if (e.ctrlKey) {
+        const [x, y] = canvasPoint(this.canvas, e);
+        this.zoomAt(e.deltaY > 0 ? 1 / 1.2 : 1.2, x, y);
+        return;
+      }
       this.scroll(e.deltaY > 0 ? 1 : -1);
     }, { passive: false });
     c.addEventListener('contextmenu', (e) => e.preventDefault());
     // Arrow keys and Page Up/Down scroll the focused view (click it, or Tab to it), a slice
-    // or ten at a time.
+    // or ten at a time; Home and End go to the first and last slice.
     c.tabIndex = 0;
     c.addEventListener('keydown', (e) => {
-      const delta = { ArrowUp: -1, ArrowDown: 1, PageUp: -10, PageDown: 10 }[e.key];
+      if (!this.volume) return;
+      const last = this.volume.dims[this.frame.normal] - 1;
+      const delta = { ArrowUp: -1, ArrowDown: 1, PageUp: -10, PageDown: 10, Home: -last - 1, End: last + 1 }[e.key];
       if (delta === undefined) return;
       e.preventDefault();
       this.scroll(delta);
     });
+    c.addEventListener('pointerleave', () => { this.hover = null; this.requestDraw(); });
     c.addEventListener('pointerdown', (e) => {
       if (!this.volume) return;
       c.setPointerCapture(e.pointerId);
       const [x, y] = canvasPoint(this.canvas, e);
-      this.press = { x, y, button: e.button, window: { ...this.state.window }, moved: false };
+      this.press = { x, y, button: e.button, add: e.shiftKey, window: { ...this.state.window }, pan: [...this.pan], moved: false };
+      if (e.button === 1) e.preventDefault();  // no autoscroll on a middle press
     });
     c.addEventListener('pointermove', (e) => {
-      if (!this.press) return;
       const [x, y] = canvasPoint(this.canvas, e);
       const p = this.press;
+      if (!p) {
+        if (!this.volume) return;
+        const v = this.voxelAt(x, y);
+        if (String(v) !== String(this.hover)) { this.hover = v; this.requestDraw(); }
+        return;
+      }
       if (Math.hypot(x - p.x, y - p.y) >= DRAG_PIXELS) p.moved = true;
       if (!p.moved) return;
       if (p.button === 2) {  // right-drag: width across, level up and down, as DICOM viewers do
         this.events.onWindow(p.window.level + (y - p.y) * 2, Math.max(1, p.window.width + (x - p.x) * 4));
+      } else if (p.button === 1) {  // middle-drag: pan
+        this.pan = [p.pan[0] + x - p.x, p.pan[1] + y - p.y];
+        this.resize();
+        this.requestDraw();
       } else {
         this.band = [p.x, p.y, x, y];
         this.draw();
@@ -189,7 +280,7 @@ export class SliceView {
       this.press = null;
       if (!p) return;
       const [x, y] = canvasPoint(this.canvas, e);
-      if (p.button === 2) return;
+      if (p.button !== 0) return;
       if (!p.moved) {
         this.events.onCursor(this.canvasToIndex(x, y));
         return;
@@ -198,10 +289,13 @@ export class SliceView {
       this.draw();
       const from = this.volume.indexToPhysical(this.canvasToIndex(p.x, p.y));
       const to = this.volume.indexToPhysical(this.canvasToIndex(x, y));
-      this.events.onLine(from, to);
+      this.events.onLine(from, to, p.add);
     });
   }
 }
+
+// Screen left, right, top, bottom per view (world axis 0 sagittal, 1 coronal, 2 axial).
+const ORIENTATION = [['A', 'P', 'S', 'I'], ['R', 'L', 'S', 'I'], ['R', 'L', 'A', 'P']];
 
 // Grey value per int16 intensity for a window, indexed by value + 32768.
 export function windowLut(level, width) {

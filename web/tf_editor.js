@@ -2,9 +2,11 @@
 // points can be dragged: inner points (a tent's apex) in intensity and opacity, the end
 // points (the feet) in intensity only, always kept in increasing order. A tent is filled
 // where it draws (its owned intervals); moving one of its points in intensity drops them. Changes are
-// reported while dragging (`onChange`) and when the drag ends (`onCommit`). The intensity
-// axis fits the TF (with a margin) whenever a new TF is set, not while dragging, so a
-// dragged point stays under the pointer.
+// reported while dragging (`onChange`) and when the drag ends (`onCommit`). Neighbouring
+// points keep HIT pixels apart, so an apex dragged onto a foot leaves a tent, not a step,
+// and both points stay separately grabbable. The intensity axis is the span of the KB's
+// tents (setRange) and only grows, to take in a TF that reaches past it: it does not jump
+// with each query, and a dragged point stays under the pointer.
 import { canvasPoint } from './pointer.js';
 
 const HU_FLOOR = -1024, HU_CEIL = 3071, MARGIN = 250, MIN_SPAN = 600;
@@ -20,17 +22,32 @@ export class TfEditor {
     this.histogram = null;
     this.lo = HU_FLOOR;
     this.hi = HU_CEIL;
+    this.range = null;  // intensities the axis has had to show, before the margin
     this.attach();
+  }
+
+  // The axis from intensity spans [lo, hi] (HU), with a margin; forgets earlier growth.
+  setRange(lo, hi) {
+    this.range = null;
+    this.cover(lo, hi);
+    this.draw();
   }
 
   set(tf) {
     this.tf = tf;
     const hus = tf ? tf.components.flatMap((c) => c.points.map((p) => p.hu)) : [];
-    let lo = hus.length ? Math.min(...hus) - MARGIN : HU_FLOOR, hi = hus.length ? Math.max(...hus) + MARGIN : HU_CEIL;
+    if (hus.length) this.cover(Math.min(...hus), Math.max(...hus));
+    this.draw();
+  }
+
+  cover(lo, hi) {
+    if (this.range) { lo = Math.min(lo, this.range[0]); hi = Math.max(hi, this.range[1]); }
+    this.range = [lo, hi];
+    lo -= MARGIN;
+    hi += MARGIN;
     if (hi - lo < MIN_SPAN) { const mid = (lo + hi) / 2; lo = mid - MIN_SPAN / 2; hi = mid + MIN_SPAN / 2; }
     this.lo = Math.max(HU_FLOOR, lo);
     this.hi = Math.min(HU_CEIL, hi);
-    this.draw();
   }
   setHistogram(h) { this.histogram = h; this.draw(); }
 
@@ -128,8 +145,10 @@ export class TfEditor {
       if (!this.drag) return;
       const comp = this.tf.components[this.drag.ci];
       const pts = comp.points, i = this.drag.pi;
-      const lo = i > 0 ? pts[i - 1].hu + 1 : -32768, hi = i < pts.length - 1 ? pts[i + 1].hu - 1 : 32767;
-      const hu = Math.max(lo, Math.min(hi, this.huOf(x)));
+      const gap = Math.max(1, HIT * (this.hi - this.lo) / (this.plot.x1 - this.plot.x0));
+      const lo = i > 0 ? pts[i - 1].hu + gap : -32768, hi = i < pts.length - 1 ? pts[i + 1].hu - gap : 32767;
+      // Neighbours already closer than the gap (an imported TF) pin the point's intensity.
+      const hu = lo <= hi ? Math.max(lo, Math.min(hi, this.huOf(x))) : pts[i].hu;
       if (hu !== pts[i].hu) delete comp.owned;  // a reshaped tent is no longer resolved against the others
       pts[i].hu = hu;
       if (i > 0 && i < pts.length - 1) pts[i].opacity = this.opacityOf(y);

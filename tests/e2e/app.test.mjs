@@ -29,7 +29,8 @@ try {
   await page.addInitScript(() => {
     window.dvrIdle = () => {
       const d = window.cbrtf?.dvr;
-      return d && !d.inFlight && !d.pending && document.querySelector('#dvr').dataset.lastFrame === 'full' &&
+      const c = document.querySelector('#dvr');
+      return d && !d.inFlight && !d.pending && c.dataset.lastFrame === 'full' && c.dataset.frameSize === `${c.width}x${c.height}` &&
         !document.querySelector('#status').classList.contains('busy');
     };
   });
@@ -81,6 +82,39 @@ try {
   await page.keyboard.press('ArrowUp');
   await page.waitForFunction((k) => window.cbrtf.slices[0].slice === k, slice);
 
+  step('the value under the pointer, zoom about the pointer, window/level by right-drag');
+  const scaleOf = async (locator) => (await locator.boundingBox()).width / (await locator.evaluate((c) => c.width));
+  const centre = [box.x + box.width * 0.45, box.y + box.height * 0.55];
+  await page.mouse.move(centre[0] - 3, centre[1]);
+  await page.mouse.move(...centre);
+  const axialScale = await scaleOf(axial);
+  const canvasCentre = [(centre[0] - box.x) / axialScale, (centre[1] - box.y) / axialScale];
+  await page.waitForFunction((p) => {
+    const v = window.cbrtf.slices[0], idx = v.voxelAt(...p);
+    return idx && v.canvas.dataset.hu === String(v.volume.at(...idx));
+  }, canvasCentre);
+  const hovered = await page.evaluate((p) => window.cbrtf.slices[0].voxelAt(...p), canvasCentre);
+  assert.equal(hovered[2], slice, 'the voxel under the pointer is on the slice shown');
+  await page.keyboard.down('Control');
+  await page.mouse.wheel(0, -100);
+  await page.keyboard.up('Control');
+  assert.ok(await page.evaluate(() => window.cbrtf.slices[0].zoom) > 1, 'Ctrl+wheel zooms the slice');
+  assert.equal(await page.evaluate(() => window.cbrtf.slices[0].slice), slice, 'Ctrl+wheel does not scroll');
+  const under = await page.evaluate((p) => window.cbrtf.slices[0].canvasToIndex(...p), canvasCentre);
+  assert.ok(Math.hypot(under[0] - hovered[0], under[1] - hovered[1]) < 1, `the voxel under the pointer stays there (${under} vs ${hovered})`);
+  await page.keyboard.press('r');
+  assert.equal(await page.evaluate(() => window.cbrtf.slices[0].zoom), 1, 'r resets the slice zoom');
+  await page.mouse.down({ button: 'right' });
+  await page.mouse.move(centre[0] + 60, centre[1] - 30, { steps: 5 });
+  await page.mouse.up({ button: 'right' });
+  const windowed = await page.evaluate(() => ({ ...window.cbrtf.state.window, menu: document.querySelector('#window-preset').value,
+    text: document.querySelector('#window-preset').selectedOptions[0].textContent }));
+  assert.equal(windowed.menu, 'custom', 'after a right-drag the window menu says custom');
+  assert.equal(windowed.text, `custom (W${Math.round(windowed.width)} L${Math.round(windowed.level)})`, 'with the window\'s numbers');
+  await page.locator('#window-preset').selectOption('40,400');
+  assert.deepEqual(await page.evaluate(() => window.cbrtf.state.window), { level: 40, width: 400 }, 'a preset sets its window');
+  assert.ok(await page.locator('#window-preset option[value=custom]').evaluate((o) => o.hidden), 'custom is hidden again');
+
   step(`draw a line across ${truth.join(', ')}`);
   const framesBefore = await page.evaluate(() => Number(document.querySelector('#dvr').dataset.frames));
   const ends = await page.evaluate(([i0, i1, j, k]) => {
@@ -120,15 +154,56 @@ try {
   const matches = await page.locator('#matches .match').count();
   assert.ok(matches >= 1, 'matches are shown');
   assert.equal(await page.locator('#matches .match').first().locator('img').count(), 4, 'a match shows both image pairs');
-  const labelled = await page.evaluate(() => window.cbrtf.state.line.labels.length);
+  const legend = await page.locator('#legend li').evaluateAll((items) => items.map((i) => i.dataset.soi));
+  assert.deepEqual(legend, shown, 'the 3D view\'s legend names every TF component');
+  const labelled = await page.evaluate(() => window.cbrtf.state.lines[0].labels.length);
   assert.ok(labelled > 10, 'the line carries per-sample labels');
   const dvrAfter = await dvrHash();
   assert.notEqual(dvrAfter, dvrBefore, 'the DVR changed with the TF');
   await page.screenshot({ path: `${outDir}/02-after-line-query.png` });
   await page.screenshot({ path: `${outDir}/02-after-line-query-full.png`, fullPage: true });
 
+  // Every view inside the page (no horizontal scroll), each at least 0.4 of the window's
+  // smaller side; on the wide windows all four in the viewport (not below the fold) and the
+  // panel beside them, scrolling on its own.
+  for (const [width, height] of [[1920, 1080], [1280, 720], [390, 844]]) {
+    step(`the layout at ${width} x ${height}`);
+    await page.setViewportSize({ width, height });
+    await page.waitForFunction((w) => {
+      const a = document.querySelector('#axial'), d = document.querySelector('#dvr');
+      return window.innerWidth === w && Math.abs(a.width - a.getBoundingClientRect().width) <= 1 &&
+        Math.abs(d.width - d.getBoundingClientRect().width) <= 1 && dvrIdle();
+    }, width);
+    const m = await page.evaluate(() => {
+      const de = document.documentElement;
+      const boxOf = (sel) => {
+        const r = document.querySelector(sel).getBoundingClientRect();
+        return { sel, x: r.x + scrollX, y: r.y + scrollY, w: r.width, h: r.height };
+      };
+      return { scrollWidth: de.scrollWidth, clientWidth: de.clientWidth, scrollHeight: de.scrollHeight, innerHeight,
+        views: ['#axial', '#coronal', '#sagittal', '#dvr'].map(boxOf), panel: boxOf('#panel'), tf: boxOf('#tf'),
+        panelScrolls: getComputedStyle(document.querySelector('#panel')).overflowY };
+    });
+    assert.ok(m.scrollWidth <= m.clientWidth, `no horizontal scroll at ${width} x ${height} (${m.scrollWidth} > ${m.clientWidth})`);
+    for (const v of [...m.views, m.panel, m.tf]) {
+      assert.ok(v.x >= 0 && v.y >= 0 && v.x + v.w <= m.clientWidth + 0.5 && v.y + v.h <= m.scrollHeight + 0.5,
+        `${v.sel} within the page at ${width} x ${height} (${JSON.stringify(v)})`);
+    }
+    for (const v of m.views) assert.ok(v.w >= 0.4 * Math.min(width, height) && Math.abs(v.w - v.h) <= 1, `${v.sel} square and large (${v.w})`);
+    assert.ok(m.panel.w >= 300, `the panel is usable (${m.panel.w} px wide)`);
+    if (width > 800) {
+      for (const v of m.views) assert.ok(v.y + v.h <= m.innerHeight + 0.5, `${v.sel} above the fold at ${width} x ${height}`);
+      assert.ok(m.panel.y + m.panel.h <= m.innerHeight + 0.5 && m.panelScrolls === 'auto', 'the panel beside the views scrolls on its own');
+    }
+    await page.screenshot({ path: `${outDir}/layout-${width}x${height}.png` });
+    await page.screenshot({ path: `${outDir}/layout-${width}x${height}-full.png`, fullPage: true });
+  }
+  await page.setViewportSize({ width: 1500, height: 1000 });
+  await page.waitForFunction(() => window.innerWidth === 1500 && dvrIdle());
+
   step('refine: drag a tent apex, delete and add an SOI, re-optimise, export');
   const tfCanvas = page.locator('#tf');
+  await tfCanvas.scrollIntoViewIfNeeded();
   const tfBox = await tfCanvas.boundingBox();
   const tfScale = tfBox.width / (await tfCanvas.evaluate((c) => c.width));
   const apex = await page.evaluate(() => {
@@ -137,6 +212,9 @@ try {
   });
   let frames = await page.evaluate(() => Number(document.querySelector('#dvr').dataset.frames));
   const dvrBeforeDrag = await dvrHash();
+  const tfText = () => page.evaluate(() => JSON.stringify(window.cbrtf.state.tf));
+  const tfBeforeDrag = await tfText();
+  const axisBefore = await page.evaluate(() => [window.cbrtf.editor.lo, window.cbrtf.editor.hi]);
   await page.mouse.move(tfBox.x + apex.x * tfScale, tfBox.y + apex.y * tfScale);
   await page.mouse.down();
   await page.mouse.move(tfBox.x + (apex.x + 25) * tfScale, tfBox.y + (apex.y - 30) * tfScale, { steps: 6 });
@@ -145,6 +223,34 @@ try {
   const dragged = await page.evaluate(() => { const c = window.cbrtf.state.tf.components[0]; return c.points[c.apex ?? 1]; });
   assert.ok(dragged.hu > apex.hu && dragged.opacity > apex.opacity, 'the apex moved right and up');
   assert.notEqual(await dvrHash(), dvrBeforeDrag, 'the DVR followed the tent');
+
+  step('undo and redo the drag; an apex dragged onto its foot stays a tent');
+  const tfAfterDrag = await tfText();
+  await page.keyboard.press('Control+z');
+  assert.equal(await tfText(), tfBeforeDrag, 'Ctrl+Z undoes the drag');
+  await page.keyboard.press('Control+Shift+z');
+  assert.equal(await tfText(), tfAfterDrag, 'Ctrl+Shift+Z redoes it');
+  await page.locator('#undo').click();
+  assert.equal(await tfText(), tfBeforeDrag, 'the Undo button undoes too');
+  await page.locator('#redo').click();
+  assert.equal(await tfText(), tfAfterDrag, 'and Redo redoes');
+  const foot = await page.evaluate(() => {
+    const e = window.cbrtf.editor, c = e.tf.components[0], a = c.apex ?? 1;
+    return { x: e.xOf(c.points[a - 1].hu), y: e.yOf(c.points[a].opacity), apex: { x: e.xOf(c.points[a].hu), y: e.yOf(c.points[a].opacity) } };
+  });
+  await page.mouse.move(tfBox.x + foot.apex.x * tfScale, tfBox.y + foot.apex.y * tfScale);
+  await page.mouse.down();
+  await page.mouse.move(tfBox.x + (foot.x - 40) * tfScale, tfBox.y + foot.y * tfScale, { steps: 6 });
+  await page.mouse.up();
+  const collapsed = await page.evaluate(() => {
+    const e = window.cbrtf.editor, c = e.tf.components[0], a = c.apex ?? 1;
+    return { gap: e.xOf(c.points[a].hu) - e.xOf(c.points[a - 1].hu), opacity: c.points[a].opacity };
+  });
+  assert.ok(collapsed.gap >= 7.9, `the apex stays apart from its foot (${collapsed.gap.toFixed(1)} px)`);
+  assert.ok(collapsed.opacity > 0, 'and keeps its opacity');
+  await page.keyboard.press('Control+z');
+  assert.equal(await tfText(), tfAfterDrag, 'undo restores the tent');
+  await page.waitForFunction(() => dvrIdle());
 
   const before = await page.locator('#sois .soi').count();
   if (before > 1) {
@@ -190,6 +296,51 @@ try {
   }
   await page.screenshot({ path: `${outDir}/03-after-refine.png` });
 
+  step('import the exported .vp, undo the import');
+  const vpText = readFileSync(await download.path(), 'utf8');
+  const componentsBefore = await page.evaluate(() => window.cbrtf.state.tf.components.length);
+  await page.locator('#import').setInputFiles({ name: 'exported.vp', mimeType: 'text/plain', buffer: Buffer.from(vpText) });
+  await page.waitForFunction(() => window.cbrtf.state.tf.name === 'exported' && dvrIdle());
+  const imported = await page.evaluate(() => window.cbrtf.state.tf);
+  assert.equal(imported.components.length, 1, 'a .vp imports as one component');
+  assert.equal(imported.components[0].source, 'import');
+  const reexported = await page.evaluate(async (tf) => (await fetch('/api/export', { method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ tf, format: 'slicer-vp' }) })).text(), imported);
+  assert.equal(reexported, vpText, 'the imported TF exports to the same .vp');
+  await page.locator('#import').setInputFiles({ name: 'broken.vp', mimeType: 'text/plain', buffer: Buffer.from('1\n2 3\n') });
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.locator('#error-text').innerText(), /Importing TF failed: .*broken\.vp/, 'a bad file is refused with its name');
+  assert.equal(await page.evaluate(() => window.cbrtf.state.tf.name), 'exported', 'and leaves the TF as it was');
+  await page.keyboard.press('Control+z');
+  assert.equal(await page.evaluate(() => window.cbrtf.state.tf.components.length), componentsBefore, 'undo brings back the TF before the import');
+  await page.waitForFunction(() => dvrIdle());
+
+  step('save the session, reload the page, load the session');
+  await page.locator('#views button[data-view=left]').click();
+  await page.waitForFunction(() => dvrIdle());
+  const viewState = () => page.evaluate(() => {
+    const { state, dvr, slices } = window.cbrtf;
+    return { volume: state.volume.id, tf: state.tf, targets: state.targets, camera: { ...dvr.camera }, cursor: state.cursor,
+      window: state.window, lines: state.lines.map((l) => [l.from, l.to, l.labels]), zoom: slices.map((s) => s.zoom) };
+  });
+  const saved = await viewState();
+  const savedDvr = await dvrHash();
+  const [sessionFile] = await Promise.all([page.waitForEvent('download'), page.locator('#session-save').click()]);
+  assert.equal(sessionFile.suggestedFilename(), 'cbrtf-session.json');
+  const sessionPath = await sessionFile.path();
+  assert.equal(JSON.parse(readFileSync(sessionPath, 'utf8')).format, 'cbrtf-session');
+  await page.reload();
+  await page.waitForFunction(() => window.cbrtf?.state.volume && Number(document.querySelector('#dvr').dataset.frames) >= 1 && dvrIdle());
+  assert.notDeepEqual((await viewState()).tf, saved.tf, 'the reloaded page starts from its own TF');
+  await page.locator('#session-load').setInputFiles(sessionPath);
+  await page.waitForFunction(() => /Loading session done/.test(document.querySelector('#status').textContent) && dvrIdle());
+  assert.deepEqual(await viewState(), saved, 'the loaded session has the saved TF, targets, camera, crosshair, window and lines');
+  assert.equal(await dvrHash(), savedDvr, 'and renders the same 3D view');
+  await page.locator('#session-load').setInputFiles({ name: 'not-a-session.json', mimeType: 'application/json', buffer: Buffer.from('{"format": "x"}') });
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.locator('#error-text').innerText(), /not a cbrtf session/, 'a file that is not a session is refused');
+  await page.locator('#error-close').click();
+
   // Standard views and Reset set the 3D camera (the server frames the body for each).
   const cameraAfter = async (view) => {
     await page.locator(`#views button[data-view=${view}]`).click();
@@ -199,6 +350,29 @@ try {
   assert.deepEqual(await cameraAfter('superior'), { azimuth: 0, elevation: 90, zoom: 1 }, 'S looks down from above the head');
   const defaultView = await page.evaluate(() => window.cbrtf.state.volume.defaultView);
   assert.deepEqual(await cameraAfter('reset'), { ...defaultView, zoom: 1 }, 'Reset returns to the volume\'s default view');
+  const marker = async (view) => { await cameraAfter(view); return page.locator('#orientation').evaluate((c) => c.dataset.view); };
+  assert.equal(await marker('posterior'), 'P', 'the orientation marker shows the posterior end toward the viewer');
+  assert.equal(await marker('superior'), 'S', 'and the superior end from above');
+  assert.equal(await marker('left'), 'L');
+
+  step('keys: ? and Esc, Home and End, r');
+  await page.locator('body').click({ position: { x: 5, y: 5 } });
+  await page.keyboard.press('?');
+  assert.ok(await page.locator('#keys').isVisible(), '? shows the help');
+  await page.screenshot({ path: `${outDir}/03-keys.png` });
+  await page.keyboard.press('Escape');
+  assert.ok(!(await page.locator('#keys').isVisible()), 'Esc closes it');
+  await page.locator('#keys-open').click();
+  assert.ok(await page.locator('#keys').isVisible(), 'the ? button shows it too');
+  await page.locator('#keys-close').click();
+  await axial.focus();
+  await page.keyboard.press('End');
+  assert.equal(await page.evaluate(() => window.cbrtf.slices[0].slice), nz - 1, 'End: the last slice');
+  await page.keyboard.press('Home');
+  assert.equal(await page.evaluate(() => window.cbrtf.slices[0].slice), 0, 'Home: the first slice');
+  await page.keyboard.press('r');
+  assert.deepEqual(await page.evaluate(() => ({ ...window.cbrtf.dvr.camera })), { ...defaultView, zoom: 1 }, 'r resets the 3D view');
+  await page.waitForFunction(() => dvrIdle());
 
   step('click a point on the DVR');
   const matchesBefore = await page.locator('#matches').innerHTML();
@@ -209,6 +383,72 @@ try {
   console.log(`e2e: picked ray: ${picked.join(', ')}`);
   assert.ok(picked.length >= 1, 'the picked ray found SOIs');
   await page.screenshot({ path: `${outDir}/04-after-dvr-pick.png`, fullPage: true });
+
+  // Drags a line on the axial slice `k` along row j from i0 to i1 (voxels), Shift held if
+  // `add`; the query it starts is then running.
+  const drawRow = async (j, k, i0, i1, add = false) => {
+    await page.evaluate(() => { window.shownBefore = window.cbrtf.state.results.at(-1); });
+    await page.evaluate((kk) => { const v = window.cbrtf.slices[0]; const c = [...window.cbrtf.state.cursor]; c[2] = kk; v.events.onCursor(c); }, k);
+    await page.waitForFunction((kk) => window.cbrtf.slices[0].slice === kk, k);
+    const b = await axial.boundingBox(), sc = await scaleOf(axial);
+    const [p, q] = (await page.evaluate(([a, z, jj, kk]) => [window.cbrtf.slices[0].indexToCanvas([a, jj, kk]), window.cbrtf.slices[0].indexToCanvas([z, jj, kk])],
+      [i0, i1, j, k])).map(([x, y]) => [b.x + x * sc, b.y + y * sc]);
+    if (add) await page.keyboard.down('Shift');
+    await page.mouse.move(p[0], p[1]);
+    await page.mouse.down();
+    await page.mouse.move((p[0] + q[0]) / 2, (p[1] + q[1]) / 2, { steps: 6 });
+    await page.mouse.move(q[0], q[1], { steps: 6 });
+    await page.mouse.up();
+    if (add) await page.keyboard.up('Shift');
+  };
+
+  step('two lines as one query');
+  // The second line: another row of the same slice, away from the first, through the body.
+  let second = null;
+  for (let j = 0; j < ny; j += 2) {
+    if (Math.abs(j - row) < 20) continue;
+    let first = -1, last = -1;
+    for (let i = 0; i < nx; ++i) if (labels.at(i, j, slice) !== 0) { if (first < 0) first = i; last = i; }
+    if (last - first < 40) continue;
+    const sois = crossed(runsAlong(j, slice, first + 3, last - 3));
+    if (!second || sois.length > second.sois.length) second = { j, first: first + 3, last: last - 3, sois };
+  }
+  assert.ok(second, 'a second row crosses the body');
+  const answered = () => page.waitForFunction(() => window.cbrtf.state.results.at(-1) !== window.shownBefore && dvrIdle());
+  await drawRow(row, slice, best.first, best.last);
+  await answered();
+  assert.equal(await page.evaluate(() => window.cbrtf.state.lines.length), 1, 'a plain drag starts a new query');
+  await drawRow(second.j, slice, second.first, second.last, true);
+  await answered();
+  assert.equal(await page.evaluate(() => window.cbrtf.state.lines.length), 2, 'Shift+drag adds a line to it');
+  const two = await page.evaluate(() => ({
+    perLine: window.cbrtf.state.results.map((r) => r.sois),
+    chips: [...document.querySelectorAll('#found .soi-found')].map((c) => c.dataset.soi),
+    lines: [...document.querySelectorAll('#found .line-sois')].map((p) => p.textContent),
+    components: window.cbrtf.state.tf.components.map((c) => c.name),
+  }));
+  console.log(`e2e: two lines: ${two.lines.join(' | ')}`);
+  const union = [...new Set(two.perLine.flat())];
+  assert.deepEqual(two.chips, union, 'the SOIs shown are the union of both lines\'');
+  assert.deepEqual([...two.components].sort(), [...union].sort(), 'the TF has a component for each');
+  assert.equal(two.lines.length, 2, 'each line\'s SOIs are listed');
+  two.perLine.forEach((sois, i) => assert.equal(two.lines[i], `line ${i + 1}: ${sois.join(', ') || 'none'}`));
+  assert.equal(await page.locator('#matches .line-matches').count(), 2, 'matches are shown for each line');
+  await page.screenshot({ path: `${outDir}/06-two-lines.png` });
+
+  step('cancel a running query (the button, then Esc)');
+  for (const how of ['button', 'Escape']) {
+    const resultsBefore = await page.evaluate(() => JSON.stringify(window.cbrtf.state.results.map((r) => r.sois)));
+    await drawRow(row, slice, best.first, best.last);
+    await page.waitForSelector('#cancel:not([hidden])');
+    if (how === 'button') await page.locator('#cancel').click();
+    else await page.keyboard.press('Escape');
+    await page.waitForFunction(() => /cancelled/.test(document.querySelector('#status').textContent));
+    assert.ok(await page.locator('#cancel').isHidden(), `${how}: the Cancel button goes away`);
+    assert.ok(await page.locator('#error').isHidden(), `${how}: a cancelled query is not an error`);
+    assert.equal(await page.evaluate(() => JSON.stringify(window.cbrtf.state.results.map((r) => r.sois))), resultsBefore,
+      `${how}: the earlier result stays`);
+  }
 
   step('a line through air shows a readable error');
   const air = toPage(await page.evaluate(() => window.cbrtf.slices[0].indexToCanvas([2, 2, window.cbrtf.slices[0].slice])));
