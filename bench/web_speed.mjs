@@ -65,6 +65,8 @@ for (let round = 0; round < 5; ++round) {
   await page.waitForTimeout(200);
 }
 const times = await page.evaluate(() => window.frameTimes);
+// The canvases size to the window (1500 x 1000 here), so the report says what they were.
+const [sliceSide, dvrSide] = await page.evaluate(() => [document.querySelector('#axial').width, document.querySelector('#dvr').width]);
 await browser.close();
 const preview = times.filter((t) => t.kind === 'preview').map((t) => t.ms);
 const full = times.filter((t) => t.kind === 'full').map((t) => t.ms);
@@ -75,7 +77,8 @@ const md = `# The web app's interactive speed
 Written by \`bash bench/web_speed.sh\` on ${new Date().toISOString().slice(0, 10)}, ${cpus().length} cores, load average at
 the end ${loadavg().map((x) => x.toFixed(2)).join(' ')}. Debian's Chromium, headless, no GPU; \`cbrtf serve\` on
 the same machine. Volume: the unseen phantom of the e2e test (${dims.join(' x ')} voxels), quarter view
-of 400 x 400 canvases, DVR canvas 400 x 400 (previews 128 x 128 and full frames, both shaded).
+of ${sliceSide} x ${sliceSide} canvases (a 1500 x 1000 window), DVR canvas ${dvrSide} x ${dvrSide} (previews 128 x 128 and
+full frames, both shaded).
 
 | what | median | n | target |
 |---|---|---|---|

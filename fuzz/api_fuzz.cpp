@@ -51,12 +51,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // The first byte picks the endpoint, the rest is the body.
     const std::string body(reinterpret_cast<const char*>(data) + 1, size - 1);
     cbr::ServerApi& a = api();
-    switch (data[0] % 6) {
+    switch (data[0] % 7) {
         case 0: expectAnswered(a.query(body)); break;
         case 1: expectAnswered(a.pick(body)); break;
         case 2: expectAnswered(a.render(body)); break;
         case 3: expectAnswered(a.optimise(body)); break;
         case 4: expectAnswered(a.exportTf(body)); break;
+        case 5: expectAnswered(a.importTf(body)); break;
         default: expectAnswered(a.volumeInfo(body)); break;
     }
     return 0;

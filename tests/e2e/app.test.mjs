@@ -4,14 +4,17 @@
 // phantom's own labels along that line, that the labels are drawn on the line and that
 // the DVR changed; then click the DVR and check a second result; then a line through
 // air, which must show a readable error.
-// Usage: node app.test.mjs URL LABELS.nii.gz OUTDIR (the labels of the page's first volume)
+// Then the real CTs of REALCT (../shared/data/realct): the NIfTI and the DICOM series load
+// with every voxel (their sums against the files'), and a line across the NIfTI's
+// labelled structures queries.
+// Usage: node app.test.mjs URL LABELS.nii.gz OUTDIR [REALCT] (LABELS: of the page's first volume)
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { createHash } from 'node:crypto';
 import assert from 'node:assert/strict';
 import { launchChromium } from './browser.mjs';
 import { readNifti } from './nifti.mjs';
 
-const [url, labelsPath, outDir] = process.argv.slice(2);
+const [url, labelsPath, outDir, realctDir] = process.argv.slice(2);
 if (!outDir) throw new Error('usage: node app.test.mjs URL LABELS.nii.gz OUTDIR');
 mkdirSync(outDir, { recursive: true });
 const { vocabulary } = await (await fetch(new URL('api/kb', url))).json();
@@ -214,7 +217,6 @@ try {
   const dvrBeforeDrag = await dvrHash();
   const tfText = () => page.evaluate(() => JSON.stringify(window.cbrtf.state.tf));
   const tfBeforeDrag = await tfText();
-  const axisBefore = await page.evaluate(() => [window.cbrtf.editor.lo, window.cbrtf.editor.hi]);
   await page.mouse.move(tfBox.x + apex.x * tfScale, tfBox.y + apex.y * tfScale);
   await page.mouse.down();
   await page.mouse.move(tfBox.x + (apex.x + 25) * tfScale, tfBox.y + (apex.y - 30) * tfScale, { steps: 6 });
@@ -336,6 +338,8 @@ try {
   await page.waitForFunction(() => /Loading session done/.test(document.querySelector('#status').textContent) && dvrIdle());
   assert.deepEqual(await viewState(), saved, 'the loaded session has the saved TF, targets, camera, crosshair, window and lines');
   assert.equal(await dvrHash(), savedDvr, 'and renders the same 3D view');
+  const axisBefore = await page.evaluate(() => [window.cbrtf.editor.lo, window.cbrtf.editor.hi]);
+  const rangeBefore = await page.evaluate(() => [...window.cbrtf.editor.range]);  // before the axis's margin
   await page.locator('#session-load').setInputFiles({ name: 'not-a-session.json', mimeType: 'application/json', buffer: Buffer.from('{"format": "x"}') });
   await page.waitForSelector('#error:not([hidden])');
   assert.match(await page.locator('#error-text').innerText(), /not a cbrtf session/, 'a file that is not a session is refused');
@@ -382,6 +386,14 @@ try {
   const picked = await page.locator('#found .soi-found').evaluateAll((chips) => chips.map((c) => c.dataset.soi));
   console.log(`e2e: picked ray: ${picked.join(', ')}`);
   assert.ok(picked.length >= 1, 'the picked ray found SOIs');
+  // The TF editor's axis: set from the KB's tents, it only widens for a TF beyond it.
+  const axis = await page.evaluate(() => {
+    const e = window.cbrtf.editor, hus = e.tf.components.flatMap((c) => c.points.map((p) => p.hu));
+    return { lo: e.lo, hi: e.hi, tfLo: Math.min(...hus), tfHi: Math.max(...hus) };
+  });
+  assert.ok(axis.lo <= axisBefore[0] && axis.hi >= axisBefore[1], `the TF axis never narrows (${axis.lo}..${axis.hi})`);
+  if (axis.tfLo >= rangeBefore[0] && axis.tfHi <= rangeBefore[1])
+    assert.deepEqual([axis.lo, axis.hi], axisBefore, 'and stays put for a TF inside it');
   await page.screenshot({ path: `${outDir}/04-after-dvr-pick.png`, fullPage: true });
 
   // Drags a line on the axial slice `k` along row j from i0 to i1 (voxels), Shift held if
@@ -461,6 +473,76 @@ try {
   console.log(`e2e: error shown: ${message}`);
   assert.match(message, /failed: .+/);
   await page.screenshot({ path: `${outDir}/05-error.png` });
+
+  if (realctDir) {
+    const open = async (id) => {
+      await page.locator('#volume').selectOption(id);
+      await page.waitForFunction((v) => window.cbrtf.state.volume?.id === v && dvrIdle(), id);
+      return page.evaluate(() => {
+        const v = window.cbrtf.state.volume;
+        let sum = 0;
+        for (const x of v.voxels) sum += x;
+        return { dims: v.dims, sum };
+      });
+    };
+    const fileSum = (nifti) => nifti.data.reduce((a, b) => a + b, 0);
+
+    step('a real CT as DICOM series');
+    const dicom = await open('realct/example_ct_dicom');
+    const decoded = readNifti(`${realctDir}/example_ct_dicom_hu.nii.gz`);
+    assert.deepEqual(dicom.dims, decoded.dims, 'the DICOM series has its 512 x 512 x 20 voxels');
+    assert.equal(dicom.sum, fileSum(decoded), 'the same HU as the series decoded to NIfTI');
+    await page.screenshot({ path: `${outDir}/07-realct-dicom.png` });
+
+    step('a real CT as NIfTI, a line across its labelled structures');
+    const ct = await open('realct/example_ct.nii.gz');
+    const ctFile = readNifti(`${realctDir}/example_ct.nii.gz`), soi = readNifti(`${realctDir}/example_ct_soi.nii.gz`);
+    assert.deepEqual(ct.dims, ctFile.dims, 'the NIfTI has its voxels');
+    assert.equal(ct.sum, fileSum(ctFile), 'the same HU as the file');
+    assert.equal(soi.sformCode > 0, true, 'the labels carry an sform');
+    const names = ['background', 'artery', 'bone', 'kidney', 'liver', 'lung', 'spleen'];
+    // The axial row (in the file's grid) crossing most labelled structures, liver among them.
+    let row = null;
+    const [sx, sy, sz] = soi.dims;
+    for (let k = 0; k < sz; k += 2)
+      for (let j = 0; j < sy; j += 2) {
+        const seen = new Set();
+        let first = -1, last = -1;
+        for (let i = 0; i < sx; ++i) {
+          const l = soi.at(i, j, k);
+          if (l) { seen.add(names[l]); if (first < 0) first = i; last = i; }
+        }
+        if (seen.has('liver') && (!row || seen.size > row.sois.length)) row = { j, k, first, last, sois: [...seen] };
+      }
+    assert.ok(row, 'some axial row of example_ct crosses the liver');
+    const ends = [soi.lps([row.first, row.j, row.k]), soi.lps([row.last, row.j, row.k])];
+    const onPage = await page.evaluate((mm) => {
+      const { state, slices } = window.cbrtf;
+      const idx = mm.map((p) => state.volume.physicalToIndex(p));
+      const cursor = [...state.cursor];
+      cursor[2] = Math.round(idx[0][2]);
+      slices[0].events.onCursor(cursor);
+      return { k: cursor[2], ends: idx.map((i) => slices[0].indexToCanvas(i)) };
+    }, ends);
+    await page.waitForFunction((k) => window.cbrtf.slices[0].slice === k, onPage.k);
+    const b = await axial.boundingBox(), sc = await scaleOf(axial);
+    const [p, q] = onPage.ends.map(([x, y]) => [b.x + x * sc, b.y + y * sc]);
+    await page.evaluate(() => { window.shownBefore = window.cbrtf.state.results.at(-1); });
+    await page.mouse.move(p[0], p[1]);
+    await page.mouse.down();
+    await page.mouse.move(q[0], q[1], { steps: 10 });
+    await page.mouse.up();
+    await page.waitForFunction(() => (window.cbrtf.state.results.at(-1) !== window.shownBefore ||
+      /failed/.test(document.querySelector('#status').textContent)) && dvrIdle());
+    assert.match(await page.locator('#status').innerText(), /done/, 'the query on the real CT succeeded');
+    const real = await page.evaluate(() => ({ sois: window.cbrtf.state.results[0].sois, far: window.cbrtf.state.results[0].far_from_kb,
+      labels: window.cbrtf.state.lines[0].labels.length }));
+    console.log(`e2e: real CT line: labelled ${row.sois.join(', ')}; shown ${real.sois.join(', ')}; far from the KB: ${real.far?.far}`);
+    assert.ok(real.labels > 10, 'the line carries per-sample labels');
+    assert.equal(await page.locator('#found .far').count(), real.far?.far ? 1 : 0, 'the far-from-KB warning is shown exactly when the server flags it');
+    assert.equal(await page.locator('#legend li').count(), await page.locator('#sois .soi').count(), 'the legend follows the TF');
+    await page.screenshot({ path: `${outDir}/08-realct-query.png` });
+  }
 } catch (e) {
   failures.push(e.message);
 } finally {

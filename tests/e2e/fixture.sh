@@ -12,11 +12,15 @@ e2e_data() {
   "$cbrtf" kb features --quiet --kb "$data/kb.sqlite"
 }
 
-# e2e_serve CBRTF DIR OUT: `cbrtf serve` on a free port over DIR's query phantom first and
-# the KB's phantoms; sets $url and $server (the pid) and kills the server on exit.
+# e2e_serve CBRTF DIR OUT [FOLDER...]: `cbrtf serve` on a free port over DIR's query
+# phantom first, the KB's phantoms and any further data folders; sets $url and $server (the
+# pid) and kills the server on exit.
 e2e_serve() {
   local cbrtf=$1 data=$2 out=$3
-  "$cbrtf" serve --kb "$data/kb.sqlite" --data "$data/query" --data "$data/phantoms" --port 0 \
+  shift 3
+  local more=()
+  for folder in "$@"; do more+=(--data "$folder"); done
+  "$cbrtf" serve --kb "$data/kb.sqlite" --data "$data/query" --data "$data/phantoms" "${more[@]}" --port 0 \
     > "$out/serve.out" 2> "$out/serve.err" &
   server=$!
   trap 'kill $server 2>/dev/null || true' EXIT

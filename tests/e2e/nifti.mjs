@@ -1,5 +1,6 @@
-// Just enough NIfTI-1 reading for the e2e test's ground truth: a (gzipped) label image's
-// dimensions and voxels, in file order (x fastest), as ITK and therefore the server read it.
+// Just enough NIfTI-1 reading for the e2e test's ground truth: a (gzipped) image's
+// dimensions and voxels, in file order (x fastest), and a voxel's position in LPS mm from
+// the sform (the files the test reads have one; NIfTI's world is RAS, ITK's LPS).
 import { readFileSync } from 'node:fs';
 import { gunzipSync } from 'node:zlib';
 
@@ -16,5 +17,11 @@ export function readNifti(path) {
   const offset = view.getFloat32(108, true);
   const count = dims[0] * dims[1] * dims[2];
   const data = new type(bytes.buffer.slice(bytes.byteOffset + offset, bytes.byteOffset + offset + count * type.BYTES_PER_ELEMENT));
-  return { dims, data, at: (i, j, k) => data[i + dims[0] * (j + dims[1] * k)] };
+  const srow = [280, 296, 312].map((o) => [0, 1, 2, 3].map((c) => view.getFloat32(o + 4 * c, true)));
+  const ras = (idx) => srow.map((r) => r[0] * idx[0] + r[1] * idx[1] + r[2] * idx[2] + r[3]);
+  return {
+    dims, data, at: (i, j, k) => data[i + dims[0] * (j + dims[1] * k)],
+    sformCode: view.getInt16(254, true),
+    lps: (idx) => { const [x, y, z] = ras(idx); return [-x, -y, z]; },
+  };
 }
