@@ -61,7 +61,10 @@ export function renderMatches(container, result, kb) {
     const soiChips = m.sois.map((s) => el('span', { className: 'chip', textContent: s, style: `border-color:${colourOf(s)}` }));
     const card = el('div', { className: 'match' }, [
       el('div', { className: 'match-head' }, [
-        el('b', { textContent: `#${rank + 1}` }), ` ${m.volume} · ray ${m.ray_id} · ${distances} `, ...soiChips,
+        el('b', { textContent: `#${rank + 1}` }), ` ${m.volume} · ray ${m.ray_id} · `,
+        el('span', { className: 'distances', textContent: distances,
+          title: 'image: CNN feature distance of the co-planar image pairs · DTW: warping distance of the intensity profiles · lower is closer' }),
+        ' ', ...soiChips,
       ]),
       el('div', { className: 'pair' }, [
         el('figure', {}, [el('img', { src: q.images[0], alt: 'query image A' }), el('img', { src: q.images[1], alt: 'query image B' }),

@@ -12,7 +12,7 @@ export class SliceView {
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.worldAxis = worldAxis;
-    this.state = state;   // shared: volume, cursor (voxel index), window, lut, line
+    this.state = state;   // shared: volume, cursor (voxel index), window, lut, lines
     this.events = events;
     this.band = null;     // the rubber band being drawn, in canvas pixels
     this.zoom = 1;        // over the fit of the whole slice
@@ -142,6 +142,7 @@ export class SliceView {
   drawHover() {
     const h = this.hover;
     if (!h) { delete this.canvas.dataset.hu; return; }
+    h[this.frame.normal] = this.slice;  // scrolling under a still pointer
     const hu = this.volume.at(h[0], h[1], h[2]);
     this.canvas.dataset.hu = String(hu);
     const ctx = this.ctx;
