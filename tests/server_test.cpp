@@ -212,6 +212,16 @@ TEST_F(ServerTest, QueryDesignsATransferFunction) {
     EXPECT_TRUE(j["residual"].is_number());
 }
 
+TEST_F(ServerTest, QueryAnswersGoOutUncompressed) {
+    // Brotli at httplib's quality 11 took longer than the query itself.
+    httplib::Client c = client();
+    const auto r = c.Post("/api/query", {{"Accept-Encoding", "gzip, deflate, br"}}, line_.dump(), "application/json");
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json; charset=utf-8");
+    EXPECT_FALSE(r->has_header("Content-Encoding"));
+    EXPECT_EQ(json::parse(r->body).at("sois"), designed().at("sois"));
+}
+
 TEST_F(ServerTest, BadQueriesAre400) {
     expectError(client().Post("/api/query", "{\"volume\": ", "application/json"), 400, "malformed JSON");
     expectError(client().Post("/api/query", "[1, 2]", "application/json"), 400, "object");

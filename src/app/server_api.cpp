@@ -154,7 +154,7 @@ TransferFunction transferFunction(const json& j) {
     return transferFunctionFromJson(tf, "tf");
 }
 
-ApiResponse jsonResponse(const json& j) { return {200, "application/json", dumped(j), {}}; }
+ApiResponse jsonResponse(const json& j) { return {200, kJsonType, dumped(j), {}}; }
 
 // Maps what an endpoint throws to a status: ApiError its own, a cbr::Error (bad input) 400,
 // a JSON access error 400, anything else 500.
@@ -178,7 +178,7 @@ ApiResponse answer(F&& f) {
 }  // namespace
 
 ApiResponse errorResponse(int status, const std::string& message) {
-    return {status, "application/json", dumped(json{{"error", message}}), {}};
+    return {status, kJsonType, dumped(json{{"error", message}}), {}};
 }
 
 ServerApi::ServerApi(const fs::path& kbPath, const std::vector<fs::path>& dataDirs) : context_(openQueryContext(kbPath)) {
@@ -381,7 +381,7 @@ ApiResponse ServerApi::query(const std::string& body) {
     return answer([&] {
         const json j = parseBody(body);
         const auto v = volume(text(j, "volume"));
-        return ApiResponse{200, "application/json", designJson(*v, point(j, "from"), point(j, "to"), textOr(j, "targets")), {}};
+        return ApiResponse{200, kJsonType, designJson(*v, point(j, "from"), point(j, "to"), textOr(j, "targets")), {}};
     });
 }
 
@@ -398,7 +398,7 @@ ApiResponse ServerApi::pick(const std::string& body) {
             throw Error(e.reason(), "x/y");
         }
         if (!ray) throw Error("the ray misses the volume", "x/y");
-        return ApiResponse{200, "application/json", designJson(*v, ray->entry(), ray->exit(), textOr(j, "targets")), {}};
+        return ApiResponse{200, kJsonType, designJson(*v, ray->entry(), ray->exit(), textOr(j, "targets")), {}};
     });
 }
 

@@ -23,9 +23,15 @@
 
 namespace cbr {
 
+// JSON answers, with the charset named. httplib compresses a body whose type is exactly
+// "application/json", with brotli at quality 11 when the browser accepts it: 0.6 s for a
+// 0.5 MB query answer that is mostly base64 PNGs, which hardly compress. With the charset
+// the type is not on httplib's list and the answer goes out as it is.
+inline constexpr const char* kJsonType = "application/json; charset=utf-8";
+
 struct ApiResponse {
     int status = 200;
-    std::string contentType = "application/json";
+    std::string contentType = kJsonType;
     std::string body;
     std::vector<std::pair<std::string, std::string>> headers;
 };
