@@ -6,19 +6,14 @@
 // in the same page. Writes a Markdown table. Usage: node web_speed.mjs URL OUT.md
 import { writeFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
-import { launchChromium } from '../tests/e2e/browser.mjs';
+import { defineDvrIdle, launchChromium } from '../tests/e2e/browser.mjs';
 
 const [url, outPath] = process.argv.slice(2);
 const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2; };
 const browser = await launchChromium();
 const page = await browser.newPage({ viewport: { width: 1920, height: 1080 } });
 page.setDefaultTimeout(120000);
-await page.addInitScript(() => {
-  window.dvrIdle = () => {
-    const d = window.cbrtf?.dvr, c = document.querySelector('#dvr');
-    return d && !d.inFlight && !d.pending && c.dataset.lastFrame === 'full' && c.dataset.frameSize === `${c.width}x${c.height}`;
-  };
-});
+await defineDvrIdle(page);
 await page.goto(url);
 await page.waitForFunction(() => window.cbrtf?.state.volume && Number(document.querySelector('#dvr').dataset.frames) >= 1 && dvrIdle());
 const dims = await page.evaluate(() => window.cbrtf.state.volume.dims);

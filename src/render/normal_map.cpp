@@ -1,6 +1,7 @@
 #include "render/normal_map.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 
@@ -51,7 +52,8 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
     const std::size_t sy = std::size_t(nx), sz = std::size_t(nx) * ny;
     const float* v = ct.voxels.data();
     // encodeNormal's arithmetic in float, four voxels at a time, for the tens of millions of
-    // voxels of a CT.
+    // voxels of a CT. encodeNormal itself stays in double: there the code of a direction does
+    // not depend on the vector's length, which float rounding breaks at the odd level edge.
     using F4 = float __attribute__((vector_size(16)));
     using I4 = int __attribute__((vector_size(16)));
     constexpr float kHalfSpan = 0.5f * (kNormalLevels - 1), kFlat2 = 1e-6f;
@@ -61,8 +63,9 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
         gx = flip ? -gx : gx;
         gy = flip ? -gy : gy;
         gz = flip ? -gz : gz;
-        const I4 flat = !(gx * gx + gy * gy + gz * gz >= kFlat2);
         const F4 l1 = (gx < zero ? -gx : gx) + (gy < zero ? -gy : gy) + gz;
+        // As encodeNormal: short, or not finite (differences of huge voxels overflow).
+        const I4 flat = !(gx * gx + gy * gy + gz * gz >= kFlat2 && l1 <= zero + FLT_MAX);
         const F4 s = kHalfSpan / (flat ? zero + 1 : l1);
         const I4 u = __builtin_convertvector((gx + gy) * s + (kHalfSpan + 0.5f), I4);
         const I4 w = __builtin_convertvector((gx - gy) * s + (kHalfSpan + 0.5f), I4);

@@ -261,6 +261,9 @@ void renderTileOf(const Frame& f, int tx, int ty, bool shade) {
         renderTile<false>(f, tx, ty);
 }
 
+// Whether a frame shades from the volume's NormalMap (else it needs none).
+bool usesNormalMap(const RenderOptions& o) { return o.shading && !o.smoothNormals; }
+
 void checkOptions(const RenderOptions& o, const Camera& camera) {
     if (!std::isfinite(o.earlyTermination) || !(o.earlyTermination > 0 && o.earlyTermination <= 1))
         throw Error("early termination threshold must be in (0, 1]", "earlyTermination");
@@ -299,7 +302,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
     const Material& m = options.material;
     const std::vector<float> powTable = options.shading ? specularTable(m.specularPower) : std::vector<float>{};
     const Geometry& g = ct.geom;
-    const bool nearest = options.shading && !options.smoothNormals;
+    const bool nearest = usesNormalMap(options);
     // A headlight along the view axis for every pixel (for a perspective camera, rays off its
     // centre see it a little obliquely; smooth normals use each ray's own direction).
     const ShadeTable shade =
@@ -352,7 +355,7 @@ RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& cam
     bricks.dims = ct.geom.dims;
     if (options.emptySpaceSkipping) bricks = buildBrickMap(ct, options.threads);
     NormalMap normals;
-    if (options.shading && !options.smoothNormals) normals = buildNormalMap(ct, options.threads);
+    if (usesNormalMap(options)) normals = buildNormalMap(ct, options.threads);
     return render(ct, bricks, normals, lut, camera, options);
 }
 

@@ -359,14 +359,20 @@ struct PresetRef {
     std::optional<std::string> preset;
 };
 
-PresetRef presetRef(const fs::path& path) {
+// The split alone, by the name's first '#'.
+PresetRef splitPresetRef(const fs::path& path) {
     const std::string name = path.filename().string();
     const auto hash = name.find('#');
-    std::error_code ec;
-    if (hash == std::string::npos || fs::exists(path, ec)) return {path, std::nullopt};
+    if (hash == std::string::npos) return {path, std::nullopt};
     PresetRef ref{path.parent_path() / name.substr(0, hash), name.substr(hash + 1)};
     if (ref.preset->empty()) throw Error("no preset name after '#'", path.string());
     return ref;
+}
+
+PresetRef presetRef(const fs::path& path) {
+    std::error_code ec;
+    if (fs::exists(path, ec)) return {path, std::nullopt};
+    return splitPresetRef(path);
 }
 
 // ---- JSON helpers ----
@@ -710,12 +716,7 @@ TransferFunction importTransferFunctionText(const std::string& text, const std::
     // Only the name's last part counts, and nothing is looked up on disk: the text is all.
     const std::string name = fs::path(fileName).filename().string();
     if (name.empty()) throw Error("no file name", "file");
-    const auto hash = name.find('#');
-    LoadedFile f{{name.substr(0, hash), std::nullopt}, text, name, TfFormat::cbrtf};
-    if (hash != std::string::npos) {
-        f.ref.preset = name.substr(hash + 1);
-        if (f.ref.preset->empty()) throw Error("no preset name after '#'", name);
-    }
+    LoadedFile f{splitPresetRef(name), text, name, TfFormat::cbrtf};
     f.format = detectTfFormat(f.ref.file, f.text);
     checkPresetRef(f);
     return transferFunctionOf(f);

@@ -11,7 +11,7 @@
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { createHash } from 'node:crypto';
 import assert from 'node:assert/strict';
-import { launchChromium } from './browser.mjs';
+import { defineDvrIdle, launchChromium } from './browser.mjs';
 import { readNifti } from './nifti.mjs';
 
 const [url, labelsPath, outDir, realctDir] = process.argv.slice(2);
@@ -28,15 +28,7 @@ try {
   const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
   page.on('pageerror', (e) => failures.push(`page error: ${e.message}`));
   page.setDefaultTimeout(120000);
-  // The DVR is idle: its last frame was a full one and nothing is in flight or waiting.
-  await page.addInitScript(() => {
-    window.dvrIdle = () => {
-      const d = window.cbrtf?.dvr;
-      const c = document.querySelector('#dvr');
-      return d && !d.inFlight && !d.pending && c.dataset.lastFrame === 'full' && c.dataset.frameSize === `${c.width}x${c.height}` &&
-        !document.querySelector('#status').classList.contains('busy');
-    };
-  });
+  await defineDvrIdle(page);
 
   step('open the page');
   await page.goto(url);
