@@ -777,6 +777,44 @@ TEST(RenderSampler, GradientIsCentralDifferencesOfTheInterpolant) {
     }
 }
 
+TEST(RenderSampler, FourSamplesAtOnceAreTheSamplesOneByOne) {
+    // The ray march takes one sample alone or four together depending on where skipping left
+    // it, so both must give the same bits, cells and voxel indices, also on the clamped edges.
+    const CtVolume ct = blobVolume(29);
+    const VoxelSampler s(ct);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-0.3f, 1.3f), du(-0.7f, 0.7f);
+    for (int n = 0; n < 2000; ++n) {
+        const Float4 o{u(rng) * 39, u(rng) * 35, u(rng) * 29, 0}, d{du(rng), du(rng), du(rng), 0};
+        const float k0 = float(n % 50);
+        const Float4 k = k0 + Float4{0, 1, 2, 3};
+        FourCells at;
+        const Float4 v = s.four(o, d, k, at);
+        for (int i = 0; i < 4; ++i) {
+            Float4 f;
+            const Int4 c = s.cell(o + k[i] * d, f);
+            ASSERT_EQ(v[i], s.atCell(c, f)) << "sample " << n << "." << i;
+            const Int4 same = at.cell(i) == c;
+            const Int4 sameFraction = at.fraction(i) == f;
+            ASSERT_TRUE(same[0] && same[1] && same[2] && same[3]);
+            ASSERT_TRUE(sameFraction[0] && sameFraction[1] && sameFraction[2]);
+            ASSERT_EQ(at.offset[i], s.offset(c));
+        }
+    }
+}
+
+TEST(RenderSampler, RefusesVolumesTooLargeToAddress) {
+    EXPECT_NO_THROW(checkAddressable({65535, 65536, 1}));
+    EXPECT_NO_THROW(checkAddressable({2048, 2048, 1023}));
+    try {
+        checkAddressable({2048, 2048, 1024});
+        FAIL() << "2^32 voxels were accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.reason(), "a volume of 2^32 voxels or more cannot be ray cast (2048 x 2048 x 1024)");
+        EXPECT_EQ(e.where(), "volume");
+    }
+}
+
 TEST(RenderJitter, OffsetsAreFixedPerPixelAndSpreadOverAStep) {
     double sum = 0;
     int low = 0;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -17,6 +18,13 @@ double sampleStepMm(const Geometry& g, double requestedMm) {
     if (!std::isfinite(requestedMm) || requestedMm < 0) throw Error("sample step must be a positive number of mm", "stepMm");
     if (requestedMm < finest / 100) throw Error("sample step is under 1/100 of the voxel spacing", "stepMm");
     return requestedMm;
+}
+
+void checkAddressable(const std::array<int, 3>& dims) {
+    if (std::uint64_t(dims[0]) * std::uint64_t(dims[1]) * std::uint64_t(dims[2]) >= (std::uint64_t(1) << 32))
+        throw Error("a volume of 2^32 voxels or more cannot be ray cast (" + std::to_string(dims[0]) + " x " +
+                        std::to_string(dims[1]) + " x " + std::to_string(dims[2]) + ")",
+                    "volume");
 }
 
 RaySegment raySegment(const Geometry& g, const Ray& unshifted, double stepMm, double startOffset) {

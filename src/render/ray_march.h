@@ -69,6 +69,7 @@ inline float correctedOpacity(float alpha, double stepMm, float referenceStepMm)
 // sampler works on (x, y, z, unused) at once.
 using Float4 = float __attribute__((vector_size(16)));
 using Int4 = int __attribute__((vector_size(16)));
+using UInt4 = unsigned __attribute__((vector_size(16)));
 
 // The nearest LUT entry of an intensity, as every sampler of rays computes it.
 struct BinIndex {
@@ -128,6 +129,21 @@ std::vector<std::uint8_t> subBrickOccupancy(const BrickMap& bricks, const Transf
 std::vector<std::uint8_t> brickDistance(const BrickMap& bricks, const std::vector<std::uint8_t>& occupied);
 
 
+// Four samples taken together, an axis per register (lane k: sample k): their cells (as
+// VoxelSampler::cell gives them), fractions and the voxel index of each cell, for visitors
+// that need more of a sample than its value.
+struct FourCells {
+    Int4 x, y, z;
+    Float4 fx, fy, fz;
+    UInt4 offset;
+    Int4 cell(int k) const { return Int4{x[k], y[k], z[k], 0}; }
+    Float4 fraction(int k) const { return Float4{fx[k], fy[k], fz[k], 0}; }
+};
+
+// Whether a volume of these dims can be ray cast: four samples' voxel indices are computed
+// in 32-bit lanes, so it must have under 2^32 voxels. Throws Error otherwise.
+void checkAddressable(const std::array<int, 3>& dims);
+
 // Trilinear sampling of float voxels with precomputed strides.
 struct VoxelSampler {
     const float* voxels = nullptr;
@@ -140,7 +156,9 @@ struct VoxelSampler {
         : voxels(ct.voxels.data()), nx(ct.geom.dims[0]), ny(ct.geom.dims[1]), nz(ct.geom.dims[2]),
           sy(std::size_t(ct.geom.dims[0])), sz(std::size_t(ct.geom.dims[0]) * std::size_t(ct.geom.dims[1])),
           lastCell{float(nx - 2), float(ny - 2), float(nz - 2), 0},
-          lastVoxel{float(nx - 1), float(ny - 1), float(nz - 1), 0} {}
+          lastVoxel{float(nx - 1), float(ny - 1), float(nz - 1), 0} {
+        checkAddressable(ct.geom.dims);
+    }
 
     // The cell holding index-space point p, and p's fraction within it. Along the ray p lies
     // in [0, dims-1] up to rounding, so clamping the cell (not p) is all that is needed.
@@ -155,6 +173,39 @@ struct VoxelSampler {
     float atCell(Int4 c, Float4 f) const {
         const float* v = voxels + offset(c);
         return blend(pairs(v, v + sy), pairs(v + sz, v + sz + sy), f);
+    }
+    // The samples at o + k[i] * d (i = 0..3), each lane computed exactly as cell() and
+    // atCell() compute one sample, with their cells in `at`: an axis per register, so that
+    // the cell arithmetic and the blends along y and x are done once for all four.
+    Float4 four(Float4 o, Float4 d, Float4 k, FourCells& at) const {
+        const Float4 zero{0, 0, 0, 0};
+        const Float4 px = o[0] + k * d[0], py = o[1] + k * d[1], pz = o[2] + k * d[2];
+        auto clamped = [&](Float4 p, float last) {
+            const Float4 c = p > zero ? p : zero;
+            return c < last ? c : zero + last;
+        };
+        at.x = __builtin_convertvector(clamped(px, lastCell[0]), Int4);
+        at.y = __builtin_convertvector(clamped(py, lastCell[1]), Int4);
+        at.z = __builtin_convertvector(clamped(pz, lastCell[2]), Int4);
+        at.fx = px - __builtin_convertvector(at.x, Float4);
+        at.fy = py - __builtin_convertvector(at.y, Float4);
+        at.fz = pz - __builtin_convertvector(at.z, Float4);
+        at.offset = UInt4(at.x) + UInt4(at.y) * unsigned(sy) + UInt4(at.z) * unsigned(sz);
+        std::array<Float4, 4> e;  // per sample, its cell's corners blended along z (as blend())
+        for (int i = 0; i < 4; ++i) {
+            const float* v = voxels + at.offset[i];
+            const Float4 lo = pairs(v, v + sy), hi = pairs(v + sz, v + sz + sy);
+            e[i] = lo + at.fz[i] * (hi - lo);
+        }
+        // Transposed to a corner per register: (x0 y0), (x1 y0), (x0 y1), (x1 y1) of the four.
+        const Float4 t0 = __builtin_shufflevector(e[0], e[1], 0, 4, 1, 5);
+        const Float4 t1 = __builtin_shufflevector(e[2], e[3], 0, 4, 1, 5);
+        const Float4 t2 = __builtin_shufflevector(e[0], e[1], 2, 6, 3, 7);
+        const Float4 t3 = __builtin_shufflevector(e[2], e[3], 2, 6, 3, 7);
+        const Float4 x0y0 = __builtin_shufflevector(t0, t1, 0, 1, 4, 5), x1y0 = __builtin_shufflevector(t0, t1, 2, 3, 6, 7);
+        const Float4 x0y1 = __builtin_shufflevector(t2, t3, 0, 1, 4, 5), x1y1 = __builtin_shufflevector(t2, t3, 2, 3, 6, 7);
+        const Float4 y0 = x0y0 + at.fy * (x0y1 - x0y0), y1 = x1y0 + at.fy * (x1y1 - x1y0);
+        return y0 + at.fx * (y1 - y0);
     }
     // The index of voxel c (non-negative lanes). On x86-64 the two products are one SSE2
     // 32 x 32 -> 64-bit multiply of lanes 0 and 2, which needs sy and sz below 2^32 (a
@@ -253,13 +304,6 @@ struct SkipMap {
     const std::uint8_t* subOccupied = nullptr;
 };
 
-// The cells and fractions (VoxelSampler::cell) of four samples taken together, for visitors
-// that need more of a sample than its value.
-struct FourCells {
-    std::array<Int4, 4> cell;
-    std::array<Float4, 4> fraction;
-};
-
 // One ray's march, front to back, a step at a time: a jump over empty bricks (and the empty
 // bricks around them), or up to four samples, each passed to visit(hu, p) -> keep going,
 // with p the index-space position; or, where the visitor has it, four at once to
@@ -300,36 +344,38 @@ public:
             const int reach = skip.distance[at];
             if (reach) return jump(emptyExit(b, float(reach), float(BrickMap::kBrick)));
             if (skip.subOccupied) {
-                const Int4 h = c >> BrickMap::kSubShift, odd = h & 1;
-                const int exit = emptyExit(h, 1, float(BrickMap::kBrick / 2));
-                if (!(skip.subOccupied[at] >> (odd[0] | odd[1] << 1 | odd[2] << 2) & 1)) return jump(exit);
+                const unsigned mask = skip.subOccupied[at];
+                // A brick whose octants are all occupied is marched whole, as without masks.
+                const Int4 h = c >> BrickMap::kSubShift;
+                const int exit = mask == 0xFF ? emptyExit(b, 1, float(BrickMap::kBrick))
+                                              : emptyExit(h, 1, float(BrickMap::kBrick / 2));
+                if (!(mask >> octant(h) & 1)) return jump(exit);
                 checked_ = exit > k_ ? exit : k_ + 1;
             } else {
                 const int exit = emptyExit(b, 1, float(BrickMap::kBrick));
                 checked_ = exit > k_ ? exit : k_ + 1;
             }
         }
-        const Float4 p = o_ + kf_ * d_;
-        const Int4 c = s.cell(p, f);
         if (k_ + 3 > last_) {  // the ray's last few samples, one by one
+            const Float4 p = o_ + kf_ * d_;
+            const Int4 c = s.cell(p, f);
             const bool more = visit(s.atCell(c, f), p);
             ++k_;
             kf_ += 1;
             return more && !done();
         }
-        Float4 f1, f2, f3;
         const Float4 k = kf_ + Float4{0, 1, 2, 3};  // the same sums as kf_ + 1 etc., in one add
-        const Float4 p1 = o_ + __builtin_shufflevector(k, k, 1, 1, 1, 1) * d_;
-        const Float4 p2 = o_ + __builtin_shufflevector(k, k, 2, 2, 2, 2) * d_;
-        const Float4 p3 = o_ + __builtin_shufflevector(k, k, 3, 3, 3, 3) * d_;
-        const Int4 c1 = s.cell(p1, f1), c2 = s.cell(p2, f2), c3 = s.cell(p3, f3);
-        const float v = s.atCell(c, f), v1 = s.atCell(c1, f1), v2 = s.atCell(c2, f2), v3 = s.atCell(c3, f3);
-        if constexpr (requires { visit.four(v, v1, v2, v3, FourCells{}); }) {
-            if (!visit.four(v, v1, v2, v3, FourCells{{c, c1, c2, c3}, {f, f1, f2, f3}})) return false;
-        } else if constexpr (requires { visit.four(v, v1, v2, v3); }) {
-            if (!visit.four(v, v1, v2, v3)) return false;
-        } else if (!visit(v, p) || !visit(v1, p1) || !visit(v2, p2) || !visit(v3, p3)) {
-            return false;
+        FourCells at;
+        const Float4 v = s.four(o_, d_, k, at);
+        if constexpr (requires { visit.four(v, at); }) {
+            if (!visit.four(v, at)) return false;
+        } else if constexpr (requires { visit.four(v); }) {
+            if (!visit.four(v)) return false;
+        } else {
+            const auto position = [&](int i) { return o_ + k[i] * d_; };
+            if (!visit(v[0], position(0)) || !visit(v[1], position(1)) || !visit(v[2], position(2)) ||
+                !visit(v[3], position(3)))
+                return false;
         }
         k_ += 4;
         kf_ += 4;
@@ -337,6 +383,15 @@ public:
     }
 
 private:
+    // The octant x + 2y + 4z of sub-brick h within its brick: the parities of its lanes.
+    static int octant(Int4 h) {
+#if defined(__x86_64__)
+        return _mm_movemask_ps(_mm_castsi128_ps(__m128i(h << 31)));  // lane 3 is 0
+#else
+        return (h[0] & 1) | (h[1] & 1) << 1 | (h[2] & 1) << 2;
+#endif
+    }
+
     // Past an empty stretch, to sample `exit` (at least one sample on).
     bool jump(int exit) {
         k_ = exit > k_ ? exit : k_ + 1;

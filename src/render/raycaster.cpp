@@ -80,9 +80,10 @@ struct Shader {
 // Per normal code (NormalMap), (ambient + diffuse |cos|, specular |cos|^power) under a
 // light along `light` (axis-frame components), in 16-bit fixed point of `scale` so that the
 // table (256 KiB) stays in the core's cache beside the volume; a flat voxel, like every
-// unused code, gets |cos| = 1, as Shader::terms gives a sample without a gradient.
+// unused code, gets |cos| = 1, as Shader::terms gives a sample without a gradient. Both
+// terms of a code share one word (diffuse part low), so four samples' terms are four loads.
 struct ShadeTable {
-    std::vector<std::array<std::uint16_t, 2>> terms;
+    std::vector<std::uint32_t> terms;
     std::array<float, 2> scale{0, 0};
 };
 ShadeTable shadeTable(const Material& m, const std::vector<float>& powTable, Vec3 light) {
@@ -95,7 +96,7 @@ ShadeTable shadeTable(const Material& m, const std::vector<float>& powTable, Vec
         const int i = std::min(int(at), kSpecularBins);
         const double p = powTable[std::size_t(i)] + (at - i) * (powTable[std::size_t(i) + 1] - powTable[std::size_t(i)]);
         const double lit = m.ambient + m.diffuse > 0 ? (m.ambient + m.diffuse * c) / (m.ambient + m.diffuse) : 0;
-        return std::array<std::uint16_t, 2>{std::uint16_t(std::lround(65535 * lit)), std::uint16_t(std::lround(65535 * p))};
+        return std::uint32_t(std::lround(65535 * lit)) | std::uint32_t(std::lround(65535 * p)) << 16;
     };
     t.terms.assign(std::size_t(kFlatNormal) + 1, terms(1));
     for (int code = 0; code < kNormalCodes; ++code)
@@ -146,20 +147,24 @@ struct PixelRay {
             if (f->normals) {
                 Float4 fraction;
                 const Int4 c = f->sampler.cell(p, fraction);  // before `fraction` is read
-                const auto& s = f->shade->terms[nearestCode(c, fraction)];
-                lit[0] = float(s[0]) * f->shade->scale[0];
-                spec[0] = float(s[1]) * f->shade->scale[1];
+                const std::uint32_t s = f->shade->terms[nearestCode(c, fraction)];
+                lit[0] = float(s & 0xFFFF) * f->shade->scale[0];
+                spec[0] = float(s >> 16) * f->shade->scale[1];
             } else {
                 const Float4 g = f->sampler.gradient(p);
                 f->shader.terms({g, g, g, g}, light, lit, spec);
             }
-            colour += t * (e * lit[0] + spec[0] * (1 - e[3]));
+            colour = shaded(colour, e, t * lit[0], t * spec[0] * (1 - e[3]));
         } else {  // branch-free: a clear sample adds exactly 0 and keeps t
             colour += t * e;
         }
         t *= e[3];
         return t > f->stopTransmittance;
     }
+    // A shaded sample's colour added at weight w (the transmittance before it): its colour
+    // lit by wLit = w * lit and a specular highlight wSpec = w * spec * opacity, the sums in
+    // the same order for one sample and for four.
+    static Float4 shaded(Float4 c, Float4 e, float wLit, float wSpec) { return c + e * wLit + wSpec; }
     // Four samples, as four calls would composite them, without a branch per sample: the
     // transmittance before each is a product of the ones before, and a sample counts while
     // that is above the stop threshold (as it falls, the counted ones are a prefix), so the
@@ -171,48 +176,52 @@ struct PixelRay {
         const Int4 counts = before > zero + f->stopTransmittance;
         const Float4 w = counts ? before : zero;
         Float4 c = colour;
-        for (int k = 0; k < 4; ++k) {
-            if constexpr (kShade)
-                c += w[k] * (e[k] * lit[k] + spec[k] * (1 - e[k][3]));
-            else
-                c += w[k] * e[k];
+        if constexpr (kShade) {
+            const Float4 alpha = 1 - Float4{e[0][3], e[1][3], e[2][3], e[3][3]};
+            const Float4 wl = w * lit, ws = w * spec * alpha;
+            for (int k = 0; k < 4; ++k) c = shaded(c, e[k], wl[k], ws[k]);
+        } else {
+            for (int k = 0; k < 4; ++k) c += w[k] * e[k];
         }
         colour = c;
         t = counts[3] ? t4 : counts[2] ? t3 : counts[1] ? t2 : t1;  // counts[0]: the ray is live
         return t > f->stopTransmittance;
     }
-    std::array<Float4, 4> entries(float hu0, float hu1, float hu2, float hu3) const {
-        const Int4 b = f->bin.four(Float4{hu0, hu1, hu2, hu3});
+    std::array<Float4, 4> entries(Float4 hu) const {
+        const Int4 b = f->bin.four(hu);
         return {f->table[b[0]], f->table[b[1]], f->table[b[2]], f->table[b[3]]};
     }
-    bool four(float hu0, float hu1, float hu2, float hu3)
+    bool four(Float4 hu)
         requires(!kShade)
     {
-        return composite(entries(hu0, hu1, hu2, hu3), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+        return composite(entries(hu), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
     // Shaded: four clear samples (most of empty and unclassified tissue) change nothing;
     // otherwise all four are shaded, a clear one adding exactly 0.
-    bool four(float hu0, float hu1, float hu2, float hu3, const FourCells& at)
+    bool four(Float4 hu, const FourCells& at)
         requires kShade
     {
-        const std::array<Float4, 4> e = entries(hu0, hu1, hu2, hu3);
+        const std::array<Float4, 4> e = entries(hu);
         if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
         Float4 lit, spec;
         if (f->normals) {
-            for (int k = 0; k < 4; ++k) {
-                const auto& s = f->shade->terms[nearestCode(at.cell[k], at.fraction[k])];
-                lit[k] = float(s[0]);
-                spec[k] = float(s[1]);
-            }
-            return composite(e, lit * f->shade->scale[0], spec * f->shade->scale[1]);
+            // Each sample's nearest voxel: its cell's corner one up along the axes where the
+            // fraction is at least a half (a true comparison lane is all ones).
+            const Float4 half{0.5f, 0.5f, 0.5f, 0.5f};
+            const UInt4 nearest = at.offset - UInt4(at.fx >= half) + (UInt4(at.fy >= half) & unsigned(f->sampler.sy)) +
+                                  (UInt4(at.fz >= half) & unsigned(f->sampler.sz));
+            UInt4 s;
+            for (int k = 0; k < 4; ++k) s[k] = f->shade->terms[f->normals[nearest[k]]];
+            lit = __builtin_convertvector(Int4(s & 0xFFFF), Float4) * f->shade->scale[0];
+            spec = __builtin_convertvector(Int4(s >> 16), Float4) * f->shade->scale[1];
+            return composite(e, lit, spec);
         }
         std::array<Float4, 4> g;
-        VoxelSampler::CellDifferences d = f->sampler.differences(at.cell[0]);
-        g[0] = f->sampler.gradient(d, at.cell[0], at.fraction[0]);
+        VoxelSampler::CellDifferences d = f->sampler.differences(at.cell(0));
+        g[0] = f->sampler.gradient(d, at.cell(0), at.fraction(0));
         for (int k = 1; k < 4; ++k) {
-            const Int4 moved = at.cell[k] != at.cell[k - 1];
-            if (moved[0] | moved[1] | moved[2]) d = f->sampler.differences(at.cell[k]);
-            g[k] = f->sampler.gradient(d, at.cell[k], at.fraction[k]);
+            if (at.offset[k] != at.offset[k - 1]) d = f->sampler.differences(at.cell(k));
+            g[k] = f->sampler.gradient(d, at.cell(k), at.fraction(k));
         }
         f->shader.terms(g, light, lit, spec);
         return composite(e, lit, spec);
