@@ -55,6 +55,11 @@ TEST(Cli, BadInputsGiveOneLineAndNoOutput) {
     expectOneErrorLine(runCbrtf("kb info --kb " + (tmp / "fake.sqlite").string()), "fake.sqlite");
     expectOneErrorLine(runCbrtf("kb info --kb " + (tmp / "missing.sqlite").string()), "missing.sqlite");
     expectOneErrorLine(runCbrtf("kb build --soi liver,liver --out " + kb + " " + (tmp / "empty").string()), "--soi");
+    for (const char* n : {"0", "-3", "4097", "1e9", "many"}) {
+        expectOneErrorLine(runCbrtf("kb build --rays-per-axis " + std::string(n) + " --out " + kb + " " + (tmp / "empty").string()),
+                           "--rays-per-axis");
+        EXPECT_FALSE(fs::exists(kb)) << n;
+    }
 }
 
 TEST(Cli, CorruptVolumeInADatasetFailsWithoutPartialKb) {

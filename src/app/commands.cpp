@@ -31,7 +31,10 @@ int runCli(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
+        // One line, as every other error: CLI11's own report adds a second.
+        std::fprintf(stderr, "cbrtf: error: %s (see --help)\n", e.what());
+        return e.get_exit_code();
     } catch (const Error& e) {
         std::fprintf(stderr, "cbrtf: error: %s\n", forCli(e).what());
         return 1;
