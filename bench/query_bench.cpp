@@ -86,8 +86,35 @@ void BM_ExhaustiveDtwBaseline(benchmark::State& state) {
     }
 }
 
+// The pruned DTW search alone, on the query lines' profiles (sampled once), with where its
+// candidates went per query: the part of a DTW-only query that the KB's size drives.
+void BM_PrunedDtwSearch(benchmark::State& state) {
+    Fixture* f = fixture();
+    if (!f) {
+        state.SkipWithError("set CBRTF_BENCH_KB and CBRTF_BENCH_VOLUME");
+        return;
+    }
+    const PrunedDtwSearch search(f->retriever->kb().profiles, {}, unsigned(state.range(0)));
+    std::vector<std::vector<float>> profiles;
+    for (const auto& [a, b] : f->lines) profiles.push_back(obliqueQuery(f->ct, nullptr, a, b).profile.intensity);
+    PruneStats total;
+    std::size_t i = 0;
+    for (auto _ : state) {
+        PruneStats s;
+        benchmark::DoNotOptimize(search.search(profiles[i++ % profiles.size()], 5, {}, &s));
+        total.abandoned += s.abandoned;
+        total.computed += s.computed;
+        total.valueBound += s.valueBound;
+    }
+    const double n = double(state.iterations());
+    state.counters["computed"] = double(total.computed) / n;
+    state.counters["abandoned"] = double(total.abandoned) / n;
+    state.counters["bounded"] = double(total.valueBound) / n;
+}
+
 }  // namespace
 
+BENCHMARK(BM_PrunedDtwSearch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TwoStageQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_FusedQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_DtwQuery)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
