@@ -36,6 +36,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 # Debian's cpp-httplib is the split build (header + libcpp-httplib.so, with its defines).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# hnswlib (libhnswlib-dev) is header-only, and only src/retrieval/image_index.cpp includes it.
+find_path(HNSWLIB_INCLUDE_DIR hnswlib/hnswlib.h REQUIRED)
 
 # The web page, embedded: regenerated whenever a file under web/ changes.
 file(GLOB_RECURSE CBRTF_WEB_FILES CONFIGURE_DEPENDS web/*.html web/*.js web/*.css web/*.svg)
@@ -103,8 +105,9 @@ cbrtf_module(render
 cbrtf_module(retrieval
   SOURCES src/retrieval/ray_location.cpp src/retrieval/retrieval_kb.cpp src/retrieval/retrieval.cpp
           src/retrieval/confidence.cpp src/retrieval/evaluation.cpp src/retrieval/eval_report.cpp src/retrieval/query.cpp
-          src/retrieval/query_trust.cpp src/retrieval/line_evaluation.cpp
-  PUBLIC cbrtf_profile cbrtf_kb cbrtf_report nlohmann_json::nlohmann_json)
+          src/retrieval/query_trust.cpp src/retrieval/line_evaluation.cpp src/retrieval/image_index.cpp
+  PUBLIC cbrtf_profile cbrtf_kb cbrtf_report nlohmann_json::nlohmann_json
+  PRIVATE ZLIB::ZLIB)
 cbrtf_module(phantom
   SOURCES src/phantom/det_math.cpp src/phantom/random_streams.cpp src/phantom/shapes.cpp
           src/phantom/structure_table.cpp src/phantom/patient.cpp src/phantom/intensities.cpp src/phantom/body_wall.cpp

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config
   libinsighttoolkit5-dev libsqlite3-dev zlib1g-dev libpng-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
-  libopencv-dev libnlopt-cxx-dev libcpp-httplib-dev
+  libopencv-dev libnlopt-cxx-dev libcpp-httplib-dev libhnswlib-dev
 )
 bash scripts/install_packages.sh "${packages[@]}"
 

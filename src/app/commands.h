@@ -14,7 +14,7 @@ namespace cbr {
 int runCli(int argc, char** argv);
 
 void addDataCommands(CLI::App& app);   // phantom, convert (data_commands.cpp)
-void addKbCommands(CLI::App& app);     // kb build|add|info|features (kb_commands.cpp)
+void addKbCommands(CLI::App& app);     // kb build|add|info|check|features|index (kb_commands.cpp)
 void addQueryCommands(CLI::App& app);  // retrieve, query (query_commands.cpp)
 void addTfCommands(CLI::App& app);     // render, tf export|optimise (tf_commands.cpp)
 void addEvalCommands(CLI::App& app);   // evaluate, evaluate-lines (eval_commands.cpp)

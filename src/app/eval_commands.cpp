@@ -27,6 +27,7 @@ void addEvalCommands(CLI::App& app) {
     evaluate->add_option("--band", ev->band, "Sakoe-Chiba band radius for DTW (an approximation; default: none)")->check(CLI::Range(0, 100000));
     evaluate->add_option("--queries", ev->queries, "query with every ray of this KB instead of folds (e.g. real CTs against phantoms)");
     evaluate->add_option("--fusion", ev->fusions, "also fused with these image:location weights, e.g. 1:2.5,2:5")->delimiter(',');
+    evaluate->add_flag("--exact-images", ev->exactImages, "scan every ray in the image stage, ignoring the KB's image index");
     evaluate->add_flag("--force", ev->force, "replace an existing report folder");
     evaluate->callback([ev, methods, extractors] {
         KbEvaluationOptions o = *ev;
@@ -45,6 +46,7 @@ void addEvalCommands(CLI::App& app) {
     lines->add_option("--seed", le->seed, "line seed")->capture_default_str();
     lines->add_option("--method", le->method, "ed, dtw, cnn, two-stage or fused")->capture_default_str();
     lines->add_option("--extractor", le->extractor, "image feature extractor id (default: the KB's first)");
+    lines->add_flag("--exact-images", le->exactImages, "scan every ray in the image stage, ignoring the KB's image index");
     lines->add_flag("--force", le->force, "replace an existing report folder");
     lines->add_flag("--quiet", *quiet, "no progress output");
     lines->callback([le, quiet] {

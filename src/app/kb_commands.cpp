@@ -1,4 +1,5 @@
-// `cbrtf kb build|add|info|features`: the knowledge database's commands.
+// `cbrtf kb build|add|info|check|features|index`: the knowledge database's commands.
+#include <cstdio>
 #include <iostream>
 #include <memory>
 
@@ -7,10 +8,12 @@
 
 #include "app/commands.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "design/kb_features.h"
 #include "features/band_features.h"
 #include "kb/kb_build.h"
 #include "kb/kb_info.h"
+#include "retrieval/image_index.h"
 
 namespace fs = std::filesystem;
 
@@ -21,10 +24,18 @@ struct KbCommandOptions {
     KbBuildOptions build;
     fs::path out, kb;
     std::vector<fs::path> inputs;
-    std::string sois, model;
+    std::string sois, model, extractor;
     bool quiet = false, json = false, volumes = false, builtin = false;
     std::size_t batch = 16;
+    ImageIndexParams index;
 };
+
+// After `kb add` or `kb features`: an index kept from before no longer matches the KB.
+void noteStaleIndex(const fs::path& kb) {
+    if (!KbStore::open(kb, false).imageIndexExtractors().empty())
+        warn("the KB's image index no longer matches its rays and features; rebuild it with `cbrtf kb index --kb " +
+             kb.string() + "`");
+}
 
 void runFeatures(const KbCommandOptions& o) {
     const std::string model = o.builtin || !o.model.empty() ? o.model : defaultExtractorSpec().model;
@@ -73,6 +84,7 @@ void addKbCommands(CLI::App& app) {
     add->callback([o] {
         const auto r = addToKb(o->inputs, o->kb, !o->quiet);
         std::cout << "added " << r.added << " volumes, " << r.skipped << " already present\n";
+        if (r.added) noteStaleIndex(o->kb);
     });
 
     auto* info = kb->add_subcommand("info", "summarise a KB");
@@ -90,7 +102,8 @@ void addKbCommands(CLI::App& app) {
     check->add_option("--kb", o->kb, "KB file")->required();
     check->callback([o] {
         const KbStore store = KbStore::open(o->kb, false);
-        const std::vector<std::string> faults = store.check();
+        std::vector<std::string> faults = store.check();
+        for (std::string& f : imageIndexFaults(store)) faults.push_back(std::move(f));
         for (const std::string& f : faults) std::cout << "fault: " << f << "\n";
         if (!faults.empty())
             throw Error(std::to_string(faults.size()) + (faults.size() == 1 ? " fault" : " faults") + " found", o->kb.string());
@@ -108,7 +121,30 @@ void addKbCommands(CLI::App& app) {
     features->add_flag("--builtin", o->builtin, "the model-free builtin-v1 extractor")->excludes(model);
     features->add_option("--batch", o->batch, "images per forward pass")->capture_default_str()->check(CLI::Range(1, 256));
     features->add_flag("--quiet", o->quiet, "no progress output");
-    features->callback([o] { runFeatures(*o); });
+    features->callback([o] {
+        runFeatures(*o);
+        noteStaleIndex(o->kb);
+    });
+
+    auto* index = kb->add_subcommand(
+        "index", "build the image stage's nearest-neighbour index (HNSW) over one extractor's features and store it in the KB");
+    index->add_option("--kb", o->kb, "KB file")->required();
+    index->add_option("--extractor", o->extractor, "the KB's extractor id (default: its first)");
+    index->add_option("--links", o->index.links, "links per node (hnswlib's M)")->capture_default_str()->check(CLI::Range(2, 1000));
+    index->add_option("--ef-construction", o->index.efConstruction, "candidates kept while inserting a node")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    index->add_flag("--quiet", o->quiet, "no progress output");
+    index->callback([o] {
+        KbStore store = KbStore::open(o->kb, true);
+        ImageIndexParams p = o->index;
+        p.progress = !o->quiet;
+        const KbIndexReport r = indexKb(store, o->extractor, p);
+        char line[256];
+        std::snprintf(line, sizeof line, "stored the image index of %s: %zu rays, %.1f MB, built in %.1f s\n",
+                      r.extractorId.c_str(), r.rays, r.bytes / 1e6, r.seconds);
+        std::cout << line;
+    });
 }
 
 }  // namespace cbr

@@ -28,7 +28,7 @@ namespace {
 struct LineOptions {
     fs::path kb, volume;
     std::string from, to, method = "fused", extractor;
-    bool extend = false;
+    bool extend = false, exactImages = false;
 };
 
 void addLineOptions(CLI::App* cmd, LineOptions& o, const std::string& methodHelp) {
@@ -39,10 +39,11 @@ void addLineOptions(CLI::App* cmd, LineOptions& o, const std::string& methodHelp
     cmd->add_option("--method", o.method, methodHelp)->capture_default_str();
     cmd->add_option("--extractor", o.extractor, "the KB's extractor id (default: its first)");
     cmd->add_flag("--extend", o.extend, "use the whole line through the volume, not just the segment");
+    cmd->add_flag("--exact-images", o.exactImages, "scan every ray in the image stage, ignoring the KB's image index");
 }
 
 QueryContext openContext(const LineOptions& o, RetrievalMethod method) {
-    return openQueryContext(o.kb, {usesImages(method), o.extractor, {}, 0});
+    return openQueryContext(o.kb, {usesImages(method), o.extractor, {}, 0, o.exactImages});
 }
 
 std::string formatVec(Vec3 v) {

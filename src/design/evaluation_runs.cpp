@@ -13,6 +13,7 @@
 #include "report/bar_chart.h"
 #include "retrieval/eval_report.h"
 #include "retrieval/evaluation.h"
+#include "retrieval/image_index.h"
 #include "retrieval/line_evaluation.h"
 #include "retrieval/retrieval_kb.h"
 #include "volume/dataset.h"
@@ -93,7 +94,8 @@ std::string evaluateKb(const KbEvaluationOptions& o) {
             if (e == 0 || usesImages(m.method)) run.push_back(m);
         DtwOptions dtw;
         dtw.bandRadius = o.band;
-        const Retriever retriever(loadRetrievalKb(kb, extractors[e]), dtw);
+        Retriever retriever(loadRetrievalKb(kb, extractors[e]), dtw);
+        if (!o.exactImages) attachStoredImageIndex(retriever, kb);
         std::optional<RetrievalKb> queries;
         if (!o.queries.empty()) queries = loadRetrievalKb(KbStore::open(o.queries, false), extractors[e]);
         EvalOptions eo;
@@ -121,7 +123,7 @@ std::string evaluateLinesOf(const LineEvaluationOptions& o) {
     for (const auto& input : o.data)
         for (auto& c : discoverCases(input)) cases.push_back(std::move(c));
     StagedFolder folder(o.out, o.force);
-    QueryContext c = openQueryContext(o.kb, {usesImages(lo.retrieval.method), o.extractor, {}, 0});
+    QueryContext c = openQueryContext(o.kb, {usesImages(lo.retrieval.method), o.extractor, {}, 0, o.exactImages});
     std::vector<LineEvalResult> results;
     for (const CaseSpec& spec : cases) {
         const LabelledVolume v = loadCase(spec, c.kb.vocab(), StructureTable::defaults());

@@ -21,6 +21,7 @@ struct KbEvaluationOptions {
     std::filesystem::path queries;        // query with every ray of this KB instead of folds
     int band = -1;                        // Sakoe-Chiba band radius for DTW; -1: none
     std::vector<std::string> fusions;     // "image:location" weight pairs for the fused method
+    bool exactImages = false;             // ignore the KB's image index: scan every ray
     bool force = false;
 };
 
@@ -34,6 +35,7 @@ struct LineEvaluationOptions {
     std::string method = "fused", extractor;
     int lines = 50;
     std::uint64_t seed = 1;
+    bool exactImages = false;  // ignore the KB's image index: scan every ray
     bool force = false, progress = true;
 };
 

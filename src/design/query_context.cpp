@@ -2,6 +2,7 @@
 #include "design/query_context.h"
 
 #include "core/error.h"
+#include "retrieval/image_index.h"
 #include "retrieval/retrieval_kb.h"
 
 namespace cbr {
@@ -26,7 +27,9 @@ QueryContext openQueryContext(const std::filesystem::path& kb, const QueryContex
         c.extractorInfo = kbExtractor(c.kb, o.extractorId);
         c.extractor = extractorForKb(*c.extractorInfo);
     }
-    c.retriever = std::make_unique<const Retriever>(loadRetrievalKb(c.kb, c.extractorId()), o.dtw, o.threads);
+    auto retriever = std::make_unique<Retriever>(loadRetrievalKb(c.kb, c.extractorId()), o.dtw, o.threads);
+    if (o.images && !o.exactImages) attachStoredImageIndex(*retriever, c.kb);
+    c.retriever = std::move(retriever);
     std::vector<std::vector<LabelIntensityStats>> perVolume;
     for (KbVolumeRecord& v : c.kb.volumes()) {
         c.volumeNames[v.id] = v.name;

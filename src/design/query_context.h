@@ -24,13 +24,15 @@ struct QueryContextOptions {
     std::string extractorId;   // the KB's extractor to use; empty: its first
     DtwOptions dtw;
     unsigned threads = 0;      // per query's profile search (core/parallel.h: 0 = all cores)
+    // Ignore the KB's image index (retrieval/image_index.h) and scan every ray: the reference.
+    bool exactImages = false;
 };
 
 struct QueryContext {
     KbStore kb;
     std::optional<ExtractorInfo> extractorInfo;    // set when images were asked for
     std::unique_ptr<FeatureExtractor> extractor;   // likewise; extract() is not thread-safe
-    std::unique_ptr<const Retriever> retriever;
+    std::unique_ptr<const Retriever> retriever;  // with the KB's image index when it has one
     std::vector<SoiIntensityStats> kbStats;
     std::map<std::int64_t, std::string> volumeNames;  // KB volume id -> name
 
@@ -40,7 +42,8 @@ struct QueryContext {
 };
 
 // Throws Error naming the KB when it cannot be opened, is empty, or lacks the features asked
-// for, and naming the model when the extractor found now differs from the KB's.
+// for, or when its image index for them is stale, foreign or damaged; and naming the model
+// when the extractor found now differs from the KB's.
 QueryContext openQueryContext(const std::filesystem::path& kb, const QueryContextOptions& options = {});
 
 // The KB's image extractor with id `wanted`, or its first one; throws naming the KB.

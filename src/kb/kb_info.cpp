@@ -30,6 +30,11 @@ std::string formatKbInfo(const KbSummary& s) {
     if (s.featuresPerExtractor.empty())
         out += "features: none\n";
     for (const auto& [id, n] : s.featuresPerExtractor) out += "features " + id + ": " + std::to_string(n) + " vectors\n";
+    for (const auto& [id, bytes] : s.imageIndexBytes) {
+        char line[256];
+        std::snprintf(line, sizeof line, "image index %s: %.1f MB\n", id.c_str(), bytes / 1e6);
+        out += line;
+    }
     return out;
 }
 
@@ -53,7 +58,8 @@ nlohmann::json kbInfoJson(const KbSummary& s) {
             {"vocabulary", s.vocab.names},
             {"ray_params", {{"rays_per_axis", s.params.raysPerAxis}, {"step_mm", s.params.stepMm}, {"min_run", s.params.minRun}}},
             {"soi_occurrences", s.raysPerSoi},
-            {"features", s.featuresPerExtractor}};
+            {"features", s.featuresPerExtractor},
+            {"image_index_bytes", s.imageIndexBytes}};
 }
 
 }  // namespace cbr

@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <random>
 
 #include <nlohmann/json.hpp>
 
@@ -56,6 +58,17 @@ CREATE TABLE features(
 CREATE TABLE ray_features(         -- per-ray features of the ray's band in each co-planar image
   extractor TEXT NOT NULL REFERENCES extractors(id), ray_id INTEGER NOT NULL REFERENCES rays(id),
   vec_a BLOB NOT NULL, vec_b BLOB NOT NULL, PRIMARY KEY(extractor, ray_id));
+)SQL";
+
+// Image-stage indexes came after schema 3: KBs made before have no such table until their
+// first index is stored, and readers take a missing table as no index.
+const char* kImageIndexTable = R"SQL(
+CREATE TABLE IF NOT EXISTS image_index(
+  extractor TEXT PRIMARY KEY,      -- the image features it indexes
+  kb_uid TEXT NOT NULL,            -- meta 'kb_uid' of the KB it was built on
+  fingerprint TEXT NOT NULL,       -- of the rays and features it indexes
+  params TEXT NOT NULL,            -- JSON: how it was built
+  data BLOB NOT NULL);
 )SQL";
 
 class Stmt {
@@ -239,6 +252,11 @@ struct KbStore::Impl {
         Stmt s(db, "INSERT OR REPLACE INTO meta(key, value) VALUES(?, ?)", where());
         s.bind(1, key).bind(2, value).run();
     }
+    bool hasTable(const std::string& name) {
+        Stmt s(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?", where());
+        s.bind(1, name);
+        return s.step() && s.i64(0) > 0;
+    }
 };
 
 KbStore::KbStore(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -263,6 +281,7 @@ KbStore KbStore::create(const fs::path& path, const SoiVocabulary& vocab, const 
     impl->exec("PRAGMA foreign_keys = ON");
     impl->exec("BEGIN");
     impl->exec(kSchema);
+    impl->exec(kImageIndexTable);
     impl->putMeta("application", kKbApplication);
     impl->putMeta("schema_version", std::to_string(kKbSchemaVersion));
     impl->putMeta("vocabulary", json(vocab.names).dump());
@@ -565,6 +584,66 @@ std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> KbStor
     return out;
 }
 
+std::string KbStore::uid() const {
+    Stmt s(impl_->db, "SELECT value FROM meta WHERE key = 'kb_uid'", impl_->where());
+    return s.step() ? s.text(0) : "";
+}
+
+namespace {
+
+// 128 random bits in hex: an identity, not a result, so it takes no seed.
+std::string newUid() {
+    std::random_device rd;
+    std::string out;
+    char b[9];
+    for (int i = 0; i < 4; ++i) {
+        std::snprintf(b, sizeof b, "%08x", unsigned(rd()));
+        out += b;
+    }
+    return out;
+}
+
+}  // namespace
+
+std::string KbStore::putImageIndex(KbImageIndex index) {
+    Impl& m = *impl_;
+    if (index.extractorId.empty() || index.data.empty()) throw Error("an image index needs an extractor id and bytes", m.where());
+    m.exec("BEGIN IMMEDIATE");
+    try {
+        index.kbUid = uid();
+        if (index.kbUid.empty()) {
+            index.kbUid = newUid();
+            m.putMeta("kb_uid", index.kbUid);
+        }
+        m.exec(kImageIndexTable);
+        Stmt put(m.db, "INSERT OR REPLACE INTO image_index(extractor, kb_uid, fingerprint, params, data) VALUES(?, ?, ?, ?, ?)",
+                 m.where());
+        put.bind(1, index.extractorId).bind(2, index.kbUid).bind(3, index.fingerprint).bind(4, index.params);
+        put.blob(5, index.data.data(), index.data.size()).run();
+        m.exec("COMMIT");
+    } catch (...) {
+        sqlite3_exec(m.db, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+    }
+    return index.kbUid;
+}
+
+std::optional<KbImageIndex> KbStore::imageIndex(const std::string& extractorId) const {
+    if (!impl_->hasTable("image_index")) return std::nullopt;
+    Stmt s(impl_->db, "SELECT kb_uid, fingerprint, params, data FROM image_index WHERE extractor = ?", impl_->where());
+    s.bind(1, extractorId);
+    if (!s.step()) return std::nullopt;
+    return KbImageIndex{extractorId, s.text(0), s.text(1), s.text(2), s.vec<unsigned char>(3)};
+}
+
+std::vector<std::string> KbStore::imageIndexExtractors() const {
+    std::vector<std::string> out;
+    if (!impl_->hasTable("image_index")) return out;
+    Stmt s(impl_->db, "SELECT extractor FROM image_index ORDER BY extractor", impl_->where());
+    while (s.step()) out.push_back(s.text(0));
+    return out;
+}
+
 KbSummary KbStore::summary() const {
     KbSummary k;
     k.schemaVersion = kKbSchemaVersion;
@@ -587,6 +666,10 @@ KbSummary KbStore::summary() const {
            "(SELECT count(*) FROM ray_features r WHERE r.extractor = e.id) FROM extractors e ORDER BY e.id",
            impl_->where());
     while (f.step()) k.featuresPerExtractor[f.text(0)] = f.i64(1);
+    if (impl_->hasTable("image_index")) {
+        Stmt x(impl_->db, "SELECT extractor, length(data) FROM image_index ORDER BY extractor", impl_->where());
+        while (x.step()) k.imageIndexBytes[x.text(0)] = std::uint64_t(x.i64(1));
+    }
     std::error_code ec;
     k.fileBytes = fs::file_size(impl_->path, ec);
     return k;

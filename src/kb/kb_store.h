@@ -1,7 +1,9 @@
 // The knowledge database: one SQLite file holding the schema version, the SOI vocabulary
 // and ray parameters, the volumes (source, geometry, per-SOI intensity statistics), the
 // deduplicated co-planar slice images, the rays (geometry, profiles, SOI sets) and image
-// features keyed by extractor id. SQLite stays inside kb_store.cpp.
+// features keyed by extractor id, and the image-stage indexes built over those features (as
+// opaque bytes: retrieval/image_index.h makes and reads them). SQLite stays inside
+// kb_store.cpp.
 #pragma once
 
 #include <cstdint>
@@ -37,12 +39,23 @@ struct KbSummary {
     std::int64_t volumes = 0, images = 0, rays = 0;
     std::map<std::string, std::int64_t> raysPerSoi;      // rays containing each SOI
     std::map<std::string, std::int64_t> featuresPerExtractor;
+    std::map<std::string, std::uint64_t> imageIndexBytes;  // per extractor with a stored index
     std::uint64_t fileBytes = 0;
 };
 
 struct RayFeatureRow {
     std::int64_t rayId = 0;
     std::vector<float> a, b;  // the ray's band in image A and in image B
+};
+
+// An image-stage index as the KB stores it: its bytes and what they were built from, so a
+// reader can tell an index of this KB's current content from a stale or foreign one.
+struct KbImageIndex {
+    std::string extractorId;  // the image features it indexes
+    std::string kbUid;        // uid() of the KB it was built on
+    std::string fingerprint;  // of the rays and features it indexes, as its builder computed it
+    std::string params;       // JSON: how it was built
+    std::vector<unsigned char> data;
 };
 
 struct KbRay {
@@ -98,6 +111,16 @@ public:
     // transaction; and reading them back (empty when the extractor has none).
     void putRayFeatures(const ExtractorInfo& info, const std::vector<RayFeatureRow>& rows);
     std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> rayFeatures(const std::string& extractorId) const;
+
+    // The KB's identity, given (at random) when its first image index is stored; "" before.
+    // Copies of the file share it; `kb build` makes a new KB and so a new one.
+    std::string uid() const;
+    // Stores `index` under its extractor (replacing an earlier one) in one transaction,
+    // stamped with uid(), which it first creates when the KB has none. Returns the uid.
+    std::string putImageIndex(KbImageIndex index);
+    // The stored index of an extractor, if any (the bytes unchecked: the reader checks them).
+    std::optional<KbImageIndex> imageIndex(const std::string& extractorId) const;
+    std::vector<std::string> imageIndexExtractors() const;
 
 private:
     struct Impl;

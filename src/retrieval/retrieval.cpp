@@ -1,5 +1,5 @@
-// Retrieval methods. Exhaustive scans are cheap here (a few thousand rays); DTW over all
-// rays goes through the exact pruned search.
+// Retrieval methods. The image stage scans every ray, or re-scores an image index's
+// candidates; DTW over all rays goes through the exact pruned search.
 #include "retrieval/retrieval.h"
 
 #include <algorithm>
@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "retrieval/confidence.h"
+#include "retrieval/image_index.h"
 
 namespace cbr {
 namespace {
@@ -24,22 +25,6 @@ double euclidean(const float* a, const float* b, int n) {
 
 bool byDistanceThenId(const std::pair<double, std::size_t>& a, const std::pair<double, std::size_t>& b) {
     return a.first < b.first || (a.first == b.first && a.second < b.second);
-}
-
-// The best `n` rays by image distance among those of the query's axis that `allow` admits.
-std::vector<std::pair<double, std::size_t>> imageStage(const RetrievalKb& kb, const Tiq& q, std::size_t n,
-                                                       const IdFilter& allow, bool withBands = false) {
-    if (!kb.hasFeatures()) throw Error("this method needs image features; load the KB with an extractor");
-    if (!q.featureA || !q.featureB) throw Error("the query has no image features");
-    std::vector<std::pair<double, std::size_t>> all;
-    for (std::size_t i = 0; i < kb.size(); ++i) {
-        if (kb.rays[i].ray.axis != q.axis || (allow && !allow(i))) continue;
-        all.push_back({imageDistance(kb, q, i, withBands), i});
-    }
-    n = std::min(n, all.size());
-    std::partial_sort(all.begin(), all.begin() + n, all.end(), byDistanceThenId);
-    all.resize(n);
-    return all;
 }
 
 double median(std::vector<double> v) {
@@ -120,6 +105,32 @@ Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, unsigned threads)
       ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads),
       dtw_(kb_.profiles, dtw, threads) {}
 
+void Retriever::setImageIndex(std::shared_ptr<const ImageIndex> index) {
+    if (index && &index->kb() != &kb_) throw Error("an image index must be built or loaded over the retriever's own KB");
+    index_ = std::move(index);
+}
+
+std::vector<std::pair<double, std::size_t>> Retriever::imageStage(const Tiq& q, std::size_t n, const IdFilter& allow,
+                                                                  bool withBands, bool exact, std::size_t breadth) const {
+    const RetrievalKb& kb = kb_;
+    if (!kb.hasFeatures()) throw Error("this method needs image features; load the KB with an extractor");
+    if (!q.featureA || !q.featureB) throw Error("the query has no image features");
+    std::vector<std::pair<double, std::size_t>> all;
+    if (index_ && !exact) {
+        for (std::size_t i : index_->candidates(q, withBands, n, breadth ? breadth : kDefaultIndexBreadth, allow))
+            all.push_back({imageDistance(kb, q, i, withBands), i});
+    } else {
+        for (std::size_t i = 0; i < kb.size(); ++i) {
+            if (kb.rays[i].ray.axis != q.axis || (allow && !allow(i))) continue;
+            all.push_back({imageDistance(kb, q, i, withBands), i});
+        }
+    }
+    n = std::min(n, all.size());
+    std::partial_sort(all.begin(), all.begin() + n, all.end(), byDistanceThenId);
+    all.resize(n);
+    return all;
+}
+
 const DistanceReference& Retriever::imageReference(bool withBands) const {
     const int k = withBands ? 1 : 0;
     std::call_once(referenceOnce_[k], [&] { reference_[k] = imageDistanceReference(kb_, withBands); });
@@ -140,20 +151,21 @@ std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, 
             break;
         }
         case RetrievalMethod::cnn:
-            for (const auto& [d, i] : imageStage(kb, q, keep, allow)) out.push_back({i, d, -1});
+            for (const auto& [d, i] : imageStage(q, keep, allow, false, o.exactImages, o.indexBreadth)) out.push_back({i, d, -1});
             break;
         case RetrievalMethod::twoStage: {
             // Re-rank the image stage's N by exact DTW; the pruned search restricted to them
             // returns exactly what computing all N distances would, with fewer of them.
             std::vector<double> imageDist(kb.size(), -1);
-            for (const auto& [d, i] : imageStage(kb, q, std::max<std::size_t>(1, o.topN), allow)) imageDist[i] = d;
+            for (const auto& [d, i] : imageStage(q, std::max<std::size_t>(1, o.topN), allow, false, o.exactImages, o.indexBreadth))
+                imageDist[i] = d;
             for (const Neighbour& n : dtw_.searchKnn(q.profile, keep, [&](std::size_t id) { return imageDist[id] >= 0; }))
                 out.push_back({n.id, imageDist[n.id], n.distance});
             break;
         }
         case RetrievalMethod::fused:
-            out = fusedRerank(kb, q, imageStage(kb, q, std::max<std::size_t>(1, o.topN), allow, true), dtwOptions_, o.fusion,
-                              keep, threads_);
+            out = fusedRerank(kb, q, imageStage(q, std::max<std::size_t>(1, o.topN), allow, true, o.exactImages, o.indexBreadth),
+                              dtwOptions_, o.fusion, keep, threads_);
             break;
     }
     if (out.empty()) throw Error("no KB ray is allowed for this query (empty KB, or every volume excluded)");

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <span>
@@ -56,6 +57,9 @@ struct RetrievalOptions {
     // profile-only methods search every ray unless this is set.
     bool profileSameAxis = false;
     FusionWeights fusion;
+    // The image stage scans every ray even when the retriever has an index: the reference.
+    bool exactImages = false;
+    std::size_t indexBreadth = 0;  // candidates the index searches; 0: kDefaultIndexBreadth
 };
 
 bool usesImages(RetrievalMethod m);  // cnn, two-stage and fused need the query's image features
@@ -66,8 +70,12 @@ struct Match {
     double profileDistance = -1;
 };
 
+class ImageIndex;
+
 // Owns the in-memory KB and the profile searches built over it once (the pruned DTW
-// search precomputes per-ray bounds). Not copyable or movable: the searches point into it.
+// search precomputes per-ray bounds), and optionally an image index over it whose
+// candidates the image stage re-scores exactly instead of scanning every ray
+// (image_index.h). Not copyable or movable: the searches and the index point into it.
 class Retriever {
 public:
     // `threads` (core/parallel.h: 0 all cores) parallelises each query's profile searches
@@ -83,6 +91,15 @@ public:
     const DistanceReference& imageReference(bool withBands) const;
     // Best match first. `allow` keeps rays out (e.g. the query volumes during evaluation).
     std::vector<Match> retrieve(const Tiq& q, const RetrievalOptions& o, const IdFilter& allow = {}) const;
+    // The image stage's best `n` rays of the query's axis that `allow` admits, by exact image
+    // distance (with the ray bands when `withBands`), nearest first (ties by ray): from the
+    // index's candidates when there is one and `exact` is false, else from every ray.
+    std::vector<std::pair<double, std::size_t>> imageStage(const Tiq& q, std::size_t n, const IdFilter& allow,
+                                                           bool withBands, bool exact = false,
+                                                           std::size_t breadth = 0) const;
+    // Throws Error unless `index` was built or loaded over kb().
+    void setImageIndex(std::shared_ptr<const ImageIndex> index);
+    const ImageIndex* imageIndex() const { return index_.get(); }
 
 private:
     RetrievalKb kb_;
@@ -92,6 +109,7 @@ private:
     mutable std::array<DistanceReference, 2> reference_;
     ExhaustiveSearch ed_;
     PrunedDtwSearch dtw_;
+    std::shared_ptr<const ImageIndex> index_;
 };
 
 // Image distance: the sum over the two images of the Euclidean distance of their features;
