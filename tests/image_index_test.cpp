@@ -14,6 +14,7 @@
 #include "design/query_context.h"
 #include "features/file_hash.h"
 #include "kb/kb_build.h"
+#include "retrieval/confidence.h"
 #include "retrieval/image_index.h"
 #include "retrieval/retrieval_kb.h"
 #include "test_support.h"
@@ -192,6 +193,8 @@ TEST(ImageIndex, RoundTripThroughTheKbKeepsTheGraph) {
         EXPECT_EQ(loaded->candidates(q, true, 40, 48), built->candidates(q, true, 40, 48));
     }
     EXPECT_EQ(store.summary().imageIndexBytes.at(kb.extractorId), stored->data.size());
+    EXPECT_DOUBLE_EQ(imageDistanceReference(kb, true, 256, loaded.get()).p99, imageDistanceReference(kb, true).p99)
+        << "the far-from-KB yardstick through the index";
     EXPECT_TRUE(imageIndexFaults(store).empty());
     EXPECT_EQ(store.putImageIndex(built->toStored()), uid) << "the KB keeps its uid";
 }

@@ -608,6 +608,9 @@ std::string newUid() {
 std::string KbStore::putImageIndex(KbImageIndex index) {
     Impl& m = *impl_;
     if (index.extractorId.empty() || index.data.empty()) throw Error("an image index needs an extractor id and bytes", m.where());
+    if (index.data.size() > std::size_t(sqlite3_limit(m.db, SQLITE_LIMIT_LENGTH, -1)))
+        throw Error("the image index (" + std::to_string(index.data.size()) + " bytes) is larger than SQLite stores in one row",
+                    m.where());
     m.exec("BEGIN IMMEDIATE");
     try {
         index.kbUid = uid();

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "retrieval/image_index.h"
 
 namespace cbr {
 
@@ -24,7 +25,7 @@ std::vector<SoiConfidence> soiConfidences(const RetrievalKb& kb, const std::vect
     return out;
 }
 
-DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, std::size_t samples) {
+DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, std::size_t samples, const ImageIndex* index) {
     if (!kb.hasFeatures()) throw Error("the KB was loaded without image features");
     samples = std::min(samples, kb.size());
     std::vector<double> nearest;
@@ -37,9 +38,14 @@ DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, 
         q.featureB = kb.featureB(i);
         if (kb.hasBandFeatures()) q.bandA = kb.bandFeatureA(i), q.bandB = kb.bandFeatureB(i);
         double best = std::numeric_limits<double>::infinity();
-        for (std::size_t j = 0; j < kb.size(); ++j)
-            if (kb.rays[j].volumeId != r.volumeId && kb.rays[j].ray.axis == r.ray.axis)
+        const auto otherVolume = [&](std::size_t j) { return kb.rays[j].volumeId != r.volumeId; };
+        if (index) {
+            for (std::size_t j : index->candidates(q, withBands, 1, kDefaultIndexBreadth, otherVolume))
                 best = std::min(best, imageDistance(kb, q, j, withBands));
+        } else {
+            for (std::size_t j = 0; j < kb.size(); ++j)
+                if (otherVolume(j) && kb.rays[j].ray.axis == r.ray.axis) best = std::min(best, imageDistance(kb, q, j, withBands));
+        }
         if (best < std::numeric_limits<double>::infinity()) nearest.push_back(best);
     }
     DistanceReference ref;

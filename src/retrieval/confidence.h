@@ -27,8 +27,10 @@ std::vector<SoiConfidence> soiConfidences(const RetrievalKb& kb, const std::vect
 
 // The KB's own nearest image distances: for rays spread evenly over the KB, the distance to
 // the nearest ray of the same axis in another volume (image features, plus the ray bands
-// when `withBands`, as the method's image stage computes it).
-DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, std::size_t samples = 256);
+// when `withBands`, as the method's image stage computes it). With `index` (built over
+// `kb`), each nearest ray is sought among its candidates rather than among all rays.
+DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, std::size_t samples = 256,
+                                         const ImageIndex* index = nullptr);
 
 // A query whose best image distance exceeds the reference's 99th percentile is far from
 // the knowledge base: no KB patient looks like it, whatever the SOIs say.

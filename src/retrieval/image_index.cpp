@@ -202,9 +202,19 @@ void checkGraphHeader(const unsigned char* p, std::size_t n, std::size_t rays, c
         std::memcpy(&field, p + at, sizeof field);
         at += sizeof field;
     };
-    take(h.offsetLevel0), take(h.maxElements), take(h.count), take(h.sizePerElement), take(h.labelOffset),
-        take(h.offsetData), take(h.maxLevel), take(h.enterPoint), take(h.maxM), take(h.maxM0), take(h.m), take(h.mult),
-        take(h.efConstruction);
+    take(h.offsetLevel0);
+    take(h.maxElements);
+    take(h.count);
+    take(h.sizePerElement);
+    take(h.labelOffset);
+    take(h.offsetData);
+    take(h.maxLevel);
+    take(h.enterPoint);
+    take(h.maxM);
+    take(h.maxM0);
+    take(h.m);
+    take(h.mult);
+    take(h.efConstruction);
     const std::size_t links0 = h.maxM0 * sizeof(hnswlib::tableint) + sizeof(hnswlib::linklistsizeint);
     const bool ok = h.offsetLevel0 == 0 && h.count == rays && h.maxElements == rays && h.m >= 2 && h.m <= 10000 &&
                     h.maxM == h.m && h.maxM0 == 2 * h.m && h.offsetData == links0 && h.labelOffset == links0 + sizeof(Row) &&

@@ -87,7 +87,8 @@ public:
     const RetrievalKb& kb() const { return kb_; }
     const DtwOptions& dtwOptions() const { return dtwOptions_; }
     // The KB's nearest-distance yardstick for the image stage with or without ray bands,
-    // computed on first use (about a second on a 3840-ray KB) and kept; thread-safe.
+    // computed on first use (about a second on a 3840-ray KB; through the image index when
+    // there is one) and kept; thread-safe.
     const DistanceReference& imageReference(bool withBands) const;
     // Best match first. `allow` keeps rays out (e.g. the query volumes during evaluation).
     std::vector<Match> retrieve(const Tiq& q, const RetrievalOptions& o, const IdFilter& allow = {}) const;
