@@ -5,13 +5,15 @@
 // queries, and in the same process the unpruned exhaustive DTW scan as the baseline the
 // pruned search is measured against. The KB (with features) and an unseen query volume
 // come from $CBRTF_BENCH_KB and $CBRTF_BENCH_VOLUME; bench/query_speed.sh makes both.
-// Queries cycle over 24 lines through the volume's centre; read the medians.
+// Queries cycle over 24 lines through the volume's centre; read the medians. The image
+// stage goes through the KB's image index when it has one (`cbrtf kb index`).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
 #include <memory>
 
 #include "features/extractor.h"
+#include "retrieval/image_index.h"
 #include "retrieval/query.h"
 #include "volume/volume_io.h"
 
@@ -38,6 +40,7 @@ Fixture* fixture() {
         const ExtractorInfo info = x->store->extractors().at(0);
         x->extractor = extractorForKb(info);
         x->retriever = std::make_unique<Retriever>(loadRetrievalKb(*x->store, info.id), DtwOptions{}, 2);
+        attachStoredImageIndex(*x->retriever, *x->store);  // when the KB has one (kb index)
         x->ct = readCtVolume(volume);
         x->body = bodyBoxOfVolume(x->ct);
         const Geometry& g = x->ct.geom;
@@ -63,7 +66,8 @@ void runQueries(benchmark::State& state, RetrievalMethod method) {
         const auto& [a, b] = f->lines[i++ % f->lines.size()];
         benchmark::DoNotOptimize(runQuery(*f->retriever, f->extractor.get(), f->ct, a, b, {method, 40, 5, false, {}}, 1, {}, &f->body));
     }
-    state.SetLabel(std::to_string(f->retriever->kb().size()) + " KB rays");
+    state.SetLabel(std::to_string(f->retriever->kb().size()) + " KB rays" +
+                   (f->retriever->imageIndex() && usesImages(method) ? ", image index" : ""));
 }
 
 void BM_TwoStageQueryWithCnn(benchmark::State& s) { runQueries(s, RetrievalMethod::twoStage); }
