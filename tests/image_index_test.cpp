@@ -1,7 +1,9 @@
 // The image stage's HNSW index (retrieval/image_index.h) on a real phantom KB with builtin
 // features: its candidates against the exact scan (recall@40, the SOIs retrieved), its
 // round trip through the KB, and every way a stored index can be wrong (stale, another
-// KB's, truncated or corrupt bytes) refused in one line with the KB file left as it was.
+// KB's, truncated or corrupt bytes) refused in one line with the KB file left as it was;
+// and the loaded KB's image features, which the index's nodes point into.
+#include <algorithm>
 #include <fstream>
 #include <set>
 #include <sqlite3.h>
@@ -109,6 +111,25 @@ void expectRefused(const fs::path& kb, const std::string& fault) {
 }
 
 }  // namespace
+
+TEST(Retrieval, EachImagesFeaturesAreHeldOnce) {
+    // Rays share their co-planar images: the loaded KB keeps one vector per distinct image,
+    // and every ray reads exactly its own images' stored vectors.
+    const KbStore store = KbStore::open(fixture().kb, false);
+    const std::string extractor = extractorOf(fixture().kb);
+    const RetrievalKb kb = loadRetrievalKb(store, extractor);
+    const auto stored = store.features(extractor);
+    std::set<std::int64_t> images;
+    for (const KbRay& r : kb.rays) images.insert(r.ray.imageA), images.insert(r.ray.imageB);
+    EXPECT_EQ(kb.imageFeatures.size(), images.size() * std::size_t(kb.dim));
+    EXPECT_LT(images.size(), kb.size()) << "the fixture's rays share images";
+    for (std::size_t i = 0; i < kb.size(); ++i) {
+        const std::vector<float>& a = stored.at(kb.rays[i].ray.imageA);
+        const std::vector<float>& b = stored.at(kb.rays[i].ray.imageB);
+        ASSERT_TRUE(std::equal(a.begin(), a.end(), kb.featureA(i))) << "ray " << i;
+        ASSERT_TRUE(std::equal(b.begin(), b.end(), kb.featureB(i))) << "ray " << i;
+    }
+}
 
 TEST(ImageIndex, RecallAt40AgainstTheExactScan) {
     const KbStore store = KbStore::open(fixture().kb, false);

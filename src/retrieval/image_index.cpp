@@ -280,8 +280,9 @@ std::string imageIndexFingerprint(const RetrievalKb& kb) {
     d.addValue(kb.bandDim);
     d.addValue(kb.size());
     for (const KbRay& r : kb.rays) d.addValue(r.id), d.addValue(r.volumeId), d.addValue(r.ray.axis);
-    d.add(kb.featuresA.data(), kb.featuresA.size() * sizeof(float));
-    d.add(kb.featuresB.data(), kb.featuresB.size() * sizeof(float));
+    d.add(kb.imageFeatures.data(), kb.imageFeatures.size() * sizeof(float));
+    d.add(kb.imageA.data(), kb.imageA.size() * sizeof(std::uint32_t));
+    d.add(kb.imageB.data(), kb.imageB.size() * sizeof(std::uint32_t));
     d.add(kb.bandA.data(), kb.bandA.size() * sizeof(float));
     d.add(kb.bandB.data(), kb.bandB.size() * sizeof(float));
     return d.hex();

@@ -1,9 +1,9 @@
 // Loading the KB into retrieval's in-memory form.
 #include "retrieval/retrieval_kb.h"
 
-#include <set>
-
+#include <cstdint>
 #include <map>
+#include <set>
 
 #include "core/error.h"
 #include "features/band_features.h"
@@ -33,15 +33,23 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
     const auto features = kb.features(extractorId);
     r.extractorId = extractorId;
     r.dim = int(features.begin()->second.size());
-    r.featuresA.resize(r.rays.size() * std::size_t(r.dim));
-    r.featuresB.resize(r.rays.size() * std::size_t(r.dim));
-    for (std::size_t i = 0; i < r.rays.size(); ++i) {
-        const auto a = features.find(r.rays[i].ray.imageA), b = features.find(r.rays[i].ray.imageB);
-        if (a == features.end() || b == features.end())
-            throw Error("extractor '" + extractorId + "' has no features for some images; rerun `cbrtf kb features`",
-                        kb.path().string());
-        std::copy(a->second.begin(), a->second.end(), r.featuresA.begin() + i * r.dim);
-        std::copy(b->second.begin(), b->second.end(), r.featuresB.begin() + i * r.dim);
+    std::map<std::int64_t, std::uint32_t> row;  // image id -> its row in imageFeatures
+    auto rowOf = [&](std::int64_t image) {
+        const auto [at, added] = row.try_emplace(image, std::uint32_t(row.size()));
+        if (added) {
+            const auto f = features.find(image);
+            if (f == features.end())
+                throw Error("extractor '" + extractorId + "' has no features for some images; rerun `cbrtf kb features`",
+                            kb.path().string());
+            r.imageFeatures.insert(r.imageFeatures.end(), f->second.begin(), f->second.end());
+        }
+        return at->second;
+    };
+    r.imageA.reserve(r.rays.size());
+    r.imageB.reserve(r.rays.size());
+    for (const KbRay& k : r.rays) {
+        r.imageA.push_back(rowOf(k.ray.imageA));
+        r.imageB.push_back(rowOf(k.ray.imageB));
     }
     const std::string band = storedBandExtractor(kb);
     if (band.empty()) return r;

@@ -28,8 +28,12 @@ struct RetrievalKb {
     ProfileStore profiles;          // profiles[i] = rays[i].ray.profile.intensity
     std::string extractorId;        // empty when loaded without features
     int dim = 0;
-    std::vector<float> featuresA;   // rays.size() x dim: image A (lower normal axis)
-    std::vector<float> featuresB;   // rays.size() x dim: image B
+    // Each distinct co-planar image's feature vector once (images x dim), and per ray the
+    // rows of its image A (lower normal axis) and image B: rays share images, a few per
+    // image at the paper's density and more the denser the KB, so per-ray copies would
+    // cost (2 x rays / images) times the memory.
+    std::vector<float> imageFeatures;
+    std::vector<std::uint32_t> imageA, imageB;
     std::vector<std::int64_t> volumeIds;  // distinct, ascending
     // Ray-band features (features/band_features.h), when the KB has them.
     std::string bandExtractorId;
@@ -38,8 +42,8 @@ struct RetrievalKb {
     std::vector<RayLocation> locations;   // per ray, within its volume's body box
 
     std::size_t size() const { return rays.size(); }
-    const float* featureA(std::size_t ray) const { return featuresA.data() + ray * std::size_t(dim); }
-    const float* featureB(std::size_t ray) const { return featuresB.data() + ray * std::size_t(dim); }
+    const float* featureA(std::size_t ray) const { return imageFeatures.data() + imageA[ray] * std::size_t(dim); }
+    const float* featureB(std::size_t ray) const { return imageFeatures.data() + imageB[ray] * std::size_t(dim); }
     bool hasFeatures() const { return dim > 0; }
     const float* bandFeatureA(std::size_t ray) const { return bandA.data() + ray * std::size_t(bandDim); }
     const float* bandFeatureB(std::size_t ray) const { return bandB.data() + ray * std::size_t(bandDim); }
