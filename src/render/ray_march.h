@@ -307,11 +307,11 @@ struct SkipMap {
 // One ray's march, front to back, a step at a time: a jump over empty bricks (and the empty
 // bricks around them), or up to four samples, each passed to visit(hu, p) -> keep going,
 // with p the index-space position; or, where the visitor has it, four at once to
-// visit.four(hu0, hu1, hu2, hu3) -> keep going (or visit.four(hu0, hu1, hu2, hu3, FourCells)
-// -> keep going), which must act as the four calls would,
-// stopping where one of them would. The values are exactly those of a march without
-// skipping, since each position is computed from its sample number. Four samples are
-// fetched together so that their trilinear loads overlap. Occupancy is looked up once
+// visit.four(hu) -> keep going, hu a Float4 (or visit.four(hu, FourCells) -> keep going),
+// which must act as the four calls would, stopping where one of them would. The values are
+// exactly those of a march without skipping, since each position is computed from its
+// sample number and a sample taken in a group of four equals the one taken alone. Four
+// samples are fetched together so that their trilinear loads overlap. Occupancy is looked up once
 // where the ray enters a brick (or, with sub-brick masks, a sub-brick), not per sample: the
 // samples up to where the ray leaves an occupied one are taken unchecked, so a visitor may
 // also see a few samples of an empty one, which are clear by construction.
