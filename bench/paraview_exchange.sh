@@ -18,9 +18,12 @@ cbrtf=build/cbrtf
 ct=$shared/realct/example_ct.nii.gz
 presets=$shared/slicer/presets.xml
 
-if ! command -v pvbatch >/dev/null || { [ -z "${DISPLAY:-}" ] && ! command -v Xvfb >/dev/null; }; then
+# pvbatch needs python3-paraview, which conflicts with python3-vtk9 (bench/render_vs_vtk.sh's
+# baseline) and is removed when that is installed: check the package, not only the command.
+if ! command -v pvbatch >/dev/null || ! dpkg -s python3-paraview >/dev/null 2>&1 ||
+  { [ -z "${DISPLAY:-}" ] && ! command -v Xvfb >/dev/null; }; then
   apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq paraview xvfb
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq paraview python3-paraview xvfb
 fi
 [ -x "$cbrtf" ] || { cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null && cmake --build build -j "$(nproc)"; }
 for f in "$ct" "$presets"; do [ -f "$f" ] || { echo "paraview_exchange: $f is missing" >&2; exit 1; }; done

@@ -14,10 +14,15 @@ BUILD=${BUILD:-build}
 RUNS=${RUNS:-9}
 out=bench/results/render_vs_vtk
 
-if ! /usr/bin/python3 -c "import vtk" 2>/dev/null || { [ -z "${DISPLAY:-}" ] && ! command -v xvfb-run >/dev/null; }; then
+# The baseline is Debian's VTK (python3-vtk9, VTK 9.1). Debian's python3-paraview conflicts
+# with it and puts ParaView's own VTK build (9.2, about 3x slower in this mapper, measured)
+# under the same "import vtk" (bench/paraview_exchange.sh installs it): swap it back here.
+if ! dpkg -s python3-vtk9 >/dev/null 2>&1 || { [ -z "${DISPLAY:-}" ] && ! command -v xvfb-run >/dev/null; }; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-vtk9 xvfb xauth
 fi
+vtkVersion=$(/usr/bin/python3 -c "import vtk; print(vtk.vtkVersion.GetVTKVersion())")
+vtkPackage="python3-vtk9 $(dpkg-query -W -f='${Version}' python3-vtk9)"
 if [ ! -x "$BUILD/bench/render_frame" ] || [ ! -x "$BUILD/bench/render_bench" ]; then
   cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCBRTF_BENCH=ON >/dev/null
   cmake --build "$BUILD" -j "$(nproc)" --target render_frame render_bench
@@ -77,7 +82,7 @@ Frame: 512 x 512 pixels, orthographic anterior view of a 512 x 512 x 200 float C
 tent TF of \`bench/render_fixture.cpp\` (lung, liver, contrast, bone; opacity per 1 mm),
 trilinear interpolation, black background; unshaded, and shaded with the same Phong material
 on both sides (ambient 0.25, diffuse 0.75, specular 0.35, specular power 20: cbrtf's
-defaults) and a headlight. VTK: \`vtkFixedPointVolumeRayCastMapper\` with the same sample
+defaults) and a headlight. VTK $vtkVersion (Debian's $vtkPackage): \`vtkFixedPointVolumeRayCastMapper\` with the same sample
 distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance adjustment off, 2
 threads, offscreen (Xvfb), its default light (a headlight); shaded, it takes normals from
 a gradient volume it precomputes on the warm-up frame (directions encoded in 2 bytes per voxel). cbrtf:

@@ -414,18 +414,19 @@ TEST(RenderDvr, EmptySpaceSkippingIsExact) {
     CameraSpec s;
     s.width = s.height = 96;
     for (Projection p : {Projection::orthographic, Projection::perspective})
-        for (bool shade : {false, true}) {
-            s.projection = p;
-            s.azimuthDeg = 37;
-            s.elevationDeg = -25;
-            RenderOptions on, off;
-            on.shading = off.shading = shade;
-            off.emptySpaceSkipping = false;
-            const Camera cam = makeCamera(ct.geom, s);
-            const RgbImage a = renderDvr(ct, lut, cam, on), b = renderDvr(ct, lut, cam, off);
-            EXPECT_EQ(maxChannelDifference(a, b), 0);
-            EXPECT_GT(std::count_if(a.rgb.begin(), a.rgb.end(), [](auto v) { return v > 0; }), 500);
-        }
+        for (bool shade : {false, true})
+            for (bool alongAxis : {false, true}) {  // an orthographic front view's rays run along y
+                s.projection = p;
+                s.azimuthDeg = alongAxis ? 0 : 37;
+                s.elevationDeg = alongAxis ? 0 : -25;
+                RenderOptions on, off;
+                on.shading = off.shading = shade;
+                off.emptySpaceSkipping = false;
+                const Camera cam = makeCamera(ct.geom, s);
+                const RgbImage a = renderDvr(ct, lut, cam, on), b = renderDvr(ct, lut, cam, off);
+                EXPECT_EQ(maxChannelDifference(a, b), 0);
+                EXPECT_GT(std::count_if(a.rgb.begin(), a.rgb.end(), [](auto v) { return v > 0; }), 500);
+            }
 }
 
 TEST(RenderDvr, EarlyTerminationChangesAtMostItsThreshold) {
@@ -801,6 +802,38 @@ TEST(RenderSampler, FourSamplesAtOnceAreTheSamplesOneByOne) {
             ASSERT_EQ(at.offset[i], s.offset(c));
         }
     }
+}
+
+TEST(RenderSampler, RaysAlongAnAxisTakeFourSamplesAsAnyRay) {
+    // Views along an index axis take the shorter way to four samples' cells; they must be the
+    // same samples, cells and voxel indices as four() gives, on every axis and the clamped edges.
+    const CtVolume ct = blobVolume(31);
+    const VoxelSampler s(ct);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-0.3f, 1.3f), du(-0.7f, 0.7f);
+    for (int n = 0; n < 3000; ++n) {
+        const int axis = n % 3;
+        const Float4 o{u(rng) * 39, u(rng) * 35, u(rng) * 29, 0};
+        Float4 d{0, 0, 0, 0};
+        d[axis] = n % 7 == 0 ? -0.5f : du(rng);
+        if (d[axis] == 0) continue;
+        const VoxelSampler::AxisRay r = s.axisRay(o, d);
+        ASSERT_EQ(r.axis, axis);
+        const Float4 k = float(n % 60) + Float4{0, 1, 2, 3};
+        FourCells want, got;
+        const Float4 a = s.four(o, d, k, want), b = s.fourAlong(r, k, got);
+        for (int i = 0; i < 4; ++i) {
+            ASSERT_EQ(a[i], b[i]) << "sample " << n << "." << i;
+            const Int4 same = want.cell(i) == got.cell(i);
+            const Int4 sameFraction = want.fraction(i) == got.fraction(i);
+            ASSERT_TRUE(same[0] && same[1] && same[2]);
+            ASSERT_TRUE(sameFraction[0] && sameFraction[1] && sameFraction[2]);
+            ASSERT_EQ(want.offset[i], got.offset[i]);
+        }
+    }
+    // Rays that move along two axes, or none, take four().
+    EXPECT_EQ(s.axisRay(Float4{3, 4, 5, 0}, Float4{0.5f, 0, 0.25f, 0}).axis, -1);
+    EXPECT_EQ(s.axisRay(Float4{3, 4, 5, 0}, Float4{0, 0, 0, 0}).axis, -1);
 }
 
 TEST(RenderSampler, RefusesVolumesTooLargeToAddress) {

@@ -178,19 +178,80 @@ struct VoxelSampler {
     // atCell() compute one sample, with their cells in `at`: an axis per register, so that
     // the cell arithmetic and the blends along y and x are done once for all four.
     Float4 four(Float4 o, Float4 d, Float4 k, FourCells& at) const {
-        const Float4 zero{0, 0, 0, 0};
+        cells(o, d, k, at);
+        return blendFour(at);
+    }
+    // four()'s cells, fractions and voxel indices without the samples.
+    void cells(Float4 o, Float4 d, Float4 k, FourCells& at) const {
         const Float4 px = o[0] + k * d[0], py = o[1] + k * d[1], pz = o[2] + k * d[2];
-        auto clamped = [&](Float4 p, float last) {
-            const Float4 c = p > zero ? p : zero;
-            return c < last ? c : zero + last;
-        };
-        at.x = __builtin_convertvector(clamped(px, lastCell[0]), Int4);
-        at.y = __builtin_convertvector(clamped(py, lastCell[1]), Int4);
-        at.z = __builtin_convertvector(clamped(pz, lastCell[2]), Int4);
+        at.x = __builtin_convertvector(clampCell(px, lastCell[0]), Int4);
+        at.y = __builtin_convertvector(clampCell(py, lastCell[1]), Int4);
+        at.z = __builtin_convertvector(clampCell(pz, lastCell[2]), Int4);
         at.fx = px - __builtin_convertvector(at.x, Float4);
         at.fy = py - __builtin_convertvector(at.y, Float4);
         at.fz = pz - __builtin_convertvector(at.z, Float4);
         at.offset = UInt4(at.x) + UInt4(at.y) * unsigned(sy) + UInt4(at.z) * unsigned(sz);
+    }
+    // What the samples of a ray along one index axis share: on the two axes it does not move
+    // along, every sample's cell and fraction (o + k * 0 is o), and their part of the voxel
+    // index. `axis` is -1 for a ray that moves along more than one axis (or none).
+    struct AxisRay {
+        int axis = -1;
+        float origin = 0, delta = 0, lastCell = 0;  // on the moving axis
+        unsigned stride = 0, base = 0;  // the moving axis' stride and the fixed axes' part of the voxel index
+        Int4 cell{0, 0, 0, 0};          // on the fixed axes (the moving axis' lane unused)
+        Float4 fraction{0, 0, 0, 0};
+    };
+    AxisRay axisRay(Float4 o, Float4 d) const {
+        AxisRay r;
+        const Float4 zero{0, 0, 0, 0};
+        const Int4 moves = d != zero;
+        if ((moves[0] ? 1 : 0) + (moves[1] ? 1 : 0) + (moves[2] ? 1 : 0) != 1) return r;
+        const int a = moves[0] ? 0 : moves[1] ? 1 : 2;
+        const unsigned stride[3] = {1, unsigned(sy), unsigned(sz)};
+        r.axis = a;
+        r.origin = o[a];
+        r.delta = d[a];
+        r.lastCell = lastCell[a];
+        r.stride = stride[a];
+        r.cell = cell(o, r.fraction);
+        r.cell[a] = 0;
+        r.base = unsigned(offset(r.cell));
+        return r;
+    }
+    // four() for a ray along r.axis, lane for lane the same, with the fixed axes' arithmetic
+    // done once per ray instead of once per four samples (3% of a front view's instructions).
+    Float4 fourAlong(const AxisRay& r, Float4 k, FourCells& at) const {
+        const Float4 p = r.origin + k * r.delta;
+        const Int4 c = __builtin_convertvector(clampCell(p, r.lastCell), Int4);
+        const Float4 f = p - __builtin_convertvector(c, Float4);
+        at.x = r.cell[0] + Int4{0, 0, 0, 0};
+        at.y = r.cell[1] + Int4{0, 0, 0, 0};
+        at.z = r.cell[2] + Int4{0, 0, 0, 0};
+        at.fx = r.fraction[0] + Float4{0, 0, 0, 0};
+        at.fy = r.fraction[1] + Float4{0, 0, 0, 0};
+        at.fz = r.fraction[2] + Float4{0, 0, 0, 0};
+        at.offset = r.base + UInt4(c) * r.stride;
+        if (const int a = r.axis; a == 0) {
+            at.x = c;
+            at.fx = f;
+        } else if (a == 1) {
+            at.y = c;
+            at.fy = f;
+        } else {
+            at.z = c;
+            at.fz = f;
+        }
+        return blendFour(at);
+    }
+    // Positions clamped to [0, last] per lane, as cell() clamps one.
+    static Float4 clampCell(Float4 p, float last) {
+        const Float4 zero{0, 0, 0, 0};
+        const Float4 c = p > zero ? p : zero;
+        return c < last ? c : zero + last;
+    }
+    // The four samples of cells `at`: their corners loaded and blended.
+    Float4 blendFour(const FourCells& at) const {
         std::array<Float4, 4> e;  // per sample, its cell's corners blended along z (as blend())
         for (int i = 0; i < 4; ++i) {
             const float* v = voxels + at.offset[i];
@@ -318,9 +379,10 @@ struct SkipMap {
 class RayMarch {
 public:
     RayMarch() = default;  // an empty ray
-    explicit RayMarch(const RaySegment& seg)
+    // A ray of the volume that `s` samples.
+    RayMarch(const RaySegment& seg, const VoxelSampler& s)
         : o_{seg.origin[0], seg.origin[1], seg.origin[2], 0}, d_{seg.delta[0], seg.delta[1], seg.delta[2], 0},
-          k_(seg.first), last_(seg.last), kf_(float(seg.first)), end_(float(seg.last) + 1) {
+          k_(seg.first), last_(seg.last), kf_(float(seg.first)), end_(float(seg.last) + 1), axis_(s.axisRay(o_, d_)) {
         const Float4 zero{0, 0, 0, 0}, ones{1, 1, 1, 1}, forward = d_ > zero ? ones : zero;
         const Float4 infinity{INFINITY, INFINITY, INFINITY, INFINITY};
         inverse_ = d_ != zero ? ones / d_ : zero;
@@ -366,7 +428,7 @@ public:
         }
         const Float4 k = kf_ + Float4{0, 1, 2, 3};  // the same sums as kf_ + 1 etc., in one add
         FourCells at;
-        const Float4 v = s.four(o_, d_, k, at);
+        const Float4 v = axis_.axis >= 0 ? s.fourAlong(axis_, k, at) : s.four(o_, d_, k, at);
         if constexpr (requires { visit.four(v, at); }) {
             if (!visit.four(v, at)) return false;
         } else if constexpr (requires { visit.four(v); }) {
@@ -422,6 +484,7 @@ private:
     float kf_ = 0;  // float(k_), kept alongside to save a conversion per step
     float end_ = 0;  // last_ + 1
     int checked_ = 0;  // samples before this one lie in an occupied block already looked up
+    VoxelSampler::AxisRay axis_;  // for a ray along an index axis, as most views' rays are
 };
 
 // Several rays marched in turn, a step each: one ray's chain of dependent loads and jumps

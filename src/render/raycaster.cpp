@@ -251,7 +251,7 @@ void renderTile(const Frame& f, int tx, int ty) {
             std::array<RayMarch, kRays> marches;
             for (int r = 0; r < n; ++r) {
                 pixels[r] = PixelRay<kShade>(f, i + r, j);
-                marches[r] = RayMarch(pixels[r].seg);
+                marches[r] = RayMarch(pixels[r].seg, f.sampler);
             }
             marchRays(f.sampler, f.skip, marches, pixels);
             for (int r = 0; r < n; ++r) pixels[r].write(i + r, j);

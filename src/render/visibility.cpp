@@ -192,7 +192,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
             std::array<KeptBins, kRays> visitors;
             for (int r = 0; r < n; ++r) {
                 segs[r] = pixelSegment(ct.geom, camera, i + r, j, view.stepMm, options.jitter);
-                marches[r] = RayMarch(segs[r]);
+                marches[r] = RayMarch(segs[r], sampler);
                 streams[r].clear();
                 visitors[r] = {view.kept.data(), bin, &streams[r]};
             }
@@ -284,7 +284,7 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
             std::array<CompositeKept, kRays> visitors;
             for (int r = 0; r < n; ++r) {
                 segs[r] = pixelSegment(ct.geom, camera, i + r, j, step, options.jitter);
-                marches[r] = RayMarch(segs[r]);
+                marches[r] = RayMarch(segs[r], sampler);
                 visitors[r] = {kept.data(), table.data(), bin, stop, v, {}};
             }
             marchRays(sampler, skip, marches, visitors);
