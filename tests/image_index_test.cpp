@@ -131,6 +131,28 @@ TEST(Retrieval, EachImagesFeaturesAreHeldOnce) {
     }
 }
 
+TEST(Retrieval, ProfilesAndBandsAreHeldOnceAsStored) {
+    // The loaded KB streams its rays: each intensity profile lives in `profiles` only (its
+    // ray keeps no copy), and every ray's profile and band vectors are the stored ones.
+    const KbStore store = KbStore::open(fixture().kb, false);
+    const RetrievalKb kb = loadRetrievalKb(store, extractorOf(fixture().kb));
+    const std::vector<KbRay> stored = store.rays();
+    const auto bands = store.rayFeatures(kb.bandExtractorId);
+    ASSERT_EQ(kb.size(), stored.size());
+    ASSERT_TRUE(kb.hasBandFeatures());
+    EXPECT_EQ(kb.profiles.samples.capacity(), kb.profiles.samples.size()) << "reserved, not grown";
+    for (std::size_t i = 0; i < kb.size(); ++i) {
+        EXPECT_EQ(kb.rays[i].ray.profile.intensity.capacity(), 0u) << "ray " << i;
+        const auto p = kb.profiles[i];
+        ASSERT_TRUE(std::equal(p.begin(), p.end(), stored[i].ray.profile.intensity.begin(), stored[i].ray.profile.intensity.end()))
+            << "ray " << i;
+        EXPECT_EQ(kb.rays[i].ray.profile.labels, stored[i].ray.profile.labels);
+        const auto& [a, b] = bands.at(kb.rays[i].id);
+        ASSERT_TRUE(std::equal(a.begin(), a.end(), kb.bandFeatureA(i))) << "ray " << i;
+        ASSERT_TRUE(std::equal(b.begin(), b.end(), kb.bandFeatureB(i))) << "ray " << i;
+    }
+}
+
 TEST(ImageIndex, RecallAt40AgainstTheExactScan) {
     const KbStore store = KbStore::open(fixture().kb, false);
     Retriever r(loadRetrievalKb(store, extractorOf(fixture().kb)));

@@ -141,7 +141,7 @@ TEST(Retrieval, LabelTransferFollowsTheWarpingPath) {
     match.ray.profile.intensity = {0, 0, 500, 500, 500, 0};
     match.ray.profile.labels = {1, 1, 3, 3, 3, 1};
     const std::vector<float> query{0, 500, 500, 0, 0};
-    const auto labels = transferLabels(query, match, {});
+    const auto labels = transferLabels(query, match.ray.profile.intensity, match.ray.profile.labels, {});
     EXPECT_EQ(labels, (std::vector<std::uint8_t>{1, 3, 3, 1, 1}));
 }
 
@@ -248,7 +248,8 @@ TEST(Retrieval, VotedLabelTransferTakesTheMajorityOfTheBestMatches) {
     makeKb(tmp / "kb.sqlite");
     const RetrievalKb kb = loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), "");
     const std::vector<float> q{0, 100, 100, 100, 0};
-    const auto fromRay0 = transferLabels(q, kb.rays[0], {}), fromRay1 = transferLabels(q, kb.rays[1], {});
+    const auto fromRay0 = transferLabels(q, kb.profiles[0], kb.rays[0].ray.profile.labels, {}),
+               fromRay1 = transferLabels(q, kb.profiles[1], kb.rays[1].ray.profile.labels, {});
     ASSERT_NE(fromRay0, fromRay1) << "the two rays must label the query differently for this test";
     EXPECT_EQ(transferLabelsVoted(q, kb, {{1, -1, 0}}, 1, {}), fromRay1) << "k = 1 is the best match's transfer";
     EXPECT_EQ(transferLabelsVoted(q, kb, {{1, -1, 0}, {0, -1, 0}}, 2, {}), fromRay1) << "a tie goes to the better rank";

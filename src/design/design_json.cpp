@@ -29,7 +29,7 @@ nlohmann::json queryJson(const QueryContext& c, const QueryResult& r) {
                            {"image_distance", m.imageDistance},
                            {"profile_distance", m.profileDistance},
                            {"sois", names(k.ray.sois, kb.vocab)},
-                           {"profile", k.ray.profile.intensity},
+                           {"profile", std::vector<float>(kb.profiles[m.ray].begin(), kb.profiles[m.ray].end())},
                            {"labels", k.ray.profile.labels}});
     }
     const RayProfile& p = r.ray.profile;

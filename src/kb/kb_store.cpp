@@ -383,12 +383,23 @@ std::int64_t KbStore::addVolume(const std::string& name, const std::string& sour
 }
 
 std::vector<KbRay> KbStore::rays() const {
+    std::vector<KbRay> out;
+    forEachRay([&](KbRay& k) { out.push_back(std::move(k)); });
+    return out;
+}
+
+KbRayTotals KbStore::rayTotals() const {
+    Stmt s(impl_->db, "SELECT count(*), total(samples) FROM rays", impl_->where());
+    s.step();
+    return {s.i64(0), std::int64_t(s.real(1))};
+}
+
+void KbStore::forEachRay(const std::function<void(KbRay&)>& visit) const {
     const std::string where = impl_->where();
     Stmt s(impl_->db,
            "SELECT id, volume_id, axis, grid_u, grid_v, entry_mm, exit_mm, entry_voxel, exit_voxel, step_mm, intensity, "
            "labels, sois, image_a, image_b, samples FROM rays ORDER BY id",
            where);
-    std::vector<KbRay> out;
     while (s.step()) {
         KbRay k;
         k.id = s.i64(0);
@@ -430,9 +441,8 @@ std::vector<KbRay> KbStore::rays() const {
         }
         r.imageA = int(s.i64(13));
         r.imageB = int(s.i64(14));
-        out.push_back(std::move(k));
+        visit(k);
     }
-    return out;
 }
 
 SliceImage KbStore::image(std::int64_t imageId) const {
@@ -574,14 +584,24 @@ void KbStore::putRayFeatures(const ExtractorInfo& info, const std::vector<RayFea
 
 std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> KbStore::rayFeatures(
     const std::string& extractorId) const {
+    std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> out;
+    forEachRayFeature(extractorId, [&](std::int64_t ray, std::vector<float>& a, std::vector<float>& b) {
+        out[ray] = {std::move(a), std::move(b)};
+    });
+    return out;
+}
+
+void KbStore::forEachRayFeature(
+    const std::string& extractorId,
+    const std::function<void(std::int64_t, std::vector<float>&, std::vector<float>&)>& visit) const {
     const std::size_t dim = extractorDim(extractorId);
     Stmt s(impl_->db, "SELECT ray_id, vec_a, vec_b FROM ray_features WHERE extractor = ?", impl_->where());
     s.bind(1, extractorId);
-    std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> out;
-    while (s.step())
-        out[s.i64(0)] = {featureVector(s, 1, dim, impl_->where(), "ray_features", s.i64(0)),
-                         featureVector(s, 2, dim, impl_->where(), "ray_features", s.i64(0))};
-    return out;
+    while (s.step()) {
+        std::vector<float> a = featureVector(s, 1, dim, impl_->where(), "ray_features", s.i64(0)),
+                           b = featureVector(s, 2, dim, impl_->where(), "ray_features", s.i64(0));
+        visit(s.i64(0), a, b);
+    }
 }
 
 std::string KbStore::uid() const {

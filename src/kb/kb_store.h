@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -41,6 +42,10 @@ struct KbSummary {
     std::map<std::string, std::int64_t> featuresPerExtractor;
     std::map<std::string, std::uint64_t> imageIndexBytes;  // per extractor with a stored index
     std::uint64_t fileBytes = 0;
+};
+
+struct KbRayTotals {
+    std::int64_t rays = 0, samples = 0;
 };
 
 struct RayFeatureRow {
@@ -85,6 +90,11 @@ public:
     std::int64_t addVolume(const std::string& name, const std::string& source, const Geometry& geom,
                            const std::vector<LabelIntensityStats>& stats, const VolumeRays& rays);
     std::vector<KbRay> rays() const;
+    // How many rays, and intensity samples over all of them: what a loader reserves.
+    KbRayTotals rayTotals() const;
+    // Each ray in turn, as rays() reads it, without holding them all: a loader keeps what it
+    // needs (and may take the ray's vectors).
+    void forEachRay(const std::function<void(KbRay&)>& visit) const;
     SliceImage image(std::int64_t imageId) const;
     std::vector<std::int64_t> imageIds() const;
     KbSummary summary() const;
@@ -111,6 +121,9 @@ public:
     // transaction; and reading them back (empty when the extractor has none).
     void putRayFeatures(const ExtractorInfo& info, const std::vector<RayFeatureRow>& rows);
     std::map<std::int64_t, std::pair<std::vector<float>, std::vector<float>>> rayFeatures(const std::string& extractorId) const;
+    // The same rows in turn (ray id, vector A, vector B), without holding them all.
+    void forEachRayFeature(const std::string& extractorId,
+                           const std::function<void(std::int64_t, std::vector<float>&, std::vector<float>&)>& visit) const;
 
     // The KB's identity, given (at random) when its first image index is stored; "" before.
     // Copies of the file share it; `kb build` makes a new KB and so a new one.

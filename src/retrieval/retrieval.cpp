@@ -102,8 +102,12 @@ Retriever::Retriever(RetrievalKb kb, DtwOptions dtw, unsigned threads)
     : kb_(std::move(kb)),
       dtwOptions_(dtw),
       threads_(threads),
-      ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads),
-      dtw_(kb_.profiles, dtw, threads) {}
+      ed_(kb_.profiles, ProfileSpace{ProfileMetric::ed, {}, 0}, threads) {}
+
+const PrunedDtwSearch& Retriever::dtwSearch() const {
+    std::call_once(dtwOnce_, [&] { dtw_ = std::make_unique<PrunedDtwSearch>(kb_.profiles, dtwOptions_, threads_); });
+    return *dtw_;
+}
 
 void Retriever::setImageIndex(std::shared_ptr<const ImageIndex> index) {
     if (index && &index->kb() != &kb_) throw Error("an image index must be built or loaded over the retriever's own KB");
@@ -146,7 +150,7 @@ std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, 
         case RetrievalMethod::ed:
         case RetrievalMethod::dtw: {
             const IdFilter filter = o.profileSameAxis ? withAxis(kb, q.axis, allow) : allow;
-            const ProfileSearch& search = o.method == RetrievalMethod::ed ? static_cast<const ProfileSearch&>(ed_) : dtw_;
+            const ProfileSearch& search = o.method == RetrievalMethod::ed ? static_cast<const ProfileSearch&>(ed_) : dtwSearch();
             for (const Neighbour& n : search.searchKnn(q.profile, keep, filter)) out.push_back({n.id, -1, n.distance});
             break;
         }
@@ -159,7 +163,7 @@ std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, 
             std::vector<double> imageDist(kb.size(), -1);
             for (const auto& [d, i] : imageStage(q, std::max<std::size_t>(1, o.topN), allow, false, o.exactImages, o.indexBreadth))
                 imageDist[i] = d;
-            for (const Neighbour& n : dtw_.searchKnn(q.profile, keep, [&](std::size_t id) { return imageDist[id] >= 0; }))
+            for (const Neighbour& n : dtwSearch().searchKnn(q.profile, keep, [&](std::size_t id) { return imageDist[id] >= 0; }))
                 out.push_back({n.id, imageDist[n.id], n.distance});
             break;
         }
@@ -185,13 +189,15 @@ std::vector<std::uint8_t> retrievedSois(const RetrievalKb& kb, const std::vector
     return out;
 }
 
-std::vector<std::uint8_t> transferLabels(std::span<const float> query, const KbRay& match, const DtwOptions& dtwOptions) {
-    const DtwResult r = dtw(query, match.ray.profile.intensity, dtwOptions, true);
+std::vector<std::uint8_t> transferLabels(std::span<const float> query, std::span<const float> matchProfile,
+                                         std::span<const std::uint8_t> matchLabels, const DtwOptions& dtwOptions) {
+    if (matchLabels.size() != matchProfile.size()) throw Error("label transfer needs one label per sample of the match");
+    const DtwResult r = dtw(query, matchProfile, dtwOptions, true);
     std::vector<std::uint8_t> labels(query.size(), 0);
     std::vector<bool> set(query.size(), false);
     for (const auto& [qi, ci] : r.path)
         if (!set[qi]) {
-            labels[qi] = match.ray.profile.labels[ci];
+            labels[qi] = matchLabels[ci];
             set[qi] = true;
         }
     return labels;
@@ -202,7 +208,10 @@ std::vector<std::uint8_t> transferLabelsVoted(std::span<const float> query, cons
     k = std::min(k, matches.size());
     if (k == 0) throw Error("label transfer needs at least one match");
     std::vector<std::vector<std::uint8_t>> each;
-    for (std::size_t i = 0; i < k; ++i) each.push_back(transferLabels(query, kb.rays[matches[i].ray], dtw));
+    for (std::size_t i = 0; i < k; ++i) {
+        const std::size_t ray = matches[i].ray;
+        each.push_back(transferLabels(query, kb.profiles[ray], kb.rays[ray].ray.profile.labels, dtw));
+    }
     std::vector<std::uint8_t> out(query.size());
     std::array<std::uint16_t, 256> votes{};
     for (std::size_t s = 0; s < query.size(); ++s) {

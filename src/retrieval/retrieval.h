@@ -109,7 +109,12 @@ private:
     mutable std::array<std::once_flag, 2> referenceOnce_;
     mutable std::array<DistanceReference, 2> reference_;
     ExhaustiveSearch ed_;
-    PrunedDtwSearch dtw_;
+    // The pruned DTW search's per-profile bounds cost about 4.6 KB a ray, and only the DTW
+    // and two-stage methods use them: built on first use, so a fused-only process (the
+    // server's default) never holds them.
+    mutable std::once_flag dtwOnce_;
+    mutable std::unique_ptr<PrunedDtwSearch> dtw_;
+    const PrunedDtwSearch& dtwSearch() const;
     std::shared_ptr<const ImageIndex> index_;
 };
 
@@ -122,8 +127,10 @@ double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray, bool 
 std::vector<std::uint8_t> retrievedSois(const RetrievalKb& kb, const std::vector<Match>& matches, std::size_t votes = 1);
 
 // Each query sample takes the label of the retrieved ray's sample that the DTW warping
-// path maps it to (the first, where several are).
-std::vector<std::uint8_t> transferLabels(std::span<const float> query, const KbRay& match, const DtwOptions& dtw);
+// path maps it to (the first, where several are): the match's intensity profile (its
+// RetrievalKb::profiles entry) and its labels, one per sample.
+std::vector<std::uint8_t> transferLabels(std::span<const float> query, std::span<const float> matchProfile,
+                                         std::span<const std::uint8_t> matchLabels, const DtwOptions& dtw);
 
 // Matches whose warping paths vote on each query sample's label (chosen on phantoms).
 inline constexpr std::size_t kLabelVotes = 5;

@@ -1,6 +1,7 @@
 // Loading the KB into retrieval's in-memory form.
 #include "retrieval/retrieval_kb.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <set>
@@ -15,13 +16,20 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
     RetrievalKb r;
     r.vocab = kb.vocab();
     r.params = kb.params();
-    r.rays = kb.rays();
-    if (r.rays.empty()) throw Error("the KB holds no rays; add volumes with `cbrtf kb add`", kb.path().string());
+    // Streamed and reserved, so that loading peaks at what the KB holds in the end: each
+    // profile is held once, in `profiles`, not also in its ray.
+    const KbRayTotals totals = kb.rayTotals();
+    r.rays.reserve(std::size_t(totals.rays));
+    r.profiles.samples.reserve(std::size_t(totals.samples));
+    r.profiles.offsets.reserve(std::size_t(totals.rays) + 1);
     std::set<std::int64_t> volumes;
-    for (const KbRay& k : r.rays) {
+    kb.forEachRay([&](KbRay& k) {
         r.profiles.add(k.ray.profile.intensity);
+        std::vector<float>().swap(k.ray.profile.intensity);
         volumes.insert(k.volumeId);
-    }
+        r.rays.push_back(std::move(k));
+    });
+    if (r.rays.empty()) throw Error("the KB holds no rays; add volumes with `cbrtf kb add`", kb.path().string());
     r.volumeIds.assign(volumes.begin(), volumes.end());
     std::map<std::int64_t, std::vector<const RayProfile*>> byVolume;
     for (const KbRay& k : r.rays) byVolume[k.volumeId].push_back(&k.ray.profile);
@@ -53,18 +61,26 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
     }
     const std::string band = storedBandExtractor(kb);
     if (band.empty()) return r;
-    const auto bands = kb.rayFeatures(band);
+    // Rays are in id order; each band row goes straight to its ray's place.
     r.bandExtractorId = band;
-    r.bandDim = int(bands.begin()->second.first.size());
-    r.bandA.resize(r.rays.size() * std::size_t(r.bandDim));
-    r.bandB.resize(r.rays.size() * std::size_t(r.bandDim));
-    for (std::size_t i = 0; i < r.rays.size(); ++i) {
-        const auto it = bands.find(r.rays[i].id);
-        if (it == bands.end())
-            throw Error("the KB's band features miss some rays; rerun `cbrtf kb features`", kb.path().string());
-        std::copy(it->second.first.begin(), it->second.first.end(), r.bandA.begin() + i * r.bandDim);
-        std::copy(it->second.second.begin(), it->second.second.end(), r.bandB.begin() + i * r.bandDim);
-    }
+    std::vector<bool> filled(r.rays.size(), false);
+    std::size_t count = 0;
+    kb.forEachRayFeature(band, [&](std::int64_t id, std::vector<float>& a, std::vector<float>& b) {
+        const auto at = std::lower_bound(r.rays.begin(), r.rays.end(), id, [](const KbRay& k, std::int64_t v) { return k.id < v; });
+        if (at == r.rays.end() || at->id != id) return;  // a row of no ray: kb check reports it
+        if (r.bandDim == 0) {
+            r.bandDim = int(a.size());
+            r.bandA.resize(r.rays.size() * a.size());
+            r.bandB.resize(r.rays.size() * a.size());
+        }
+        const std::size_t i = std::size_t(at - r.rays.begin());
+        std::copy(a.begin(), a.end(), r.bandA.begin() + std::ptrdiff_t(i * a.size()));
+        std::copy(b.begin(), b.end(), r.bandB.begin() + std::ptrdiff_t(i * a.size()));
+        count += !filled[i];
+        filled[i] = true;
+    });
+    if (count != r.rays.size())
+        throw Error("the KB's band features miss some rays; rerun `cbrtf kb features`", kb.path().string());
     return r;
 }
 

@@ -1,4 +1,4 @@
-// The KB as retrieval needs it, in memory: every ray's profile in a ProfileStore (ray
+// The KB as retrieval needs it, in memory: every ray's profile once, in a ProfileStore (ray
 // index = profile id), its axis, volume and SOI set, and, for one extractor, the feature
 // vectors of its two co-planar images. Loaded once; queries never touch SQLite or
 // recompute KB features.
@@ -24,8 +24,8 @@ struct DistanceReference {
 struct RetrievalKb {
     SoiVocabulary vocab;
     RayParams params;
-    std::vector<KbRay> rays;
-    ProfileStore profiles;          // profiles[i] = rays[i].ray.profile.intensity
+    std::vector<KbRay> rays;        // without their intensity profiles, which are in `profiles`
+    ProfileStore profiles;          // ray i's intensity profile: profiles[i]
     std::string extractorId;        // empty when loaded without features
     int dim = 0;
     // Each distinct co-planar image's feature vector once (images x dim), and per ray the
