@@ -55,17 +55,39 @@ double leastPenalised(const Profile& q, const Profile& c, double lambda, int i =
     return here + best;
 }
 
-// The band as distances.h defines it, written out plainly.
-bool inBand(int n, int m, int radius, int i, int j) {
-    if (radius < 0 || n == 1) return true;
-    std::vector<int> lo(n), hi(n);
+// The band as distances.h defines it, written out plainly: per row, the first and last
+// column.
+std::pair<std::vector<int>, std::vector<int>> bandOf(int n, int m, int radius) {
+    std::vector<int> lo(n, 0), hi(n, m - 1);
+    if (radius < 0 || n == 1) return {lo, hi};
     const double slope = double(m - 1) / double(n - 1);
     for (int r = 0; r < n; ++r) {
         lo[r] = std::max(0, int(std::floor(r * slope - radius)));
         hi[r] = std::min(m - 1, int(std::ceil(r * slope + radius)));
     }
     for (int r = 0; r + 1 < n; ++r) lo[r + 1] = std::min(lo[r + 1], hi[r]);
+    return {lo, hi};
+}
+
+bool inBand(int n, int m, int radius, int i, int j) {
+    const auto [lo, hi] = bandOf(n, m, radius);
     return j >= lo[i] && j <= hi[i];
+}
+
+// Min over the band's monotone paths of S + lambda d, one cell after another.
+double plainPenalised(const Profile& q, const Profile& c, double lambda, int radius) {
+    const int n = int(q.size()), m = int(c.size());
+    const auto [lo, hi] = bandOf(n, m, radius);
+    std::vector<double> s(std::size_t(n) * m, kInf);
+    for (int i = 0; i < n; ++i)
+        for (int j = lo[i]; j <= hi[i]; ++j) {
+            double prev = i == 0 && j == 0 ? 0 : kInf;
+            if (i > 0) prev = std::min(prev, s[(i - 1) * m + j]);
+            if (j > 0) prev = std::min(prev, s[i * m + j - 1]);
+            if (i > 0 && j > 0) prev = std::min(prev, s[(i - 1) * m + j - 1] + lambda);
+            s[i * m + j] = prev + cost(q, c, i, j);
+        }
+    return s.back();
 }
 
 // least[i][j][d]: the least S over paths from (0,0) to (i,j) with d diagonal steps.
@@ -224,6 +246,50 @@ TEST(ProfileDtw, PenalisedProgrammeMatchesEveryPath) {
                 if (lambda < kInf) expectNearRel(found->path.cost + lambda * diagonals, least, 1e-12, what);
             } else if (threshold < least * (1 - 1e-12)) {
                 EXPECT_FALSE(found.has_value()) << what;
+            }
+        }
+    }
+}
+
+TEST(ProfileDtw, PenalisedProgrammeMatchesPlainProgrammeOnLongProfiles) {
+    // The kernel computes rows four at a time: lengths that leave every remainder of rows
+    // to the last strip, a band or none, with and without floors, and thresholds just
+    // either side of the minimum.
+    std::mt19937 rng(21);
+    const std::vector<Profile> ct = ctProfiles(24, 22, 20, 300);
+    std::vector<std::uint8_t> moves;
+    for (int trial = 0; trial < 40; ++trial) {
+        const Profile q = trial % 3 == 0 ? randomProfile(rng, 1 + trial * 5) : ct[trial % ct.size()];
+        const Profile c = trial % 3 == 1 ? levelProfile(rng, 2 + trial * 3) : ct[(trial * 7 + 1) % ct.size()];
+        CellFloors floors;
+        cellFloors(sortProfile(q), sortProfile(c), floors);
+        for (int radius : {-1, 0, 4, 25}) {
+            const dtwkernel::Grid g = dtwkernel::makeGrid(q, c, radius);
+            for (double lambda : {0.0, 300.0 * trial, kInf}) {
+                const double least = plainPenalised(q, c, lambda, radius);
+                const std::string what = "trial " + std::to_string(trial) + " radius " + std::to_string(radius) +
+                                         " lambda " + std::to_string(lambda);
+                const auto full = dtwkernel::penalisedMinBelow(g, lambda, kInf, {}, {}, moves);
+                ASSERT_TRUE(full.has_value()) << what;
+                expectNearRel(full->value, least, 1e-12, what);
+                const auto path = dtwkernel::pathFromMoves(g, moves);
+                checkPath(q, c, path, radius);
+                EXPECT_EQ(full->path.diagonals, int(q.size() + c.size() - 1 - path.size())) << what;
+                if (lambda < kInf) expectNearRel(full->path.cost + lambda * full->path.diagonals, least, 1e-12, what);
+                for (const bool withFloors : {false, true}) {
+                    const std::span<const double> rows = withFloors ? floors.row : std::span<const double>{};
+                    const std::span<const double> cols = withFloors ? floors.col : std::span<const double>{};
+                    const double above = least * (1 + 1e-9) + 1e-9, below = least * (1 - 1e-9);
+                    const auto found = dtwkernel::penalisedMinBelow(g, lambda, above, rows, cols, moves);
+                    ASSERT_TRUE(found.has_value()) << what;
+                    expectNearRel(found->value, least, 1e-12, what);
+                    checkPath(q, c, dtwkernel::pathFromMoves(g, moves), radius);
+                    EXPECT_FALSE(dtwkernel::penalisedMinExceeds(g, lambda, above, rows, cols)) << what;
+                    if (least > 0) {
+                        EXPECT_FALSE(dtwkernel::penalisedMinBelow(g, lambda, below, rows, cols, moves)) << what;
+                        EXPECT_TRUE(dtwkernel::penalisedMinExceeds(g, lambda, below, rows, cols)) << what;
+                    }
+                }
             }
         }
     }
@@ -437,6 +503,31 @@ TEST(ProfileSearch, TiesAndSmallCollections) {
     EXPECT_EQ(pruned.searchKnn(q, 2, [](std::size_t id) { return id % 2 == 1; }), (std::vector<Neighbour>{{1, 0.0}, {3, 0.0}}));
     EXPECT_THROW(pruned.searchKnn(Profile{}, 1), Error);
     EXPECT_THROW(PrunedDtwSearch(store, {DtwObjective::classic}), Error);
+}
+
+TEST(ProfileSearch, PrunedEqualsExhaustiveOnMixedLengths) {
+    // Profiles from one sample to a few hundred, exact duplicates, k beyond the allowed
+    // candidates, filters, a band: every strip remainder of the kernel in one search.
+    std::mt19937 rng(31);
+    std::vector<Profile> kb = ctProfiles(90, 32, 100, 420);
+    for (int length = 1; length <= 13; ++length) kb.push_back(length % 2 ? randomProfile(rng, length) : levelProfile(rng, length));
+    kb.push_back(kb[40]);
+    kb.push_back(kb[95]);
+    const ProfileStore store = storeOf(kb);
+    std::vector<Profile> queries = ctProfiles(4, 33, 100, 420);
+    for (int length : {1, 2, 3, 5, 8}) queries.push_back(randomProfile(rng, length));
+    queries.push_back(kb[40]);
+    const IdFilter even = [](std::size_t id) { return id % 2 == 0; };
+    for (int radius : {-1, 10}) {
+        const DtwOptions options{DtwObjective::exact, radius};
+        const ExhaustiveSearch exhaustive(store, {ProfileMetric::dtw, options, 0}, 2);
+        const PrunedDtwSearch pruned(store, options, 2);
+        for (std::size_t qi = 0; qi < queries.size(); ++qi)
+            for (std::size_t k : {std::size_t(1), std::size_t(4), kb.size() + 3})
+                for (const IdFilter& filter : {IdFilter{}, even})
+                    ASSERT_EQ(pruned.searchKnn(queries[qi], k, filter), exhaustive.searchKnn(queries[qi], k, filter))
+                        << "query " << qi << " k " << k << " radius " << radius;
+    }
 }
 
 TEST(ProfileSearch, BandedPrunedEqualsBandedExhaustive) {

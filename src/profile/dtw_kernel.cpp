@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#include <emmintrin.h>
 
 #include "core/error.h"
 
@@ -34,103 +37,150 @@ double restAfter(const RestEntry& row, const RestEntry& col) {
     return row.sum + col.sum - std::min(row.excess, col.excess);
 }
 
-// One row-by-row pass. Index j + 1 of a row buffer holds column j. Only columns
-// first..last of the previous row are live, and the entries just outside that range are
-// kept at infinity, so a row reads its predecessors without range checks. Returns the
-// value at the end cell (infinity when it was dropped).
-template <bool kRecordMoves>
+// Rows are computed four at a time, staggered by one column: in step t row i + r of the
+// strip takes column t - r, so the four cells of a step depend only on earlier steps and
+// run as two SIMD pairs, instead of one dependency chain through every cell of a row.
+// Two rows of a strip, a pair of SSE2 lanes.
+using Pair = double __attribute__((vector_size(16)));
+using PairMask = long long __attribute__((vector_size(16)));
+constexpr int kStrip = 4;
+
+Pair minOf(Pair a, Pair b) { return b < a ? b : a; }  // std::min per lane
+Pair load(const double* p) {
+    Pair v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+int bitsOf(PairMask live) { return _mm_movemask_pd(reinterpret_cast<__m128d>(live)); }
+
+// Per column j, what a step reads, reversed and padded so that the columns t, t - 1,
+// t - 2, t - 3 of step t are four ascending doubles at index kBase - t.
+struct ColumnLanes {
+    std::vector<double> c, restSum, restExcess;
+    int base = 0;
+    ColumnLanes(const Grid& g, const std::vector<RestEntry>& cols) : base(g.cols() + kStrip - 2) {
+        const std::size_t size = std::size_t(base) + kStrip + 1;
+        c.assign(size, 0);
+        restSum.assign(size, 0);
+        restExcess.assign(size, 0);
+        for (int j = 0; j < g.cols(); ++j) {
+            c[base - j] = g.c[j];
+            restSum[base - j] = cols[j + 1].sum;
+            restExcess[base - j] = cols[j + 1].excess;
+        }
+    }
+};
+
+// One pass. Values are those of every path within the band and a window of columns: the
+// window starts at the first live cell of the row above and ends once no cell of the strip
+// can be live, a cell being live while its value plus the rest (restAfter) stays below the
+// threshold. Every path below the threshold has only live cells (its prefix plus the rest
+// is at most its total), so it stays in the window and the end value is the minimum when
+// that is below the threshold; a dead cell's value may still feed others, which costs
+// nothing in exactness and keeps the liveness test off the dependency chain. kDrop false:
+// the whole band, every cell live. Returns the value at the end cell (infinity when the
+// window lost it).
+template <bool kRecordMoves, bool kDrop>
 double pass(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
             std::span<const double> colFloor, std::uint8_t* moves) {
     const int n = g.rows(), m = g.cols();
-    const std::vector<RestEntry> rows = restsOf(rowFloor, n, lambda), cols = restsOf(colFloor, m, lambda);
-    std::vector<double> prv(m + 2, kInf), cur(m + 2, kInf);
+    const std::vector<RestEntry> rows = restsOf(kDrop ? rowFloor : std::span<const double>{}, n, lambda);
+    const std::vector<RestEntry> cols = restsOf(kDrop ? colFloor : std::span<const double>{}, m, lambda);
+    // The row above a strip: column j at index j + kStrip.
+    std::vector<double> above(std::size_t(m) + 2 * kStrip, kInf);
+    double* const prv = above.data() + kStrip;
     int first = 0, last = -1;
     {
         double sum = 0;
         for (int j = 0; j <= g.hi[0]; ++j) {
             sum += cellCost(g.q[0], g.c[j]);
-            if (sum + restAfter(rows[1], cols[j + 1]) >= threshold) break;
-            prv[j + 1] = sum;
+            if (kDrop && sum + restAfter(rows[1], cols[j + 1]) >= threshold) break;
+            prv[j] = sum;
             if constexpr (kRecordMoves) moves[j] = kLeft;
             last = j;
         }
         if (last < 0) return kInf;
     }
-    for (int i = 1; i < n; ++i) {
-        const double qi = g.q[i];
-        const RestEntry rowRest = rows[i + 1];
-        const int hi = g.hi[i];
-        std::uint8_t* mv = kRecordMoves ? moves + std::size_t(i) * m : nullptr;
-        int newFirst = -1, newLast = -1;
-        double left = kInf;
-        int j = std::max(g.lo[i], first);
-        // Above and diagonally above may be live up to column last + 1. A dropped cell
-        // still feeds its left value on: whatever follows it is dropped too, because its
-        // rest shrinks by no more than the cells added cost.
-        for (const int stop = std::min(hi, last + 1); j <= stop; ++j) {
-            const double cost = cellCost(qi, g.c[j]);
-            const double up = prv[j + 1], diagonal = prv[j] + lambda;
-            const double viaAbove = std::min(up, diagonal) + cost, viaLeft = left + cost;
-            left = std::min(viaAbove, viaLeft);
-            const bool live = left + restAfter(rowRest, cols[j + 1]) < threshold;
-            cur[j + 1] = live ? left : kInf;
-            newFirst = newFirst < 0 && live ? j : newFirst;
-            newLast = live ? j : newLast;
-            if constexpr (kRecordMoves) {
-                const unsigned fromLeft = viaLeft < viaAbove, fromDiagonal = diagonal < up;
-                mv[j] = std::uint8_t(fromLeft | (fromDiagonal & (fromLeft ^ 1u)) << 1);
+    if (n == 1) return last == m - 1 ? prv[m - 1] : kInf;
+    const ColumnLanes lanes(g, cols);
+    const Pair lambdas = Pair{} + lambda, thresholds = Pair{} + threshold, infinities = Pair{} + kInf;
+    int written = last;  // the last column of `above` that may hold a value
+    double end = kInf;
+    for (int i = 1; i < n; i += kStrip) {
+        const int valid = std::min(kStrip, n - i), lastLane = valid - 1;
+        double q[kStrip], rowSum[kStrip], rowExcess[kStrip], lo[kStrip], hi[kStrip];
+        for (int r = 0; r < kStrip; ++r) {
+            const bool row = r < valid;
+            q[r] = row ? g.q[i + r] : 0;
+            rowSum[r] = row ? rows[i + r + 1].sum : 0;
+            rowExcess[r] = row ? rows[i + r + 1].excess : 0;
+            lo[r] = row ? g.lo[i + r] + r : kInf;  // in steps t: lane r's column is t - r
+            hi[r] = row ? g.hi[i + r] + r : -kInf;
+        }
+        const Pair q01 = load(q), q23 = load(q + 2), sum01 = load(rowSum), sum23 = load(rowSum + 2);
+        const Pair excess01 = load(rowExcess), excess23 = load(rowExcess + 2);
+        const Pair lo01 = load(lo), lo23 = load(lo + 2), hi01 = load(hi), hi23 = load(hi + 2);
+        const int start = std::max(first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
+        const bool endStrip = i + lastLane == n - 1;
+        Pair prev01 = infinities, prev23 = infinities, prevPrev01 = infinities, prevPrev23 = infinities;
+        int newFirst = -1, newLast = -1, seen = 0, lastBits = 0, t = start;
+        for (; t <= stop; ++t) {
+            const int x = lanes.base - t;
+            const Pair step = Pair{} + double(t);
+            const PairMask in01 = (step >= lo01) & (step <= hi01), in23 = (step >= lo23) & (step <= hi23);
+            const Pair gap01 = q01 - load(lanes.c.data() + x), gap23 = q23 - load(lanes.c.data() + x + 2);
+            const Pair cost01 = gap01 * gap01, cost23 = gap23 * gap23;
+            const Pair up01{prv[t], prev01[0]}, up23{prev01[1], prev23[0]};
+            const Pair diagonal01 = Pair{prv[t - 1], prevPrev01[0]} + lambdas;
+            const Pair diagonal23 = Pair{prevPrev01[1], prevPrev23[0]} + lambdas;
+            const Pair viaAbove01 = minOf(up01, diagonal01) + cost01, viaLeft01 = prev01 + cost01;
+            const Pair viaAbove23 = minOf(up23, diagonal23) + cost23, viaLeft23 = prev23 + cost23;
+            const Pair v01 = in01 ? minOf(viaAbove01, viaLeft01) : infinities;
+            const Pair v23 = in23 ? minOf(viaAbove23, viaLeft23) : infinities;
+            int bits = bitsOf(in01) | bitsOf(in23) << 2;
+            if constexpr (kDrop) {
+                const Pair rest01 = (sum01 + load(lanes.restSum.data() + x)) -
+                                    minOf(excess01, load(lanes.restExcess.data() + x));
+                const Pair rest23 = (sum23 + load(lanes.restSum.data() + x + 2)) -
+                                    minOf(excess23, load(lanes.restExcess.data() + x + 2));
+                bits = bitsOf(v01 + rest01 < thresholds) | bitsOf(v23 + rest23 < thresholds) << 2;
             }
+            if constexpr (kRecordMoves) {
+                const PairMask left01 = viaLeft01 < viaAbove01, left23 = viaLeft23 < viaAbove23;
+                const PairMask diag01 = diagonal01 < up01, diag23 = diagonal23 < up23;
+                const int fromLeft = bitsOf(left01) | bitsOf(left23) << 2;
+                const int fromDiagonal = bitsOf(diag01) | bitsOf(diag23) << 2;
+                const int inBand = bitsOf(in01) | bitsOf(in23) << 2;
+                for (int r = 0; r < valid; ++r) {
+                    if (!(inBand >> r & 1)) continue;
+                    const unsigned l = fromLeft >> r & 1, d = fromDiagonal >> r & 1;
+                    moves[std::size_t(i + r) * m + (t - r)] = std::uint8_t(l | (d & (l ^ 1u)) << 1);
+                }
+            }
+            prv[t - (kStrip - 1)] = v23[1];
+            if (endStrip && t - lastLane == m - 1) end = lastLane < 2 ? v01[lastLane] : v23[lastLane - 2];
+            if (bits >> lastLane & 1) {
+                newFirst = newFirst < 0 ? t - lastLane : newFirst;
+                newLast = t - lastLane;
+            }
+            seen |= bits;
+            prevPrev01 = prev01;
+            prevPrev23 = prev23;
+            prev01 = v01;
+            prev23 = v23;
+            // Nothing above is live beyond `last`, and a cell can only be live next to a
+            // live one.
+            if (kDrop && t > last && (bits | lastBits) == 0) break;
+            lastBits = bits;
         }
-        // Beyond it only a run of left steps from a live cell can continue.
-        for (; j <= hi && newLast == j - 1; ++j) {
-            left += cellCost(qi, g.c[j]);
-            if (left + restAfter(rowRest, cols[j + 1]) >= threshold) break;
-            newLast = j;
-            cur[j + 1] = left;
-            if constexpr (kRecordMoves) mv[j] = kLeft;
-        }
-        if (newFirst < 0) return kInf;
-        cur[newFirst] = kInf;
-        cur[newLast + 2] = kInf;
+        const int top = std::min(t, stop) - (kStrip - 1);  // `above` now holds row i + 3 up to here
+        for (int j = std::max(top + 1, 0); j <= written; ++j) prv[j] = kInf;
+        written = top;
+        if (!(seen >> lastLane & 1)) return kInf;
         first = newFirst;
         last = newLast;
-        std::swap(prv, cur);
     }
-    return last == m - 1 ? prv[m] : kInf;
-}
-
-// The same programme without a threshold: every cell of the band, branch-free, since
-// which step wins is as good as random here.
-double fullPass(const Grid& g, double lambda, std::uint8_t* moves) {
-    const int n = g.rows(), m = g.cols();
-    std::vector<double> prv(m + 2, kInf), cur(m + 2, kInf);
-    double sum = 0;
-    for (int j = 0; j <= g.hi[0]; ++j) {
-        sum += cellCost(g.q[0], g.c[j]);
-        prv[j + 1] = sum;
-        moves[j] = kLeft;
-    }
-    for (int i = 1; i < n; ++i) {
-        const double qi = g.q[i];
-        const int lo = g.lo[i], hi = g.hi[i];
-        std::uint8_t* mv = moves + std::size_t(i) * m;
-        // The band's edges: nothing left of lo, nothing above beyond the previous row's hi.
-        cur[lo] = kInf;
-        for (int j = g.hi[i - 1] + 1; j <= hi; ++j) prv[j + 1] = kInf;
-        double left = kInf;
-        for (int j = lo; j <= hi; ++j) {
-            const double cost = cellCost(qi, g.c[j]);
-            const double up = prv[j + 1], diagonal = prv[j] + lambda;
-            const double viaAbove = std::min(up, diagonal) + cost, viaLeft = left + cost;
-            left = std::min(viaAbove, viaLeft);
-            cur[j + 1] = left;
-            // kLeft, else kDiagonal or kUp, in arithmetic: a branch would mispredict.
-            const unsigned fromLeft = viaLeft < viaAbove, fromDiagonal = diagonal < up;
-            mv[j] = std::uint8_t(fromLeft | (fromDiagonal & (fromLeft ^ 1u)) << 1);
-        }
-        std::swap(prv, cur);
-    }
-    return prv[m];
+    return last == m - 1 ? end : kInf;
 }
 
 }  // namespace
@@ -158,8 +208,8 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
                                               std::span<const double> rowFloor, std::span<const double> colFloor,
                                               std::vector<std::uint8_t>& moves) {
     moves.resize(std::size_t(g.rows()) * g.cols());
-    const double value = threshold == kInf ? fullPass(g, lambda, moves.data())
-                                           : pass<true>(g, lambda, threshold, rowFloor, colFloor, moves.data());
+    const double value = threshold == kInf ? pass<true, false>(g, lambda, threshold, {}, {}, moves.data())
+                                           : pass<true, true>(g, lambda, threshold, rowFloor, colFloor, moves.data());
     if (!(value < threshold)) return std::nullopt;
     // The minimiser's diagonals and cost, summed from (0,0) as the path runs.
     PenalisedMin r{value, {}};
@@ -171,7 +221,7 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
 
 bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
                          std::span<const double> colFloor) {
-    return !(pass<false>(g, lambda, threshold, rowFloor, colFloor, nullptr) < threshold);
+    return !(pass<false, true>(g, lambda, threshold, rowFloor, colFloor, nullptr) < threshold);
 }
 
 std::vector<std::pair<int, int>> pathFromMoves(const Grid& g, const std::vector<std::uint8_t>& moves) {
