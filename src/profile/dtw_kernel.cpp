@@ -2,6 +2,7 @@
 #include "profile/dtw_kernel.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -52,6 +53,26 @@ Pair load(const double* p) {
     return v;
 }
 int bitsOf(PairMask live) { return _mm_movemask_pd(reinterpret_cast<__m128d>(live)); }
+
+// Byte r set to 1 for each bit r of the index: four lanes' flags as four move bytes.
+constexpr std::array<std::uint32_t, 16> kSpread = [] {
+    std::array<std::uint32_t, 16> a{};
+    for (unsigned b = 0; b < 16; ++b)
+        for (unsigned r = 0; r < 4; ++r) a[b] |= (b >> r & 1u) << (8 * r);
+    return a;
+}();
+
+// Where the step into cell (i, j) is kept: row 0 first, then per strip of four rows and
+// per step t, the four rows' steps side by side, as a step computes them.
+std::size_t moveIndex(int i, int j, int m) {
+    if (i == 0) return std::size_t(j);
+    const int strip = (i - 1) / kStrip, r = (i - 1) % kStrip;
+    return std::size_t(m) + (std::size_t(strip) * (m + kStrip - 1) + std::size_t(j + r)) * kStrip + r;
+}
+
+std::size_t movesSize(int n, int m) {
+    return std::size_t(m) + std::size_t((n - 1 + kStrip - 1) / kStrip) * (m + kStrip - 1) * kStrip;
+}
 
 // Per column j, what a step reads, reversed and padded so that the columns t, t - 1,
 // t - 2, t - 3 of step t are four ascending doubles at index kBase - t.
@@ -121,13 +142,15 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
         const Pair excess01 = load(rowExcess), excess23 = load(rowExcess + 2);
         const Pair lo01 = load(lo), lo23 = load(lo + 2), hi01 = load(hi), hi23 = load(hi + 2);
         const int start = std::max(first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
+        // Steps where every lane is a row inside its band need no masks.
+        const int inside = valid == kStrip ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
         const bool endStrip = i + lastLane == n - 1;
+        std::uint8_t* const stripMoves = kRecordMoves ? moves + moveIndex(i, 0, m) : nullptr;
         Pair prev01 = infinities, prev23 = infinities, prevPrev01 = infinities, prevPrev23 = infinities;
         int newFirst = -1, newLast = -1, seen = 0, lastBits = 0, t = start;
-        for (; t <= stop; ++t) {
+        // One step; false when nothing of the strip can be live any more.
+        auto step = [&]<bool kEdge>() {
             const int x = lanes.base - t;
-            const Pair step = Pair{} + double(t);
-            const PairMask in01 = (step >= lo01) & (step <= hi01), in23 = (step >= lo23) & (step <= hi23);
             const Pair gap01 = q01 - load(lanes.c.data() + x), gap23 = q23 - load(lanes.c.data() + x + 2);
             const Pair cost01 = gap01 * gap01, cost23 = gap23 * gap23;
             const Pair up01{prv[t], prev01[0]}, up23{prev01[1], prev23[0]};
@@ -135,9 +158,15 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             const Pair diagonal23 = Pair{prevPrev01[1], prevPrev23[0]} + lambdas;
             const Pair viaAbove01 = minOf(up01, diagonal01) + cost01, viaLeft01 = prev01 + cost01;
             const Pair viaAbove23 = minOf(up23, diagonal23) + cost23, viaLeft23 = prev23 + cost23;
-            const Pair v01 = in01 ? minOf(viaAbove01, viaLeft01) : infinities;
-            const Pair v23 = in23 ? minOf(viaAbove23, viaLeft23) : infinities;
-            int bits = bitsOf(in01) | bitsOf(in23) << 2;
+            Pair v01 = minOf(viaAbove01, viaLeft01), v23 = minOf(viaAbove23, viaLeft23);
+            int bits = (1 << kStrip) - 1;
+            if constexpr (kEdge) {
+                const Pair at = Pair{} + double(t);
+                const PairMask in01 = (at >= lo01) & (at <= hi01), in23 = (at >= lo23) & (at <= hi23);
+                v01 = in01 ? v01 : infinities;
+                v23 = in23 ? v23 : infinities;
+                bits = bitsOf(in01) | bitsOf(in23) << 2;
+            }
             if constexpr (kDrop) {
                 const Pair rest01 = (sum01 + load(lanes.restSum.data() + x)) -
                                     minOf(excess01, load(lanes.restExcess.data() + x));
@@ -146,16 +175,11 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
                 bits = bitsOf(v01 + rest01 < thresholds) | bitsOf(v23 + rest23 < thresholds) << 2;
             }
             if constexpr (kRecordMoves) {
-                const PairMask left01 = viaLeft01 < viaAbove01, left23 = viaLeft23 < viaAbove23;
-                const PairMask diag01 = diagonal01 < up01, diag23 = diagonal23 < up23;
-                const int fromLeft = bitsOf(left01) | bitsOf(left23) << 2;
-                const int fromDiagonal = bitsOf(diag01) | bitsOf(diag23) << 2;
-                const int inBand = bitsOf(in01) | bitsOf(in23) << 2;
-                for (int r = 0; r < valid; ++r) {
-                    if (!(inBand >> r & 1)) continue;
-                    const unsigned l = fromLeft >> r & 1, d = fromDiagonal >> r & 1;
-                    moves[std::size_t(i + r) * m + (t - r)] = std::uint8_t(l | (d & (l ^ 1u)) << 1);
-                }
+                // kLeft, else kDiagonal or kUp, per lane; out-of-band lanes' slots are never read.
+                const int left = bitsOf(viaLeft01 < viaAbove01) | bitsOf(viaLeft23 < viaAbove23) << 2;
+                const int diagonal = bitsOf(diagonal01 < up01) | bitsOf(diagonal23 < up23) << 2;
+                const std::uint32_t four = kSpread[left] | kSpread[diagonal & ~left] << 1;
+                std::memcpy(stripMoves + std::size_t(t) * kStrip, &four, sizeof four);
             }
             prv[t - (kStrip - 1)] = v23[1];
             if (endStrip && t - lastLane == m - 1) end = lastLane < 2 ? v01[lastLane] : v23[lastLane - 2];
@@ -170,8 +194,14 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             prev23 = v23;
             // Nothing above is live beyond `last`, and a cell can only be live next to a
             // live one.
-            if (kDrop && t > last && (bits | lastBits) == 0) break;
+            const bool more = !(kDrop && t > last && (bits | lastBits) == 0);
             lastBits = bits;
+            return more;
+        };
+        for (; t <= stop; ++t) {
+            const bool more = t >= inside && t <= insideEnd ? step.template operator()<false>()
+                                                            : step.template operator()<true>();
+            if (!more) break;
         }
         const int top = std::min(t, stop) - (kStrip - 1);  // `above` now holds row i + 3 up to here
         for (int j = std::max(top + 1, 0); j <= written; ++j) prv[j] = kInf;
@@ -207,7 +237,7 @@ Grid makeGrid(std::span<const float> q, std::span<const float> c, int bandRadius
 std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, double threshold,
                                               std::span<const double> rowFloor, std::span<const double> colFloor,
                                               std::vector<std::uint8_t>& moves) {
-    moves.resize(std::size_t(g.rows()) * g.cols());
+    moves.resize(movesSize(g.rows(), g.cols()));
     const double value = threshold == kInf ? pass<true, false>(g, lambda, threshold, {}, {}, moves.data())
                                            : pass<true, true>(g, lambda, threshold, rowFloor, colFloor, moves.data());
     if (!(value < threshold)) return std::nullopt;
@@ -230,7 +260,7 @@ std::vector<std::pair<int, int>> pathFromMoves(const Grid& g, const std::vector<
     int i = g.rows() - 1, j = m - 1;
     path.emplace_back(i, j);
     while (i > 0 || j > 0) {
-        const std::uint8_t how = moves[std::size_t(i) * m + j];
+        const std::uint8_t how = moves[moveIndex(i, j, m)];
         if (how != kLeft) --i;
         if (how != kUp) --j;
         path.emplace_back(i, j);
