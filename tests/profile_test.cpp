@@ -276,6 +276,10 @@ TEST(ProfileDtw, PenalisedProgrammeMatchesPlainProgrammeOnLongProfiles) {
                 checkPath(q, c, path, radius);
                 EXPECT_EQ(full->path.diagonals, int(q.size() + c.size() - 1 - path.size())) << what;
                 if (lambda < kInf) expectNearRel(full->path.cost + lambda * full->path.diagonals, least, 1e-12, what);
+                if (lambda == kInf) {
+                    EXPECT_EQ(full->path.diagonals, 0) << what;
+                    EXPECT_EQ(dtwkernel::leastStaircase(g), full->path.cost) << what;  // to the bit
+                }
                 for (const bool withFloors : {false, true}) {
                     const std::span<const double> rows = withFloors ? floors.row : std::span<const double>{};
                     const std::span<const double> cols = withFloors ? floors.col : std::span<const double>{};

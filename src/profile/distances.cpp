@@ -71,8 +71,7 @@ class ExactSearch {
 public:
     ExactSearch(const Grid& g, const ValueBound& bound, const CellFloors& floors)
         : g_(g), bound_(bound), floors_(floors), longest_(g.longestPath()) {
-        const auto stairs = dtwkernel::penalisedMinBelow(g, kStaircase, kStaircase, floors.row, floors.col, moves_);
-        best_ = {stairs->path, kStaircase, kStaircase};
+        best_ = {{0, dtwkernel::leastStaircase(g)}, kStaircase, kStaircase};
         bestDistance_ = ratioDistance(best_.path, longest_);
         hull_.push_back(best_);
         settled_.push_back(false);

@@ -254,6 +254,8 @@ bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::sp
     return !(pass<false, true>(g, lambda, threshold, rowFloor, colFloor, nullptr) < threshold);
 }
 
+double leastStaircase(const Grid& g) { return pass<false, false>(g, kInf, kInf, {}, {}, nullptr); }
+
 std::vector<std::pair<int, int>> pathFromMoves(const Grid& g, const std::vector<std::uint8_t>& moves) {
     const int m = g.cols();
     std::vector<std::pair<int, int>> path;

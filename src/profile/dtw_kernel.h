@@ -56,6 +56,11 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
 bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
                          std::span<const double> colFloor);
 
+// The least S over staircase paths (lambda infinity), summed in the order in which
+// penalisedMinBelow sums its minimiser's cost, so equal to that cost to the bit, without
+// recording moves.
+double leastStaircase(const Grid& g);
+
 std::vector<std::pair<int, int>> pathFromMoves(const Grid& g, const std::vector<std::uint8_t>& moves);
 
 }  // namespace cbr::dtwkernel
