@@ -75,7 +75,7 @@ std::size_t movesSize(int n, int m) {
 }
 
 // Per column j, what a step reads, reversed and padded so that the columns t, t - 1,
-// t - 2, t - 3 of step t are four ascending doubles at index kBase - t.
+// t - 2, t - 3 of step t are four ascending doubles from index base - t.
 struct ColumnLanes {
     std::vector<double> c, restSum, restExcess;
     int base = 0;
