@@ -22,3 +22,6 @@ target_link_libraries(optimise_bench PRIVATE cbrtf_design benchmark::benchmark)
 
 add_executable(tf_readability tf_readability.cpp)
 target_link_libraries(tf_readability PRIVATE cbrtf_design)
+
+add_executable(scale_probe scale_probe.cpp)
+target_link_libraries(scale_probe PRIVATE cbrtf_design)
