@@ -7,7 +7,9 @@
 #include <cstring>
 #include <limits>
 
+#if defined(__x86_64__)
 #include <emmintrin.h>
+#endif
 
 #include "core/error.h"
 
@@ -52,7 +54,14 @@ Pair load(const double* p) {
     std::memcpy(&v, p, sizeof v);
     return v;
 }
-int bitsOf(PairMask live) { return _mm_movemask_pd(reinterpret_cast<__m128d>(live)); }
+// Lane r's sign bit as bit r (a true comparison lane is all ones).
+int bitsOf(PairMask live) {
+#if defined(__x86_64__)
+    return _mm_movemask_pd(reinterpret_cast<__m128d>(live));
+#else
+    return (live[0] ? 1 : 0) | (live[1] ? 2 : 0);
+#endif
+}
 
 // Byte r set to 1 for each bit r of the index: four lanes' flags as four move bytes.
 constexpr std::array<std::uint32_t, 16> kSpread = [] {
