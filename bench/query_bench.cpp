@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "features/extractor.h"
+#include "query_lines.h"
 #include "retrieval/image_index.h"
 #include "retrieval/query.h"
 #include "volume/volume_io.h"
@@ -43,13 +44,7 @@ Fixture* fixture() {
         attachStoredImageIndex(*x->retriever, *x->store);  // when the KB has one (kb index)
         x->ct = readCtVolume(volume);
         x->body = bodyBoxOfVolume(x->ct);
-        const Geometry& g = x->ct.geom;
-        const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] / 2.0, g.dims[2] / 2.0});
-        for (int i = 0; i < 24; ++i) {  // in-plane lines at several angles and heights
-            const double a = i * 3.14159265358979 / 24, dz = ((i % 5) - 2) * 0.15 * g.dims[2] * g.spacing.z;
-            const Vec3 d{120 * std::cos(a), 90 * std::sin(a), 0};
-            x->lines.push_back({c - d + Vec3{0, 0, dz}, c + d + Vec3{0, 0, dz}});
-        }
+        x->lines = bench::queryLines(x->ct.geom, 24);
         return x;
     }();
     return f;

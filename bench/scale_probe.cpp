@@ -7,7 +7,6 @@
 // Usage: scale_probe KB QUERY_KB VOLUME [stride]
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <set>
@@ -16,6 +15,7 @@
 
 #include "core/error.h"
 #include "features/extractor.h"
+#include "query_lines.h"
 #include "retrieval/image_index.h"
 #include "retrieval/query.h"
 #include "volume/volume_io.h"
@@ -29,18 +29,6 @@ double percentile(std::vector<double> v, double p) {
     const double at = p * double(v.size() - 1);
     const std::size_t i = std::size_t(at);
     return i + 1 < v.size() ? v[i] + (at - double(i)) * (v[i + 1] - v[i]) : v.back();
-}
-
-// Lines through the volume's centre at several angles and heights, as bench/query_bench's.
-std::vector<std::pair<Vec3, Vec3>> queryLines(const Geometry& g, int count) {
-    std::vector<std::pair<Vec3, Vec3>> lines;
-    const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] / 2.0, g.dims[2] / 2.0});
-    for (int i = 0; i < count; ++i) {
-        const double a = i * 3.14159265358979 / count, dz = ((i % 5) - 2) * 0.15 * g.dims[2] * g.spacing.z;
-        const Vec3 d{120 * std::cos(a), 90 * std::sin(a), 0};
-        lines.push_back({c - d + Vec3{0, 0, dz}, c + d + Vec3{0, 0, dz}});
-    }
-    return lines;
 }
 
 int run(int argc, char** argv) {
@@ -57,8 +45,7 @@ int run(int argc, char** argv) {
     const RetrievalKb queries = loadRetrievalKb(queryStore, info.id);
     double hits = 0, total = 0;
     for (std::size_t i = 0; i < queries.size(); i += stride) {
-        const Tiq q{queries.profiles[i], queries.rays[i].ray.axis, queries.featureA(i), queries.featureB(i),
-                    queries.bandFeatureA(i), queries.bandFeatureB(i), queries.locations[i]};
+        const Tiq q = rayTiq(queries, i);
         const auto exact = retriever.imageStage(q, 40, {}, true, true);
         const auto indexed = retriever.imageStage(q, 40, {}, true, false);
         std::set<std::size_t> want;
@@ -70,7 +57,7 @@ int run(int argc, char** argv) {
     // Whole fused queries, after two unmeasured ones.
     const CtVolume ct = readCtVolume(argv[3]);
     const BodyBox body = bodyBoxOfVolume(ct);
-    const auto lines = queryLines(ct.geom, 48);
+    const auto lines = bench::queryLines(ct.geom, 48);
     std::vector<double> ms;
     for (std::size_t i = 0; i < lines.size() + 2; ++i) {
         const auto& [a, b] = lines[i % lines.size()];

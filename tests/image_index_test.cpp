@@ -78,10 +78,6 @@ std::string bytesOf(const fs::path& p) {
 }
 
 // A KB ray as a query: its own features, with its volume kept out.
-Tiq rayQuery(const RetrievalKb& kb, std::size_t i) {
-    return {kb.profiles[i], kb.rays[i].ray.axis, kb.featureA(i), kb.featureB(i), kb.bandFeatureA(i), kb.bandFeatureB(i),
-            kb.locations[i]};
-}
 IdFilter otherVolumes(const RetrievalKb& kb, std::size_t i) {
     return [&kb, v = kb.rays[i].volumeId](std::size_t id) { return kb.rays[id].volumeId != v; };
 }
@@ -163,7 +159,7 @@ TEST(ImageIndex, RecallAt40AgainstTheExactScan) {
     for (bool bands : {true, false}) {
         double hits = 0, total = 0;
         for (std::size_t i = 0; i < kb.size(); i += 3) {
-            const Tiq q = rayQuery(kb, i);
+            const Tiq q = rayTiq(kb, i);
             const auto exact = r.imageStage(q, 40, otherVolumes(kb, i), bands, true);
             const auto indexed = r.imageStage(q, 40, otherVolumes(kb, i), bands, false, kBreadth);
             ASSERT_EQ(indexed.size(), 40u);
@@ -178,7 +174,7 @@ TEST(ImageIndex, RecallAt40AgainstTheExactScan) {
         }
         EXPECT_GE(hits / total, 0.95) << (bands ? "fused" : "two-stage") << " distance";
     }
-    Tiq noImages = rayQuery(kb, 0);
+    Tiq noImages = rayTiq(kb, 0);
     noImages.featureA = nullptr;
     EXPECT_NE(errorOf([&] { r.imageStage(noImages, 40, {}, true); }).find("no image features"), std::string::npos);
 }
@@ -202,7 +198,7 @@ TEST(ImageIndex, QueriesRetrieveTheExactScansSois) {
         RetrievalOptions indexed{m, 40, 1, false, {}, false, 48};
         double queries = 0, hitsExact = 0, hitsIndexed = 0, same = 0;
         for (std::size_t i = 0; i < kb.size(); i += 2) {
-            const Tiq q = rayQuery(kb, i);
+            const Tiq q = rayTiq(kb, i);
             const auto a = retrievedSois(kb, r.retrieve(q, exact, otherVolumes(kb, i)));
             const auto b = retrievedSois(kb, r.retrieve(q, indexed, otherVolumes(kb, i)));
             same += a == b;
@@ -232,7 +228,7 @@ TEST(ImageIndex, RoundTripThroughTheKbKeepsTheGraph) {
     EXPECT_EQ(ImageIndex::build(kb, {})->toStored().data, stored->data) << "building is deterministic";
     const auto loaded = ImageIndex::load(*stored, uid, kb, path.string());
     for (std::size_t i = 0; i < kb.size(); i += 17) {
-        const Tiq q = rayQuery(kb, i);
+        const Tiq q = rayTiq(kb, i);
         EXPECT_EQ(loaded->candidates(q, true, 40, 48), built->candidates(q, true, 40, 48));
     }
     EXPECT_EQ(store.summary().imageIndexBytes.at(kb.extractorId), stored->data.size());

@@ -101,13 +101,7 @@ EvalReport evaluate(const Retriever& retriever, const EvalOptions& o) {
         std::mutex barMutex;
         parallelFor(qk.size(), o.threads, [&](std::size_t q) {
             const int fold = o.queries ? -2 : foldOfRay[q];
-            const Tiq tiq{qk.profiles[q],
-                          qk.rays[q].ray.axis,
-                          qk.hasFeatures() ? qk.featureA(q) : nullptr,
-                          qk.hasFeatures() ? qk.featureB(q) : nullptr,
-                          qk.hasBandFeatures() ? qk.bandFeatureA(q) : nullptr,
-                          qk.hasBandFeatures() ? qk.bandFeatureB(q) : nullptr,
-                          qk.locations[q]};
+            const Tiq tiq = rayTiq(qk, q);
             const RetrievalOptions ro{m.method, m.topN, std::max({std::size_t(1), m.votes, kConfidenceMatches}), false,
                                       m.fusion};
             const auto t0 = std::chrono::steady_clock::now();

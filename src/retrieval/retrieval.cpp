@@ -176,6 +176,16 @@ std::vector<Match> Retriever::retrieve(const Tiq& q, const RetrievalOptions& o, 
     return out;
 }
 
+Tiq rayTiq(const RetrievalKb& kb, std::size_t ray) {
+    return {kb.profiles[ray],
+            kb.rays[ray].ray.axis,
+            kb.hasFeatures() ? kb.featureA(ray) : nullptr,
+            kb.hasFeatures() ? kb.featureB(ray) : nullptr,
+            kb.hasBandFeatures() ? kb.bandFeatureA(ray) : nullptr,
+            kb.hasBandFeatures() ? kb.bandFeatureB(ray) : nullptr,
+            kb.locations[ray]};
+}
+
 std::vector<std::uint8_t> retrievedSois(const RetrievalKb& kb, const std::vector<Match>& matches, std::size_t votes) {
     if (matches.empty()) return {};
     if (votes <= 1) return kb.rays[matches.front().ray].ray.sois;

@@ -118,6 +118,10 @@ private:
     std::shared_ptr<const ImageIndex> index_;
 };
 
+// KB ray `ray` as a query: its profile, axis and location, and its image and band features
+// where the KB has them loaded (null otherwise). Queries taken from a KB of query rays.
+Tiq rayTiq(const RetrievalKb& kb, std::size_t ray);
+
 // Image distance: the sum over the two images of the Euclidean distance of their features;
 // `withBands` adds the same sum over the two ray bands (when the query and KB have them).
 double imageDistance(const RetrievalKb& kb, const Tiq& q, std::size_t ray, bool withBands = false);
