@@ -14,10 +14,10 @@ double tentDensity(const Tent& t, double hu) {
     return hu <= t.mean ? peak * (hu - t.low) / (t.mean - t.low) : peak * (t.high - hu) / (t.high - t.mean);
 }
 
-std::vector<std::vector<HuInterval>> resolveOwnership(const std::vector<Tent>& sois, const std::vector<Tent>& rivals,
+std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& sois, const std::vector<Tent>& rivals,
                                                       double stepHu) {
     if (!(stepHu > 0) || !std::isfinite(stepHu)) throw Error("the ownership grid step must be a positive number of HU");
-    std::vector<std::vector<HuInterval>> owned(sois.size());
+    std::vector<std::vector<OwnedRegion>> owned(sois.size());
     if (sois.empty()) return owned;
     std::vector<Tent> all = sois;
     all.insert(all.end(), rivals.begin(), rivals.end());
@@ -49,15 +49,15 @@ std::vector<std::vector<HuInterval>> resolveOwnership(const std::vector<Tent>& s
     for (std::size_t m = 0; m < sois.size(); ++m) {
         auto& runs = owned[m];
         // Clip to the tent's own range; drop what that leaves empty.
-        for (HuInterval& r : runs) r.lo = std::max(r.lo, sois[m].low), r.hi = std::min(r.hi, sois[m].high);
-        std::erase_if(runs, [](const HuInterval& r) { return !(r.lo < r.hi); });
+        for (OwnedRegion& r : runs) r.lo = std::max(r.lo, sois[m].low), r.hi = std::min(r.hi, sois[m].high);
+        std::erase_if(runs, [](const OwnedRegion& r) { return !(r.lo < r.hi); });
         const bool whole = runs.size() == 1 && runs[0].lo <= sois[m].low + stepHu && runs[0].hi >= sois[m].high - stepHu;
         if (whole) runs.clear();
     }
     return owned;
 }
 
-void applyOwnership(TransferFunction& tf, const std::vector<std::vector<HuInterval>>& owned) {
+void applyOwnership(TransferFunction& tf, const std::vector<std::vector<OwnedRegion>>& owned) {
     if (owned.size() != tf.components.size())
         throw Error("ownership has " + std::to_string(owned.size()) + " entries for " + std::to_string(tf.components.size()) +
                     " TF components");

@@ -24,10 +24,10 @@ double tentDensity(const Tent& t, double hu);
 // a grid of `stepHu` with boundaries halfway between grid points. A tent that owns all of
 // its range (to within a grid step), or nothing at all (an exact duplicate of an earlier
 // tent), gets no intervals: the union by the largest opacity then applies to it as before.
-std::vector<std::vector<HuInterval>> resolveOwnership(const std::vector<Tent>& sois, const std::vector<Tent>& rivals = {},
+std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& sois, const std::vector<Tent>& rivals = {},
                                                       double stepHu = 0.5);
 
 // Sets each component's owned intervals (one entry per component, in order).
-void applyOwnership(TransferFunction& tf, const std::vector<std::vector<HuInterval>>& owned);
+void applyOwnership(TransferFunction& tf, const std::vector<std::vector<OwnedRegion>>& owned);
 
 }  // namespace cbr

@@ -56,13 +56,6 @@ struct SlicerShading {
     friend bool operator==(const SlicerShading&, const SlicerShading&) = default;
 };
 
-// Opacity factor over gradient magnitude, on the file's own scale (Slicer's CT presets:
-// constant 1 over 0..255). Kept for gradient-opacity rendering, which cbrtf does not do yet.
-struct GradientOpacityPoint {
-    double gradient = 0, opacity = 0;
-    friend bool operator==(const GradientOpacityPoint&, const GradientOpacityPoint&) = default;
-};
-
 // A whole .vp or presets entry. Kept apart from TransferFunction so that the TF's ==, its
 // JSON and the round trips stay what they are.
 struct SlicerVolumeProperty {

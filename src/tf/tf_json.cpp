@@ -149,7 +149,7 @@ ordered_json transferFunctionToJson(const TransferFunction& tf) {
         cj["points"] = std::move(points);
         if (!c.owned.empty()) {
             ordered_json owned = ordered_json::array();
-            for (const HuInterval& o : c.owned) owned.push_back({clean(o.lo), clean(o.hi)});
+            for (const OwnedRegion& o : c.owned) owned.push_back({clean(o.lo), clean(o.hi)});
             cj["owned"] = std::move(owned);
         }
         components.push_back(std::move(cj));

@@ -109,38 +109,108 @@ void validateTransferFunction(const TransferFunction& tf, const std::string& whe
                             std::to_string(c.points.size()) + " points",
                         where);
         for (std::size_t k = 0; k < c.owned.size(); ++k) {
-            const HuInterval& o = c.owned[k];
-            if (!std::isfinite(o.lo) || !std::isfinite(o.hi) || !(o.lo <= o.hi) || (k > 0 && !(c.owned[k - 1].hi < o.lo)))
-                throw Error(who + ": owned interval " + std::to_string(k + 1) +
-                                " must be finite, with lo <= hi, after the one before and apart from it",
+            const OwnedRegion& o = c.owned[k];
+            const std::string at = who + ": owned region " + std::to_string(k + 1);
+            if (!std::isfinite(o.lo) || !std::isfinite(o.hi) || !(o.lo <= o.hi))
+                throw Error(at + " must be finite, with lo <= hi", where);
+            if (!(o.gradientLo >= 0 && std::isfinite(o.gradientLo) && o.gradientLo < o.gradientHi))
+                throw Error(at + " needs 0 <= gradientLo < gradientHi", where);
+            if (k == 0) continue;
+            const OwnedRegion& p = c.owned[k - 1];
+            const bool sameBand = p.gradientLo == o.gradientLo && p.gradientHi == o.gradientHi;
+            if (sameBand ? !(p.hi < o.lo) : !(p.gradientHi <= o.gradientLo))
+                throw Error(at + " must follow the one before: later in HU and apart from it within a gradient band, "
+                                 "bands increasing and disjoint",
+                            where);
+        }
+        for (std::size_t k = 0; k < c.gradientOpacity.size(); ++k) {
+            const GradientOpacityPoint& g = c.gradientOpacity[k];
+            const std::string at = who + ": gradient opacity point " + std::to_string(k + 1);
+            if (!std::isfinite(g.gradient) || !std::isfinite(g.opacity)) throw Error(at + " has a non-finite value", where);
+            if (g.gradient < 0) throw Error(at + " has a negative gradient magnitude (" + num(g.gradient) + ")", where);
+            if (!unit(g.opacity)) throw Error(at + " has opacity " + num(g.opacity) + ", outside [0,1]", where);
+            if (k > 0 && !(c.gradientOpacity[k - 1].gradient < g.gradient))
+                throw Error(at + " (gradient " + num(g.gradient) + ") does not follow point " + std::to_string(k) +
+                                ": gradients must increase strictly",
                             where);
         }
     }
 }
 
-bool ownsIntensity(const TfComponent& c, double hu) {
+bool ownsIntensity(const TfComponent& c, double hu, double gradient) {
     if (c.owned.empty()) return true;
-    const auto next = std::upper_bound(c.owned.begin(), c.owned.end(), hu,
-                                       [](double h, const HuInterval& o) { return h < o.lo; });
-    return next != c.owned.begin() && hu <= (next - 1)->hi;
+    return std::any_of(c.owned.begin(), c.owned.end(), [&](const OwnedRegion& o) {
+        return hu >= o.lo && hu <= o.hi && gradient >= o.gradientLo && gradient < o.gradientHi;
+    });
 }
 
-std::optional<TfValue> evaluateComponent(const TfComponent& c, double hu) {
+double gradientFactor(const TfComponent& c, double gradient) {
+    const auto& g = c.gradientOpacity;
+    if (g.empty()) return 1;
+    if (!(gradient > g.front().gradient)) return g.front().opacity;
+    if (gradient >= g.back().gradient) return g.back().opacity;
+    const auto next = std::upper_bound(g.begin(), g.end(), gradient,
+                                       [](double x, const GradientOpacityPoint& p) { return x < p.gradient; });
+    const auto& a = *(next - 1);
+    return std::lerp(a.opacity, next->opacity, (gradient - a.gradient) / (next->gradient - a.gradient));
+}
+
+std::optional<TfValue> evaluateComponent(const TfComponent& c, double hu, double gradient) {
     if (c.points.empty() || !(hu >= c.points.front().hu && hu <= c.points.back().hu)) return std::nullopt;
-    if (!ownsIntensity(c, hu)) return std::nullopt;
-    if (hu == c.points.back().hu) return TfValue{c.points.back().opacity, c.points.back().colour};
-    const auto next = std::upper_bound(c.points.begin(), c.points.end(), hu,
-                                       [](double h, const TfPoint& p) { return h < p.hu; });
-    return lerp(*(next - 1), *next, hu);
+    if (!ownsIntensity(c, hu, gradient)) return std::nullopt;
+    TfValue v;
+    if (hu == c.points.back().hu) {
+        v = {c.points.back().opacity, c.points.back().colour};
+    } else {
+        const auto next = std::upper_bound(c.points.begin(), c.points.end(), hu,
+                                           [](double h, const TfPoint& p) { return h < p.hu; });
+        v = lerp(*(next - 1), *next, hu);
+    }
+    if (!c.gradientOpacity.empty()) v.opacity *= gradientFactor(c, gradient);
+    return v;
 }
 
-TfSample evaluate(const TransferFunction& tf, double hu) {
+TfSample evaluate(const TransferFunction& tf, double hu, double gradient) {
     TfSample s;
     for (std::size_t m = 0; m < tf.components.size(); ++m) {
-        const auto v = evaluateComponent(tf.components[m], hu);
+        const auto v = evaluateComponent(tf.components[m], hu, gradient);
         if (v && (s.component < 0 || v->opacity > s.value.opacity)) s = {int(m), *v};
     }
     return s;
+}
+
+bool hasGradientDimension(const TransferFunction& tf) {
+    return std::any_of(tf.components.begin(), tf.components.end(), [](const TfComponent& c) {
+        return !c.gradientOpacity.empty() ||
+               std::any_of(c.owned.begin(), c.owned.end(), [](const OwnedRegion& o) { return !o.allGradients(); });
+    });
+}
+
+TransferFunction projectTo1D(const TransferFunction& tf) {
+    TransferFunction out = tf;
+    for (TfComponent& c : out.components) {
+        c.gradientOpacity.clear();
+        if (c.owned.empty()) continue;
+        std::vector<OwnedRegion> hu = c.owned;
+        std::sort(hu.begin(), hu.end(), [](const OwnedRegion& a, const OwnedRegion& b) { return a.lo < b.lo; });
+        c.owned.clear();
+        for (const OwnedRegion& r : hu) {
+            if (!c.owned.empty() && r.lo <= c.owned.back().hi)
+                c.owned.back().hi = std::max(c.owned.back().hi, r.hi);
+            else
+                c.owned.push_back({r.lo, r.hi});
+        }
+    }
+    return out;
+}
+
+double lutRowGradient(std::size_t row, std::size_t rows) {
+    const double levels = double(kGradientLevels) / double(rows);
+    return levelGradient((double(row) + 0.5) * levels - 0.5);
+}
+
+double lutRowStart(std::size_t row, std::size_t rows) {
+    return row == 0 ? 0 : levelGradient(double(row) * double(kGradientLevels) / double(rows) - 0.5);
 }
 
 TransferLut toLut(const TransferFunction& tf, float huMin, float huMax, std::size_t entries) {
@@ -153,14 +223,22 @@ TransferLut toLut(const TransferFunction& tf, float huMin, float huMax, std::siz
     TransferLut lut;
     lut.huMin = huMin;
     lut.huMax = huMax;
-    lut.rgba.resize(entries);
-    lut.component.resize(entries);
+    lut.gradientRows = hasGradientDimension(tf) ? kLutGradientRows : 1;
+    if (entries * lut.gradientRows > 65536)
+        throw Error("a lookup table of " + std::to_string(entries) + " entries by " + std::to_string(lut.gradientRows) +
+                    " gradient rows exceeds 65536 entries");
+    lut.rgba.resize(entries * lut.gradientRows);
+    lut.component.resize(lut.rgba.size());
     const double lo = huMin, span = double(huMax) - double(huMin);
-    for (std::size_t i = 0; i < entries; ++i) {
-        const TfSample s = evaluate(tf, lo + span * double(i) / double(entries - 1));
-        lut.rgba[i] = {float(s.value.colour[0]), float(s.value.colour[1]), float(s.value.colour[2]),
-                       float(s.value.opacity)};
-        lut.component[i] = std::int16_t(s.component);
+    for (std::size_t r = 0; r < lut.gradientRows; ++r) {
+        const double gradient = lut.gradientRows > 1 ? lutRowGradient(r, lut.gradientRows) : 0;
+        for (std::size_t i = 0; i < entries; ++i) {
+            const TfSample s = evaluate(tf, lo + span * double(i) / double(entries - 1), gradient);
+            const std::size_t at = r * entries + i;
+            lut.rgba[at] = {float(s.value.colour[0]), float(s.value.colour[1]), float(s.value.colour[2]),
+                            float(s.value.opacity)};
+            lut.component[at] = std::int16_t(s.component);
+        }
     }
     return lut;
 }
@@ -184,12 +262,13 @@ void setApexOpacities(TransferFunction& tf, const std::vector<double>& opacities
     }
 }
 
-std::vector<TfCurvePoint> unionCurve(const TransferFunction& tf) {
-    validateTransferFunction(tf);
+std::vector<TfCurvePoint> unionCurve(const TransferFunction& tf2d) {
+    validateTransferFunction(tf2d);
+    const TransferFunction tf = projectTo1D(tf2d);
     std::set<double> xset;
     for (const TfComponent& c : tf.components) {
         for (const TfPoint& p : c.points) xset.insert(p.hu);
-        for (const HuInterval& o : c.owned) xset.insert({o.lo, o.hi});  // where a component starts or stops owning
+        for (const OwnedRegion& o : c.owned) xset.insert({o.lo, o.hi});  // where a component starts or stops owning
     }
     for (std::size_t a = 0; a < tf.components.size(); ++a)
         for (std::size_t b = a + 1; b < tf.components.size(); ++b) addCrossings(tf.components[a], tf.components[b], xset);
