@@ -1,7 +1,8 @@
 // Google Benchmark for the CPU renderer and the visibility pass (issue 4's speed targets):
 // a 512 x 512 DVR of a 512 x 512 x 200 CT-like volume (phantom patient 0 of seed 1,
 // resampled; see render_fixture.h) unshaded, shaded (nearest-voxel normals) and shaded with
-// smooth normals, with the brick and normal maps built in the call or once beforehand
+// smooth normals, and with 2D (gradient-row) LUTs (issue 16), with the brick and normal maps
+// built in the call or once beforehand
 // (RenderCache), their build times, and the optimiser's pattern on a 256^3 volume seen at
 // 256 x 256: one compileView, then evaluations with changing apex opacities. All threads
 // of the machine, wall-clock time; run with --benchmark_repetitions and read the medians.
@@ -31,9 +32,35 @@ const CtVolume& cubeVolume() {
     return v;
 }
 
-void dvr(benchmark::State& state, bool shading, bool cached, bool smoothNormals = false) {
+// The bench TF's LUT in the 16 gradient rows of a 2D LUT: the 1D frame's image, at the
+// cost of finding each sample's row.
+TransferLut sameInEveryRow(const TransferLut& flat) {
+    TransferLut lut = flat;
+    lut.gradientRows = kLutGradientRows;
+    lut.rgba.clear();
+    lut.component.clear();
+    for (std::size_t r = 0; r < lut.gradientRows; ++r) {
+        lut.rgba.insert(lut.rgba.end(), flat.rgba.begin(), flat.rgba.end());
+        lut.component.insert(lut.component.end(), flat.component.begin(), flat.component.end());
+    }
+    return lut;
+}
+
+// The bench TF with a gradient opacity on every tent (a third of its opacity inside
+// tissue, all of it from 40 HU/mm on, at borders): a 2D TF as a user would make one.
+TransferLut gradientLut() {
+    TransferFunction tf = tentTf(benchTents());
+    for (TfComponent& c : tf.components) c.gradientOpacity = {{0, 0.3}, {40, 1}};
+    return toLut(tf);
+}
+
+enum class Tf { oneD, sameRows, gradient };
+
+void dvr(benchmark::State& state, bool shading, bool cached, bool smoothNormals = false, Tf kind = Tf::oneD) {
     const CtVolume& ct = bigVolume();
-    const TransferLut lut = tentLut(benchTents());
+    const TransferLut lut = kind == Tf::gradient   ? gradientLut()
+                            : kind == Tf::sameRows ? sameInEveryRow(tentLut(benchTents()))
+                                                   : tentLut(benchTents());
     const Camera cam = makeCamera(ct.geom, benchCameraSpec(512));
     RenderOptions o;
     o.shading = shading;
@@ -51,6 +78,10 @@ void BM_DvrShaded(benchmark::State& s) { dvr(s, true, false); }
 void BM_DvrUnshadedCached(benchmark::State& s) { dvr(s, false, true); }
 void BM_DvrShadedCached(benchmark::State& s) { dvr(s, true, true); }
 void BM_DvrShadedSmoothNormalsCached(benchmark::State& s) { dvr(s, true, true, true); }
+void BM_Dvr2DSameRowsUnshadedCached(benchmark::State& s) { dvr(s, false, true, false, Tf::sameRows); }
+void BM_Dvr2DSameRowsShadedCached(benchmark::State& s) { dvr(s, true, true, false, Tf::sameRows); }
+void BM_Dvr2DGradientUnshadedCached(benchmark::State& s) { dvr(s, false, true, false, Tf::gradient); }
+void BM_Dvr2DGradientShadedCached(benchmark::State& s) { dvr(s, true, true, false, Tf::gradient); }
 
 void BM_BrickMap(benchmark::State& state) {
     const CtVolume& ct = bigVolume();
@@ -112,6 +143,10 @@ BENCHMARK(BM_DvrShaded)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DvrUnshadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DvrShadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DvrShadedSmoothNormalsCached)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Dvr2DSameRowsUnshadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Dvr2DSameRowsShadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Dvr2DGradientUnshadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Dvr2DGradientShadedCached)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BrickMap)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_NormalMap)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_VisibilityCompile)->Unit(benchmark::kMillisecond)->UseRealTime();

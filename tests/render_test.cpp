@@ -80,6 +80,32 @@ TransferLut tissueLut() {
     return lut;
 }
 
+// A 2D LUT of 16 gradient rows: `lo`..`hi` HU drawn warm below row `split`, cool from it on.
+TransferLut twoBandLut(float lo, float hi, std::size_t split) {
+    TransferLut lut;
+    const TransferLut warm = boxLut(lo, hi, 0.2f, {0.9f, 0.3f, 0.1f}), cool = boxLut(lo, hi, 0.2f, {0.1f, 0.8f, 0.3f});
+    lut.gradientRows = 16;
+    for (std::size_t r = 0; r < 16; ++r) {
+        const TransferLut& row = r < split ? warm : cool;
+        lut.rgba.insert(lut.rgba.end(), row.rgba.begin(), row.rgba.end());
+        lut.component.insert(lut.component.end(), row.component.begin(), row.component.end());
+    }
+    return lut;
+}
+
+// `lut` repeated in every one of 16 gradient rows: a 2D LUT that ignores the gradient.
+TransferLut sameInEveryRow(const TransferLut& lut) {
+    TransferLut out = lut;
+    out.gradientRows = 16;
+    out.rgba.clear();
+    out.component.clear();
+    for (int r = 0; r < 16; ++r) {
+        out.rgba.insert(out.rgba.end(), lut.rgba.begin(), lut.rgba.end());
+        out.component.insert(out.component.end(), lut.component.begin(), lut.component.end());
+    }
+    return out;
+}
+
 int maxChannelDifference(const RgbImage& a, const RgbImage& b) {
     int d = 0;
     for (std::size_t i = 0; i < a.rgb.size(); ++i) d = std::max(d, std::abs(int(a.rgb[i]) - int(b.rgb[i])));
@@ -410,9 +436,9 @@ TEST(RenderDvr, EmptySpaceSkippingIsExact) {
     // A skipped brick holds only zero-opacity values and sample positions come from the sample
     // number alone, so skipping cannot change a single sample: the images are identical.
     const CtVolume ct = blobVolume(11);
-    const TransferLut lut = boxLut(300, 1200, 0.2f, {0.9f, 0.8f, 0.7f});
     CameraSpec s;
     s.width = s.height = 96;
+    for (const TransferLut& lut : {boxLut(300, 1200, 0.2f, {0.9f, 0.8f, 0.7f}), twoBandLut(300, 1200, 8)})
     for (Projection p : {Projection::orthographic, Projection::perspective})
         for (bool shade : {false, true})
             for (bool alongAxis : {false, true}) {  // an orthographic front view's rays run along y
@@ -713,10 +739,13 @@ TEST(RenderNormals, MapHoldsEachVoxelsGradientDirection) {
             for (int i = 0; i < 12; ++i) {
                 const Vec3 grad{diff(0, i, j, k), diff(1, i, j, k), diff(2, i, j, k)};
                 const std::uint16_t c = m.code[std::size_t((k * 10 + j) * 12 + i)];
+                const int level = m.level[std::size_t((k * 10 + j) * 12 + i)];
                 if (norm(grad) < 1e-3) {
                     EXPECT_EQ(c, kFlatNormal);
+                    EXPECT_EQ(level, 0);
                     continue;
                 }
+                EXPECT_LE(std::abs(level - int(gradientLevel(norm(grad)))), 1) << i << "," << j << "," << k;
                 const double cosine = std::abs(dot(decodeNormal(c), grad)) / norm(grad);
                 ASSERT_GT(cosine, std::cos(0.6 * std::numbers::pi / 180)) << i << "," << j << "," << k;
                 ++checked;
@@ -724,6 +753,7 @@ TEST(RenderNormals, MapHoldsEachVoxelsGradientDirection) {
     EXPECT_GT(checked, 800);
     const NormalMap constant = buildNormalMap(CtVolume(g, 40), 1);
     EXPECT_EQ(std::count(constant.code.get(), constant.code.get() + 12 * 10 * 7, kFlatNormal), 12 * 10 * 7);
+    EXPECT_EQ(std::count(constant.level.get(), constant.level.get() + 12 * 10 * 7, 0), 12 * 10 * 7);
     EXPECT_THROW(buildNormalMap(CtVolume(makeGeometry({1, 4, 4}, {1, 1, 1}))), Error);
 }
 
@@ -955,4 +985,63 @@ TEST(RenderJitter, RemovesWoodGrainBanding) {
     EXPECT_EQ(renderDvr(ct, lut, cam, o).rgb, jittered.rgb) << "jittered renders are reproducible";
     o.threads = 1;
     EXPECT_EQ(renderDvr(ct, lut, cam, o).rgb, jittered.rgb);
+}
+
+// ---- 2D (gradient) transfer functions ----
+
+TEST(RenderGradientTf, ALutTheSameInEveryRowDrawsThe1DImage) {
+    // The 2D path looks up rows and nothing else: with equal rows every sample has the same
+    // entry, so every pixel is the 1D frame's, shaded or not, along an axis or oblique.
+    const CtVolume ct = blobVolume(5);
+    const TransferLut flat = tissueLut(), rows = sameInEveryRow(flat);
+    const RenderCache cache = buildRenderCache(ct, 2);
+    CameraSpec s;
+    s.width = s.height = 64;
+    for (bool shade : {false, true})
+        for (bool smooth : {false, true})
+            for (bool alongAxis : {false, true}) {
+                s.azimuthDeg = alongAxis ? 0 : 41;
+                s.elevationDeg = alongAxis ? 0 : 17;
+                RenderOptions o;
+                o.shading = shade;
+                o.smoothNormals = smooth;
+                const Camera cam = makeCamera(ct.geom, s);
+                const RgbImage a = renderDvr(ct, cache, flat, cam, o);
+                EXPECT_EQ(renderDvr(ct, cache, rows, cam, o).rgb, a.rgb) << shade << smooth << alongAxis;
+                EXPECT_EQ(renderDvr(ct, rows, cam, o).rgb, a.rgb) << "the frame builds the levels it needs";
+            }
+}
+
+TEST(RenderGradientTf, RowsDrawEachSampleByItsGradient) {
+    // Two boxes of the same intensities, 400..600 HU: one uniform (no gradient inside), one a
+    // ramp of 8.7 HU/mm along x (level 24, row 1 of 16). Warm below row 1, cool from it on: the
+    // uniform box reads warm and the ramp cool, where a 1D TF paints both alike.
+    const Geometry g = makeGeometry({64, 24, 24}, {1, 1, 1});
+    CtVolume ct(g, -1000);
+    for (int k = 4; k < 20; ++k)
+        for (int j = 4; j < 20; ++j) {
+            for (int i = 4; i < 28; ++i) ct.at(i, j, k) = 500;
+            for (int i = 36; i < 60; ++i) ct.at(i, j, k) = float(400 + (i - 36) * 200.0 / 23);
+        }
+    ASSERT_NEAR(buildNormalMap(ct).level[std::size_t((12 * 24 + 12) * 64 + 48)], gradientLevel(200.0 / 23), 1);
+    const TransferLut lut = twoBandLut(400, 600, 1);
+    CameraSpec s;
+    s.width = 64;
+    s.height = 24;
+    const Camera cam = makeCamera(g, s);
+    RenderOptions o;
+    o.shading = false;
+    const RgbImage twoD = renderDvr(ct, lut, cam, o), oneD = renderDvr(ct, boxLut(400, 600, 0.2f, {0.9f, 0.3f, 0.1f}), cam, o);
+    auto count = [](const RgbImage& im, int a, int b) {  // pixels where channel a is over twice channel b
+        int n = 0;
+        for (std::size_t i = 0; i < im.rgb.size(); i += 3) n += im.rgb[i + std::size_t(a)] > 2 * im.rgb[i + std::size_t(b)] + 8;
+        return n;
+    };
+    // Each box covers about 24 x 16 voxels, seen a pixel a voxel or so.
+    EXPECT_GT(count(twoD, 0, 1), 150) << "the uniform box is drawn warm";
+    EXPECT_GT(count(twoD, 1, 0), 150) << "the ramp is drawn cool";
+    EXPECT_GT(count(oneD, 0, 1), 300) << "in 1D both are warm";
+    EXPECT_EQ(count(oneD, 1, 0), 0);
+    EXPECT_THROW(renderDvr(ct, RenderCache{buildBrickMap(ct), NormalMap{}}, lut, cam, o), Error)
+        << "a cache without gradient levels cannot draw a 2D LUT";
 }

@@ -444,9 +444,15 @@ TEST(TfOwnership, OwnedIntervalsAreValidated) {
     TransferFunction tf;
     tf.components.push_back(tentComponent("liver", kRed, 0, 100, 200));
     tf.components[0].owned = {{50, 40}};
-    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned interval 1"), std::string::npos);
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned region 1"), std::string::npos);
     tf.components[0].owned = {{0, 50}, {50, 60}};
-    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned interval 2"), std::string::npos);
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned region 2"), std::string::npos);
+    tf.components[0].owned = {{0, 50, 0, 10}, {40, 60, 5, 20}};  // gradient bands that overlap
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned region 2"), std::string::npos);
+    tf.components[0].owned = {{0, 50, 10, 10}};
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("gradientLo < gradientHi"), std::string::npos);
+    tf.components[0].owned = {{0, 50, 0, 10}, {60, 70, 0, 10}, {0, 200, 10, INFINITY}};
+    EXPECT_NO_THROW(validateTransferFunction(tf));
     tf.components[0].owned = {{0, NAN}};
     EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }), "");
 }
@@ -578,4 +584,92 @@ TEST(TfTargets, NamedTargetsAndZeroForTheRest) {
     EXPECT_TRUE(contains(reason("bone=0.5,bone=0.5"), "more than one"));
     EXPECT_TRUE(contains(reason("bone=0.7,lung=0.3,"), "empty"));
     EXPECT_TRUE(contains(reason("bone=inf,lung=0"), "not a number"));
+}
+
+// ---- the gradient dimension (issue 16) ----
+
+TEST(TfGradient, OpacityIsTheTentTimesTheGradientFactor) {
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("vessel", kRed, 100, 200, 300, 0.8));
+    tf.components[0].gradientOpacity = {{10, 0}, {30, 1}};
+    const TfComponent& c = tf.components[0];
+    EXPECT_DOUBLE_EQ(gradientFactor(c, 0), 0) << "held at its first value below its first point";
+    EXPECT_DOUBLE_EQ(gradientFactor(c, 20), 0.5);
+    EXPECT_DOUBLE_EQ(gradientFactor(c, 500), 1) << "held at its last value beyond its last point";
+    EXPECT_DOUBLE_EQ(evaluateComponent(c, 200, 20)->opacity, 0.4);
+    EXPECT_DOUBLE_EQ(evaluateComponent(c, 150, 25)->opacity, 0.4 * 0.75);
+    EXPECT_DOUBLE_EQ(evaluate(tf, 200, 5).value.opacity, 0);
+    EXPECT_EQ(evaluate(tf, 200, 5).component, 0) << "a factor of 0 is still the component's intensity";
+    EXPECT_TRUE(hasGradientDimension(tf));
+    EXPECT_FALSE(hasGradientDimension(projectTo1D(tf)));
+    EXPECT_DOUBLE_EQ(evaluate(projectTo1D(tf), 200).value.opacity, 0.8) << "the 1D projection drops the factor";
+}
+
+TEST(TfGradient, OwnedRegionsSplitAnIntensityRangeByGradient) {
+    // Parenchyma and the vessels inside it share 100..300 HU; the organ owns it at gradients
+    // below 15 HU/mm, the vessels above.
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("organ", kRed, 50, 150, 250, 0.3));
+    tf.components.push_back(tentComponent("vessels", kBlue, 100, 200, 300, 0.2));
+    tf.components[0].owned = {{50, 250, 0, 15}};
+    tf.components[1].owned = {{100, 300, 15, INFINITY}};
+    EXPECT_EQ(evaluate(tf, 180, 3).component, 0);
+    EXPECT_EQ(evaluate(tf, 180, 40).component, 1) << "the vessels draw even where the organ's tent is higher";
+    EXPECT_EQ(evaluate(tf, 80, 40).component, -1) << "outside the vessels' range nobody owns high gradients";
+    EXPECT_EQ(evaluate(tf, 180, 15).component, 1) << "gradientHi is excluded, gradientLo included";
+
+    // The LUT: 16 rows, each evaluated at its middle level's gradient, rows increasing.
+    const TransferLut lut = toLut(tf);
+    ASSERT_EQ(lut.gradientRows, kLutGradientRows);
+    ASSERT_EQ(lut.rgba.size(), 4096 * kLutGradientRows);
+    EXPECT_EQ(lut.huBins(), 4096u);
+    for (std::size_t r = 0; r < lut.gradientRows; ++r) {
+        const double g = lutRowGradient(r, lut.gradientRows);
+        EXPECT_GE(g, lutRowStart(r, lut.gradientRows));
+        if (r + 1 < lut.gradientRows) EXPECT_LT(g, lutRowStart(r + 1, lut.gradientRows));
+        EXPECT_EQ(lut.rowStart(gradientLevel(g)), r * 4096) << "row " << r << "'s own gradient falls in it";
+        EXPECT_EQ(lut.component[r * 4096 + entryOf(180)], g < 15 ? 0 : 1) << "row " << r;
+    }
+    EXPECT_EQ(lut.rowStart(0), 0u);
+    EXPECT_EQ(lut.rowStart(255), 15u * 4096);
+    EXPECT_EQ(toLut(projectTo1D(tf)).gradientRows, 1u);
+    EXPECT_THROW(toLut(tf, -1024, 3071, 8192), Error) << "8192 x 16 entries do not fit 16-bit bins";
+
+    // The 1D projection: each component's regions merged over gradients; the larger opacity
+    // then settles the shared range.
+    const TransferFunction flat = projectTo1D(tf);
+    EXPECT_EQ(flat.components[0].owned, (std::vector<OwnedRegion>{{50, 250}}));
+    EXPECT_EQ(evaluate(flat, 120, 40).component, 0);
+}
+
+TEST(TfGradient, LevelsFollowASquareRootScale) {
+    EXPECT_EQ(gradientLevel(0), 0);
+    EXPECT_EQ(gradientLevel(NAN), 0);
+    EXPECT_EQ(gradientLevel(kGradientAtTopLevel), 255);
+    EXPECT_EQ(gradientLevel(1e9), 255);
+    EXPECT_EQ(gradientLevel(kGradientAtTopLevel / 4), 128) << "255 / 2 rounds up";
+    for (int l = 0; l < 256; ++l) EXPECT_EQ(gradientLevel(levelGradient(l)), l);
+    for (int l = 1; l < 256; ++l) {
+        EXPECT_EQ(gradientLevel(levelGradient(l - 0.5) * 1.000001), l) << "level " << l << " starts at its lower edge";
+        EXPECT_EQ(gradientLevel(levelGradient(l - 0.5) * 0.999999), l - 1);
+    }
+}
+
+TEST(TfGradient, BadGradientOpacityIsRefusedNamingTheComponent) {
+    TransferFunction tf;
+    tf.components.push_back(tentComponent("bone", kRed, 200, 700, 1500));
+    auto reason = [&](std::vector<GradientOpacityPoint> g) {
+        tf.components[0].gradientOpacity = std::move(g);
+        return errorOf([&] { validateTransferFunction(tf, "tf.json"); });
+    };
+    EXPECT_TRUE(contains(reason({{-5, 1}, {10, 1}}), "negative gradient"));
+    EXPECT_TRUE(contains(reason({{0, 1}, {20, 1}, {10, 0}}), "gradients must increase strictly"));
+    EXPECT_TRUE(contains(reason({{0, 1}, {20, 1}, {20, 0}}), "point 3"));
+    EXPECT_TRUE(contains(reason({{0, 1.5}}), "outside [0,1]"));
+    EXPECT_TRUE(contains(reason({{0, -0.1}}), "outside [0,1]"));
+    EXPECT_TRUE(contains(reason({{INFINITY, 1}}), "non-finite"));
+    EXPECT_EQ(reason({{0, 1}, {10, 0}}), "");
+    EXPECT_TRUE(contains(reason({{-5, 1}}), "component 'bone'"));
+    EXPECT_TRUE(contains(reason({{-5, 1}}), "tf.json"));
+    EXPECT_THROW(toLut(tf), Error) << "a bad TF gives no lookup table";
 }

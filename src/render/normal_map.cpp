@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "tf/transfer_lut.h"
 
 namespace cbr {
 namespace {
@@ -48,6 +49,7 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
     const int nx = m.dims[0], ny = m.dims[1], nz = m.dims[2];
     if (nx < 2 || ny < 2 || nz < 2) throw Error("the volume needs at least 2 voxels along every axis", "volume");
     m.code = std::make_unique_for_overwrite<std::uint16_t[]>(std::size_t(nx) * ny * nz);
+    m.level = std::make_unique_for_overwrite<std::uint8_t[]>(std::size_t(nx) * ny * nz);
     const float ix = float(1 / ct.geom.spacing.x), iy = float(1 / ct.geom.spacing.y), iz = float(1 / ct.geom.spacing.z);
     const std::size_t sy = std::size_t(nx), sz = std::size_t(nx) * ny;
     const float* v = ct.voxels.data();
@@ -57,7 +59,10 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
     using F4 = float __attribute__((vector_size(16)));
     using I4 = int __attribute__((vector_size(16)));
     constexpr float kHalfSpan = 0.5f * (kNormalLevels - 1), kFlat2 = 1e-6f;
-    auto codes = [&](F4 gx, F4 gy, F4 gz, std::uint16_t* out, int n) {
+    // gradientLevel(|g|) = 255 sqrt(|g| / top) = 255 (|g|^2)^(1/4) / sqrt(top).
+    const float levelScale = float(255 / std::sqrt(kGradientAtTopLevel));
+    auto sqrt4 = [](F4 v) { return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])}; };
+    auto codes = [&](F4 gx, F4 gy, F4 gz, std::size_t at, int n) {
         const F4 zero{0, 0, 0, 0};
         const I4 flip = gz < zero;
         gx = flip ? -gx : gx;
@@ -70,7 +75,14 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
         const I4 u = __builtin_convertvector((gx + gy) * s + (kHalfSpan + 0.5f), I4);
         const I4 w = __builtin_convertvector((gx - gy) * s + (kHalfSpan + 0.5f), I4);
         const I4 c = flat ? I4{} + kFlatNormal : u * kNormalLevels + w;
-        for (int k = 0; k < n; ++k) out[k] = std::uint16_t(c[k]);
+        F4 l = sqrt4(sqrt4(gx * gx + gy * gy + gz * gz)) * levelScale + 0.5f;
+        l = flat ? zero : l;
+        l = l < 255.f ? l : zero + 255.f;
+        const I4 level = __builtin_convertvector(l, I4);
+        for (int k = 0; k < n; ++k) {
+            m.code[at + std::size_t(k)] = std::uint16_t(c[k]);
+            m.level[at + std::size_t(k)] = std::uint8_t(level[k]);
+        }
     };
     auto load = [](const float* p) {
         F4 r;
@@ -86,18 +98,18 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
             const float* row = v + z * sz + y * sy;
             const float *up = v + z * sz + y1 * sy, *down = v + z * sz + y0 * sy;
             const float *back = v + z1 * sz + y * sy, *front = v + z0 * sz + y * sy;
-            std::uint16_t* out = m.code.get() + z * sz + y * sy;
+            const std::size_t out = z * sz + y * sy;
             // x differences are one-sided at the row's ends, central (over 2 voxels) inside.
             auto one = [&](int x) {
                 const int x0 = std::max(x - 1, 0), x1 = std::min(x + 1, nx - 1);
                 const F4 gx{(row[x1] - row[x0]) * ix / float(x1 - x0), 0, 0, 0};
-                codes(gx, F4{(up[x] - down[x]) * fy, 0, 0, 0}, F4{(back[x] - front[x]) * fz, 0, 0, 0}, out + x, 1);
+                codes(gx, F4{(up[x] - down[x]) * fy, 0, 0, 0}, F4{(back[x] - front[x]) * fz, 0, 0, 0}, out + std::size_t(x), 1);
             };
             one(0);
             int x = 1;
             for (; x + 4 <= nx - 1; x += 4)
                 codes((load(row + x + 1) - load(row + x - 1)) * (0.5f * ix), (load(up + x) - load(down + x)) * fy,
-                      (load(back + x) - load(front + x)) * fz, out + x, 4);
+                      (load(back + x) - load(front + x)) * fz, out + std::size_t(x), 4);
             for (; x < nx; ++x) one(x);
         }
     });

@@ -4,6 +4,8 @@
 // 255 x 255 cells (0.54 degrees off at worst, measured over 50000 directions). A frame then shades a sample with one
 // load and one lookup in a table of every code's shading (as VTK's fixed-point ray caster
 // does), where interpolating a gradient per sample costs as much as the rest of the sample.
+// The same pass keeps each voxel's gradient magnitude as a gradientLevel() byte, the
+// gradient axis of 2D transfer functions (transfer_lut.h).
 #pragma once
 
 #include <array>
@@ -20,6 +22,7 @@ struct NormalMap {
     // Per voxel, x fastest. Not a std::vector: zero-filling a hundred megabytes on one
     // thread before the workers write every code cost as much as computing them.
     std::unique_ptr<std::uint16_t[]> code;
+    std::unique_ptr<std::uint8_t[]> level;  // per voxel, gradientLevel() of its gradient's magnitude
 };
 
 // Codes are 0 .. kNormalCodes - 1; kFlatNormal marks a voxel without a gradient.
@@ -34,7 +37,9 @@ std::uint16_t encodeNormal(Vec3 n, double flat = 1e-3);
 Vec3 decodeNormal(std::uint16_t code);
 
 // Central differences (one-sided on the volume's faces) over the spacing, per voxel; a
-// gradient under 1e-3 HU/mm is flat. `threads` 0 means the hardware's count.
+// gradient under 1e-3 HU/mm is flat (level 0). Levels are computed in float, so one may
+// differ by one from gradientLevel() of the same vector in double where it rounds at a
+// half. `threads` 0 means the hardware's count.
 NormalMap buildNormalMap(const CtVolume& ct, unsigned threads = 0);
 
 }  // namespace cbr

@@ -75,6 +75,16 @@ void checkLut(const TransferLut& lut, const char* where) {
             if (!(c >= 0 && c <= 1)) throw Error("transfer LUT colours and opacities must lie in [0, 1]", where);
     if (!lut.component.empty() && lut.component.size() != lut.rgba.size())
         throw Error("a transfer LUT's component table must have one entry per bin", where);
+    if (!std::has_single_bit(lut.gradientRows) || lut.gradientRows > std::size_t(kGradientLevels) ||
+        lut.rgba.size() % lut.gradientRows != 0 || lut.huBins() < 2)
+        throw Error("a transfer LUT needs 1..256 gradient rows (a power of two) of at least 2 entries each", where);
+}
+
+GradientRows::GradientRows(const TransferLut& lut, const std::uint8_t* levelMap) {
+    if (lut.gradientRows == 1) return;
+    if (!levelMap) throw Error("a 2D transfer LUT needs the volume's gradient levels", "levels");
+    levels = levelMap;
+    for (int l = 0; l < kGradientLevels; ++l) start[std::size_t(l)] = std::uint32_t(lut.rowStart(std::uint8_t(l)));
 }
 
 BrickMap buildBrickMap(const CtVolume& ct, unsigned threads) {
@@ -154,10 +164,17 @@ namespace {
 struct RangeActivity {
     std::vector<std::uint32_t> activeBefore;
     BinIndex bin;
+    // A 2D LUT's HU bin counts as active when it is in some gradient row: the brick map
+    // holds no gradients.
     RangeActivity(const TransferLut& lut, const std::vector<std::uint8_t>& activeBin)
-        : activeBefore(activeBin.size() + 1, 0), bin(lut) {
+        : activeBefore(lut.huBins() + 1, 0), bin(lut) {
         if (activeBin.size() != lut.rgba.size()) throw Error("one activity flag per LUT bin is needed", "activeBin");
-        for (std::size_t b = 0; b < activeBin.size(); ++b) activeBefore[b + 1] = activeBefore[b] + (activeBin[b] ? 1 : 0);
+        const std::size_t n = lut.huBins();
+        for (std::size_t b = 0; b < n; ++b) {
+            bool any = false;
+            for (std::size_t r = 0; r < lut.gradientRows && !any; ++r) any = activeBin[r * n + b] != 0;
+            activeBefore[b + 1] = activeBefore[b] + (any ? 1 : 0);
+        }
     }
     bool operator()(float lo, float hi) const {
         if (!(lo <= hi)) return false;  // no cells

@@ -71,12 +71,12 @@ using Float4 = float __attribute__((vector_size(16)));
 using Int4 = int __attribute__((vector_size(16)));
 using UInt4 = unsigned __attribute__((vector_size(16)));
 
-// The nearest LUT entry of an intensity, as every sampler of rays computes it.
+// The nearest LUT entry of an intensity within a row, as every sampler of rays computes it.
 struct BinIndex {
     float scale = 1, offset = 0, lastBin = 0;
     BinIndex() = default;
     explicit BinIndex(const TransferLut& lut)
-        : scale(1 / lut.binWidth()), offset(0.5f - lut.huMin / lut.binWidth()), lastBin(float(lut.rgba.size() - 1)) {}
+        : scale(1 / lut.binWidth()), offset(0.5f - lut.huMin / lut.binWidth()), lastBin(float(lut.huBins() - 1)) {}
     // Clamped in a vector register, where the compiler selects without branching.
     int operator()(float hu) const {
         const Float4 zero{0, 0, 0, 0}, top{lastBin, 0, 0, 0};
@@ -244,6 +244,19 @@ struct VoxelSampler {
         }
         return blendFour(at);
     }
+    // The index of the voxel nearest index-space point p, as shading normals and gradient
+    // levels are looked up: its cell's corner one up along the axes where p's fraction is at
+    // least a half (a true comparison lane is -1).
+    std::size_t nearestVoxel(Float4 p) const {
+        Float4 f;
+        const Int4 c = cell(p, f);  // before `f` is read
+        return offset(c - (f >= Float4{0.5f, 0.5f, 0.5f, 0.5f}));
+    }
+    // The same for four samples' cells.
+    UInt4 nearestVoxels(const FourCells& at) const {
+        const Float4 half{0.5f, 0.5f, 0.5f, 0.5f};
+        return at.offset - UInt4(at.fx >= half) + (UInt4(at.fy >= half) & unsigned(sy)) + (UInt4(at.fz >= half) & unsigned(sz));
+    }
     // Positions clamped to [0, last] per lane, as cell() clamps one.
     static Float4 clampCell(Float4 p, float last) {
         const Float4 zero{0, 0, 0, 0};
@@ -352,6 +365,18 @@ struct VoxelSampler {
         const Int4 c = cell(p, f);
         return atCell(c, f);
     }
+};
+
+// The row of a 2D LUT (transfer_lut.h) a sample falls in: that of its nearest voxel's
+// gradient level (NormalMap::level), as the offset of the row's first bin. A 1D LUT needs no
+// levels, and every sample is in row 0.
+struct GradientRows {
+    const std::uint8_t* levels = nullptr;  // null for a 1D LUT
+    std::array<std::uint32_t, kGradientLevels> start{};
+    GradientRows() = default;
+    // Throws Error when `lut` has gradient rows and `levels` is null.
+    GradientRows(const TransferLut& lut, const std::uint8_t* levels);
+    std::uint32_t operator()(std::size_t voxel) const { return start[levels[voxel]]; }
 };
 
 // Where samples may be skipped: brickDistance() of the occupied bricks; a null `distance`

@@ -110,6 +110,7 @@ struct Frame {
     SkipMap skip;
     const Float4* table;
     BinIndex bin;
+    GradientRows rows;  // a 2D LUT's rows; levels null for a 1D one
     Shader shader;
     const std::uint16_t* normals;  // the NormalMap's codes; null: smooth normals
     const ShadeTable* shade;       // of this frame, with `normals`
@@ -122,8 +123,8 @@ struct Frame {
 };
 
 // One pixel's ray: its segment, the light direction and the compositing state; called on
-// each sample as ray_march.h's visitor.
-template <bool kShade>
+// each sample as ray_march.h's visitor. kGradient: the LUT has gradient rows.
+template <bool kShade, bool kGradient>
 struct PixelRay {
     const Frame* f = nullptr;
     RaySegment seg;
@@ -140,14 +141,14 @@ struct PixelRay {
     }
     bool operator()(float hu, Float4 p) {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
-        const Float4 e = f->table[f->bin(hu)];
+        int b = f->bin(hu);
+        if constexpr (kGradient) b += int(f->rows(f->sampler.nearestVoxel(p)));
+        const Float4 e = f->table[b];
         if constexpr (kShade) {
             if (e[3] == 1) return true;
             Float4 lit, spec;
             if (f->normals) {
-                Float4 fraction;
-                const Int4 c = f->sampler.cell(p, fraction);  // before `fraction` is read
-                const std::uint32_t s = f->shade->terms[nearestCode(c, fraction)];
+                const std::uint32_t s = f->shade->terms[f->normals[f->sampler.nearestVoxel(p)]];
                 lit[0] = float(s & 0xFFFF) * f->shade->scale[0];
                 spec[0] = float(s >> 16) * f->shade->scale[1];
             } else {
@@ -187,29 +188,33 @@ struct PixelRay {
         t = counts[3] ? t4 : counts[2] ? t3 : counts[1] ? t2 : t1;  // counts[0]: the ray is live
         return t > f->stopTransmittance;
     }
-    std::array<Float4, 4> entries(Float4 hu) const {
-        const Int4 b = f->bin.four(hu);
+    // The entries of four samples; with gradient rows, those of their nearest voxels' rows.
+    std::array<Float4, 4> entries(Float4 hu, const UInt4& nearest) const {
+        Int4 b = f->bin.four(hu);
+        if constexpr (kGradient)
+            for (int k = 0; k < 4; ++k) b[k] += int(f->rows(nearest[k]));
         return {f->table[b[0]], f->table[b[1]], f->table[b[2]], f->table[b[3]]};
     }
     bool four(Float4 hu)
-        requires(!kShade)
+        requires(!kShade && !kGradient)
     {
-        return composite(entries(hu), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+        return composite(entries(hu, UInt4{}), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+    }
+    bool four(Float4 hu, const FourCells& at)
+        requires(!kShade && kGradient)
+    {
+        return composite(entries(hu, f->sampler.nearestVoxels(at)), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
     // Shaded: four clear samples (most of empty and unclassified tissue) change nothing;
     // otherwise all four are shaded, a clear one adding exactly 0.
     bool four(Float4 hu, const FourCells& at)
         requires kShade
     {
-        const std::array<Float4, 4> e = entries(hu);
+        const UInt4 nearest = kGradient || f->normals ? f->sampler.nearestVoxels(at) : UInt4{};
+        const std::array<Float4, 4> e = entries(hu, nearest);
         if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
         Float4 lit, spec;
         if (f->normals) {
-            // Each sample's nearest voxel: its cell's corner one up along the axes where the
-            // fraction is at least a half (a true comparison lane is all ones).
-            const Float4 half{0.5f, 0.5f, 0.5f, 0.5f};
-            const UInt4 nearest = at.offset - UInt4(at.fx >= half) + (UInt4(at.fy >= half) & unsigned(f->sampler.sy)) +
-                                  (UInt4(at.fz >= half) & unsigned(f->sampler.sz));
             UInt4 s;
             for (int k = 0; k < 4; ++k) s[k] = f->shade->terms[f->normals[nearest[k]]];
             lit = __builtin_convertvector(Int4(s & 0xFFFF), Float4) * f->shade->scale[0];
@@ -226,11 +231,6 @@ struct PixelRay {
         f->shader.terms(g, light, lit, spec);
         return composite(e, lit, spec);
     }
-    // The normal code of the voxel nearest a sample in cell c at fraction `fraction`.
-    std::uint16_t nearestCode(Int4 c, Float4 fraction) const {
-        const Float4 half{0.5f, 0.5f, 0.5f, 0.5f};
-        return f->normals[f->sampler.offset(c - (fraction >= half))];  // a true lane is -1
-    }
     void write(int i, int j) const {
         std::uint8_t* px = f->image->pixel(i, j);
         for (int c = 0; c < 3; ++c)
@@ -240,17 +240,17 @@ struct PixelRay {
 
 // Rays are marched kRays at a time, neighbours along a row taking turns (see marchRays); a
 // group cut short by the image edge leaves its last rays empty.
-template <bool kShade>
+template <bool kShade, bool kGradient>
 void renderTile(const Frame& f, int tx, int ty) {
     constexpr int kRays = 8;
     const int x1 = std::min(tx + kTile, f.image->width);
     for (int j = ty; j < std::min(ty + kTile, f.image->height); ++j)
         for (int i = tx; i < x1; i += kRays) {
             const int n = std::min(kRays, x1 - i);
-            std::array<PixelRay<kShade>, kRays> pixels;
+            std::array<PixelRay<kShade, kGradient>, kRays> pixels;
             std::array<RayMarch, kRays> marches;
             for (int r = 0; r < n; ++r) {
-                pixels[r] = PixelRay<kShade>(f, i + r, j);
+                pixels[r] = PixelRay<kShade, kGradient>(f, i + r, j);
                 marches[r] = RayMarch(pixels[r].seg, f.sampler);
             }
             marchRays(f.sampler, f.skip, marches, pixels);
@@ -264,14 +264,18 @@ void renderTile(const Frame& f, int tx, int ty) {
 __attribute__((flatten, target_clones("arch=x86-64-v3", "default")))
 #endif
 void renderTileOf(const Frame& f, int tx, int ty, bool shade) {
+    const bool gradient = f.rows.levels != nullptr;
     if (shade)
-        renderTile<true>(f, tx, ty);
+        gradient ? renderTile<true, true>(f, tx, ty) : renderTile<true, false>(f, tx, ty);
     else
-        renderTile<false>(f, tx, ty);
+        gradient ? renderTile<false, true>(f, tx, ty) : renderTile<false, false>(f, tx, ty);
 }
 
-// Whether a frame shades from the volume's NormalMap (else it needs none).
-bool usesNormalMap(const RenderOptions& o) { return o.shading && !o.smoothNormals; }
+// Whether a frame reads the volume's NormalMap: to shade from its normals, or for a 2D LUT's
+// gradient levels (else it needs none).
+bool usesNormalMap(const RenderOptions& o, const TransferLut& lut) {
+    return (o.shading && !o.smoothNormals) || lut.gradientRows > 1;
+}
 
 void checkOptions(const RenderOptions& o, const Camera& camera) {
     if (!std::isfinite(o.earlyTermination) || !(o.earlyTermination > 0 && o.earlyTermination <= 1))
@@ -286,8 +290,9 @@ void checkOptions(const RenderOptions& o, const Camera& camera) {
         throw Error("image size must be 16..4096 pixels", "camera");
 }
 
-// The frame, with skipping over `bricks` (built for ct) and shading from `normals` (built for
-// ct; unused with smooth normals or without shading).
+// The frame, with skipping over `bricks` (built for ct), and shading and a 2D LUT's gradient
+// levels from `normals` (built for ct; unused by a 1D LUT with smooth normals or without
+// shading).
 RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& normals, const TransferLut& lut,
                 const Camera& camera, const RenderOptions& options) {
     const double step = sampleStepMm(ct.geom, options.stepMm);
@@ -311,7 +316,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
     const Material& m = options.material;
     const std::vector<float> powTable = options.shading ? specularTable(m.specularPower) : std::vector<float>{};
     const Geometry& g = ct.geom;
-    const bool nearest = usesNormalMap(options);
+    const bool nearest = options.shading && !options.smoothNormals;
     // A headlight along the view axis for every pixel (for a perspective camera, rays off its
     // centre see it a little obliquely; smooth normals use each ray's own direction).
     const ShadeTable shade =
@@ -325,6 +330,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                           subOccupied.empty() ? nullptr : subOccupied.data()},
                   table.data(),
                   BinIndex(lut),
+                  GradientRows(lut, normals.level.get()),
                   Shader{float(m.ambient), float(m.diffuse), float(m.specular), powTable.data(),
                          Float4{float(1 / g.spacing.x), float(1 / g.spacing.y), float(1 / g.spacing.z), 0}},
                   nearest ? normals.code.get() : nullptr,
@@ -364,7 +370,7 @@ RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& cam
     bricks.dims = ct.geom.dims;
     if (options.emptySpaceSkipping) bricks = buildBrickMap(ct, options.threads);
     NormalMap normals;
-    if (usesNormalMap(options)) normals = buildNormalMap(ct, options.threads);
+    if (usesNormalMap(options, lut)) normals = buildNormalMap(ct, options.threads);
     return render(ct, bricks, normals, lut, camera, options);
 }
 

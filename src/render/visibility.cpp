@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "render/normal_map.h"
 
 namespace cbr {
 namespace {
@@ -58,13 +59,17 @@ using FixedSum = std::int64_t;
 constexpr double kFixedUnit = 4294967296.0;
 
 // One ray's compositing. Consecutive samples of one component are summed in a register and
-// added to V once per run, which keeps the loop short.
+// added to V once per run, which keeps the loop short. A sample of no component is passed
+// over, as the one-shot pass never keeps it: a compiled view of a 2D LUT holds samples that
+// a later LUT may leave to no component in another gradient row, and they must not split
+// the runs around them (each run is rounded once).
 struct RayVisibility {
     float t = 1;  // 1 - A(p - dp)
     float acc = 0;
     int cur = -1;
 
     bool add(const BinOpacity& e, FixedSum* v, float stopTransmittance) {
+        if (e.comp < 0) return true;
         if (e.comp != cur) {
             flush(v);
             cur = e.comp;
@@ -123,13 +128,24 @@ void forTileRayGroups(const Tiles& tiles, std::size_t tile, int width, int heigh
         for (int i = tx; i < x1; i += kRays) group(i, j, std::min(kRays, x1 - i));
 }
 
+// A sample's LUT bin, in the row of its gradient level for a 2D LUT, as the renderer finds it.
+struct SampleBin {
+    const VoxelSampler* sampler = nullptr;
+    BinIndex bin;
+    GradientRows rows;
+    int operator()(float hu, Float4 p) const {
+        const int b = bin(hu);
+        return rows.levels ? b + int(rows(sampler->nearestVoxel(p))) : b;
+    }
+};
+
 // compileView's visitor: collects the bins of a ray's kept samples.
 struct KeptBins {
     const std::uint8_t* kept = nullptr;
-    BinIndex bin;
+    const SampleBin* bin = nullptr;
     std::vector<std::uint16_t>* out = nullptr;
-    bool operator()(float hu, Float4) {
-        const int b = bin(hu);
+    bool operator()(float hu, Float4 p) {
+        const int b = (*bin)(hu, p);
         if (kept[b]) out->push_back(std::uint16_t(b));
         return true;
     }
@@ -139,12 +155,12 @@ struct KeptBins {
 struct CompositeKept {
     const std::uint8_t* kept = nullptr;
     const BinOpacity* table = nullptr;
-    BinIndex bin;
+    const SampleBin* bin = nullptr;
     float stop = 0;
     FixedSum* v = nullptr;
     RayVisibility ray;
-    bool operator()(float hu, Float4) {
-        const int b = bin(hu);
+    bool operator()(float hu, Float4 p) {
+        const int b = (*bin)(hu, p);
         return !kept[b] || ray.add(table[b], v, stop);
     }
 };
@@ -156,7 +172,7 @@ SkipMap skipMapFor(const BrickMap& bricks, const std::vector<std::uint8_t>& dist
 }  // namespace
 
 CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const TransferLut& rangeLut, const Camera& camera,
-                         const VisibilityOptions& options) {
+                         const VisibilityOptions& options, const std::uint8_t* levels) {
     checkComponents(rangeLut, "rangeLut");
     checkView(options, camera);
     if (options.emptySpaceSkipping && bricks.dims != ct.geom.dims)
@@ -165,6 +181,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
     view.huMin = rangeLut.huMin;
     view.huMax = rangeLut.huMax;
     view.bins = rangeLut.rgba.size();
+    view.gradientRows = rangeLut.gradientRows;
     view.stepMm = sampleStepMm(ct.geom, options.stepMm);
     view.earlyTermination = options.earlyTermination;
     view.width = camera.width;
@@ -175,7 +192,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
                                                    : std::vector<std::uint8_t>{};
     const SkipMap skip = skipMapFor(bricks, distance);
     const VoxelSampler sampler(ct);
-    const BinIndex bin(rangeLut);
+    const SampleBin bin{&sampler, BinIndex(rangeLut), GradientRows(rangeLut, levels)};
     const Tiles tiles = tilesOf(camera.width, camera.height);
 
     struct TileStreams {
@@ -194,7 +211,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
                 segs[r] = pixelSegment(ct.geom, camera, i + r, j, view.stepMm, options.jitter);
                 marches[r] = RayMarch(segs[r], sampler);
                 streams[r].clear();
-                visitors[r] = {view.kept.data(), bin, &streams[r]};
+                visitors[r] = {view.kept.data(), &bin, &streams[r]};
             }
             marchRays(sampler, skip, marches, visitors);
             for (int r = 0; r < n; ++r) {
@@ -228,14 +245,17 @@ CompiledView compileView(const CtVolume& ct, const TransferLut& rangeLut, const 
     BrickMap bricks;
     bricks.dims = ct.geom.dims;
     if (options.emptySpaceSkipping) bricks = buildBrickMap(ct, options.threads);
-    return compileView(ct, bricks, rangeLut, camera, options);
+    NormalMap gradients;
+    if (rangeLut.gradientRows > 1) gradients = buildNormalMap(ct, options.threads);
+    return compileView(ct, bricks, rangeLut, camera, options, gradients.level.get());
 }
 
 VisibilityResult evaluate(const CompiledView& view, const TransferLut& lut, unsigned threads) {
     if (view.tileRays.empty() || view.kept.size() != view.bins) throw Error("the view was never compiled", "view");
     checkComponents(lut, "lut");
-    if (lut.huMin != view.huMin || lut.huMax != view.huMax || lut.rgba.size() != view.bins)
-        throw Error("the LUT's grid (huMin, huMax, size) differs from the compiled view's", "lut");
+    if (lut.huMin != view.huMin || lut.huMax != view.huMax || lut.rgba.size() != view.bins ||
+        lut.gradientRows != view.gradientRows)
+        throw Error("the LUT's grid (huMin, huMax, size, gradient rows) differs from the compiled view's", "lut");
     for (std::size_t b = 0; b < view.bins; ++b)
         if (!view.kept[b] && lut.rgba[b][3] > 0)
             throw Error("the LUT has opacity outside the TF ranges the view was compiled for", "lut");
@@ -273,7 +293,9 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
     std::vector<FixedSum> perTile(tiles.count() * components, 0);
     if (components == 0) return finish(perTile, 0);
     const VoxelSampler sampler(ct);
-    const BinIndex bin(lut);
+    NormalMap gradients;
+    if (lut.gradientRows > 1) gradients = buildNormalMap(ct, options.threads);
+    const SampleBin bin{&sampler, BinIndex(lut), GradientRows(lut, gradients.level.get())};
     const float stop = float(1 - options.earlyTermination);
     parallelFor(tiles.count(), options.threads, [&](std::size_t tile) {
         std::vector<FixedSum> sums(components, 0);  // local, as in evaluate
@@ -285,7 +307,7 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
             for (int r = 0; r < n; ++r) {
                 segs[r] = pixelSegment(ct.geom, camera, i + r, j, step, options.jitter);
                 marches[r] = RayMarch(segs[r], sampler);
-                visitors[r] = {kept.data(), table.data(), bin, stop, v, {}};
+                visitors[r] = {kept.data(), table.data(), &bin, stop, v, {}};
             }
             marchRays(sampler, skip, marches, visitors);
             for (int r = 0; r < n; ++r) visitors[r].ray.flush(v);

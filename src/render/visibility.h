@@ -2,7 +2,8 @@
 // viewing ray, sampled exactly as the ray caster samples it (ray_march.h), front-to-back
 // compositing gives each sample p its visibility F(p) = 1 - A(p - dp); TF component m
 // collects V_m = sum over samples in m of O(p) F(p), with O the step-corrected LUT opacity
-// and m the LUT's component of the sample's bin. Shading plays no part.
+// and m the LUT's component of the sample's bin (in its gradient row, for a 2D LUT). Shading
+// plays no part.
 //
 // The optimiser changes only tent apex opacities, so the work splits in two: compileView
 // samples the volume once and keeps, per ray, the LUT bins of the samples inside some TF
@@ -37,7 +38,7 @@ struct VisibilityResult {
 // Per pixel ray, the kept samples' LUT bins, front to back, plus the LUT grid they index.
 struct CompiledView {
     float huMin = 0, huMax = 0;
-    std::size_t bins = 0;
+    std::size_t bins = 0, gradientRows = 1;
     double stepMm = 0;
     double earlyTermination = 0.99;
     int width = 0, height = 0;
@@ -47,11 +48,13 @@ struct CompiledView {
     std::vector<std::uint16_t> samples;     // LUT bins; rays without kept samples are left out
 };
 
-// `rangeLut` needs a component table; only which bins belong to some component matters.
+// `rangeLut` needs a component table; only which bins belong to some component matters. A 2D
+// LUT (gradient rows) takes each sample's row from `levels`, the volume's NormalMap::level
+// (the first form builds them).
 CompiledView compileView(const CtVolume& ct, const TransferLut& rangeLut, const Camera& camera,
                          const VisibilityOptions& options = {});
 CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const TransferLut& rangeLut, const Camera& camera,
-                         const VisibilityOptions& options = {});
+                         const VisibilityOptions& options = {}, const std::uint8_t* levels = nullptr);
 
 // Throws Error unless `lut` has the compiled grid (huMin, huMax, size), a component table,
 // and zero opacity on every bin the view dropped (otherwise the result would not be exact).
