@@ -1,13 +1,17 @@
-// How readable the designed TFs are, the paper's tents against cbrtf's (issue 13, item 5),
-// for the same user-style lines (retrieval/line_evaluation.h: through one SOI and another)
+// How readable the designed TFs are, the paper's tents against cbrtf's 1D and 2D TFs
+// (issue 13, item 5; issue 16, item 4), for the same user-style lines (retrieval/line_evaluation.h: through one SOI and another)
 // on labelled volumes, each TF optimised to uniform targets in the default view:
 //   own colour: the share of an SOI's labelled voxels whose intensity its component draws
 //               (owns, with opacity > 0): its own voxels in its own colour;
 //   purity:     of all voxels its component draws, the share labelled as that SOI;
-//   missed:     targets the optimiser reports as not reached (within 0.01).
+//   missed:     targets the optimiser reports as not reached (within 0.01);
+//   focused:    the initial TF optimised with one SOI at a target of 0.8 (each in turn):
+//               the share it reaches, and the 1D misses for intensity overlap 2D lifts to
+//               at least half the target.
 // Writes DIR/README.md and, for each volume's first line, DIR/<volume>_<style>.png and the
 // whole design as DIR/<volume>_<style>.json (design_json.h, as `query --report` writes it).
 //   tf_readability KB OUT_DIR LINES_PER_VOLUME DATA...
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +25,7 @@
 #include "design/tf_design.h"
 #include "design/tf_legend.h"
 #include "design/view.h"
+#include "render/normal_map.h"
 #include "render/raycaster.h"
 #include "retrieval/line_evaluation.h"
 #include "volume/dataset.h"
@@ -36,14 +41,30 @@ struct Tally {
     std::size_t tfs = 0;  // TFs that had this SOI and voxels of it
 };
 
-struct StyleTally {
+// One way of designing: the paper's tents, cbrtf's readable 1D TF, or its 2D TF.
+struct Variant {
+    std::string name;
+    TentStyle style;
+    bool gradient;
+};
+const std::vector<Variant> kVariants{{"paper", TentStyle::paper, false},
+                                     {"readable", TentStyle::readable, false},
+                                     {"2D", TentStyle::readable, true}};
+
+struct VariantTally {
     std::map<std::string, Tally> perSoi;
     std::size_t designs = 0, failed = 0, targets = 0, missed = 0;
     std::map<std::string, std::size_t> reasons;  // first words of each miss's reason
+    // Focused targets (one SOI at 0.8, the rest sharing 0.2): per SOI, the sum of the
+    // focused SOI's reached share, and how many such runs.
+    std::map<std::string, std::pair<double, std::size_t>> focused;
 };
 
-// Per component of `tf` (by SOI name), its own-colour share and purity over the labelled volume.
-void score(const TransferFunction& tf, const LabelledVolume& v, const SoiVocabulary& vocab, StyleTally& tally) {
+// Per component of `tf` (by SOI name), its own-colour share and purity over the labelled
+// volume; each voxel is classified as the renderer classifies a sample at it (`levels`: the
+// volume's gradient levels, for a 2D TF's rows).
+void score(const TransferFunction& tf, const LabelledVolume& v, const std::uint8_t* levels, const SoiVocabulary& vocab,
+           VariantTally& tally) {
     const TransferLut lut = toLut(tf);
     const std::size_t n = tf.components.size();
     std::vector<int> labelOf(n, -1);
@@ -51,7 +72,7 @@ void score(const TransferFunction& tf, const LabelledVolume& v, const SoiVocabul
         if (const auto l = vocab.find(tf.components[m].name)) labelOf[m] = *l;
     std::vector<std::uint64_t> labelled(n, 0), ownDrawn(n, 0), drawn(n, 0);
     for (std::size_t i = 0; i < v.ct.voxels.size(); ++i) {
-        const std::size_t bin = lut.bin(v.ct.voxels[i]);
+        const std::size_t bin = lut.bin(v.ct.voxels[i]) + lut.rowStart(levels[i]);
         const int owner = lut.rgba[bin][3] > 0 ? lut.component[bin] : -1;
         const int label = v.labels.voxels[i];
         if (owner >= 0) ++drawn[std::size_t(owner)];
@@ -89,22 +110,30 @@ int main(int argc, char** argv) {
         fs::create_directories(out);
         QueryContext context = openQueryContext(kbPath, {});
         const SoiVocabulary& vocab = context.kb.vocab();
-        const std::vector<TentStyle> styles{TentStyle::paper, TentStyle::readable};
-        std::map<std::string, std::map<TentStyle, StyleTally>> byData;  // data folder -> style -> tally
+        // data folder -> variant -> tally; the focused runs' 1D misses for overlap that 2D lifts
+        std::map<std::string, std::vector<VariantTally>> byData;
+        std::map<std::string, std::array<std::size_t, 2>> overlapMisses;  // data -> {1D below half by overlap, 2D at half}
         std::string pictures;
         for (int a = 4; a < argc; ++a) {
             const fs::path data = argv[a];
+            std::vector<VariantTally>& tallies = byData[data.filename().string()];
+            tallies.resize(kVariants.size());
             for (const CaseSpec& spec : discoverCases(data)) {
                 const LabelledVolume v = loadCase(spec, vocab, StructureTable::defaults());
+                const NormalMap gradients = buildNormalMap(v.ct);
                 const std::vector<UserLine> drawn = userLines(v.labels, vocab, lines, 1);
                 std::fprintf(stderr, "tf_readability: %s, %zu lines\n", v.name.c_str(), drawn.size());
                 pictures += "| " + v.name;
-                for (std::size_t l = 0; l < drawn.size(); ++l)
-                    for (const TentStyle style : styles) {
-                        StyleTally& tally = byData[data.filename().string()][style];
+                for (std::size_t l = 0; l < drawn.size(); ++l) {
+                    // per variant, per SOI name: the focused run's reached share and miss reason
+                    std::vector<std::map<std::string, std::pair<double, std::string>>> focus(kVariants.size());
+                    for (std::size_t k = 0; k < kVariants.size(); ++k) {
+                        const Variant& variant = kVariants[k];
+                        VariantTally& tally = tallies[k];
                         ++tally.designs;
                         TfDesignOptions o;
-                        o.style = style;
+                        o.style = variant.style;
+                        o.gradient = variant.gradient;
                         TfDesign d;
                         try {
                             d = designTransferFunction(context, v.ct, drawn[l].fromMm, drawn[l].toMm, o);
@@ -112,74 +141,121 @@ int main(int argc, char** argv) {
                             ++tally.failed;  // a line retrieval finds no SOI on
                             continue;
                         }
-                        score(d.optimised.tf, v, vocab, tally);
+                        score(d.optimised.tf, v, gradients.level.get(), vocab, tally);
                         tally.targets += d.optimised.outcomes.size();
                         for (const TargetOutcome& t : d.optimised.outcomes)
                             if (!t.met) ++tally.missed, ++tally.reasons[reasonKind(t.reason)];
+                        const std::size_t n = d.initial.components.size();
+                        for (std::size_t m = 0; n > 1 && m < n; ++m) {
+                            std::vector<double> targets(n, 0.2 / double(n - 1));
+                            targets[m] = 0.8;
+                            const OptimiseResult r = optimiseForView(v.ct, d.initial, targets);
+                            const std::string& name = d.initial.components[m].name;
+                            auto& f = tally.focused[name];
+                            f.first += r.shares[m];
+                            ++f.second;
+                            focus[k][name] = {r.shares[m], r.outcomes[m].met ? "" : reasonKind(r.outcomes[m].reason)};
+                        }
                         if (l == 0) {
                             RgbImage im = renderDvr(v.ct, toLut(d.optimised.tf), bodyCamera(v.ct, {}, true), {});
                             drawTfLegend(im, d.optimised.tf);
-                            const std::string file = v.name + "_" + tentStyleName(style) + ".png";
+                            const std::string file = v.name + "_" + variant.name + ".png";
                             writePng(im, out / file);
-                            std::ofstream(out / (v.name + "_" + tentStyleName(style) + ".json")) << designJson(context, d).dump(1);
-                            pictures += " | ![" + tentStyleName(style) + "](" + file + ")";
+                            std::ofstream(out / (v.name + "_" + variant.name + ".json")) << designJson(context, d).dump(1);
+                            pictures += " | ![" + variant.name + "](" + file + ")";
                         }
                     }
+                    for (const auto& [name, oneD] : focus[1]) {
+                        const bool byOverlap = oneD.second == "inside" || oneD.second == "drawn as";
+                        if (oneD.first >= 0.4 || !byOverlap) continue;
+                        auto& counts = overlapMisses[data.filename().string()];
+                        ++counts[0];
+                        const auto twoD = focus[2].find(name);
+                        if (twoD != focus[2].end() && twoD->second.first >= 0.4) ++counts[1];
+                    }
+                }
                 pictures += " |\n";
             }
         }
         std::ofstream md(out / "README.md");
-        md << "# TF readability: the paper's tents against cbrtf's\n\n"
+        md << "# TF readability: the paper's tents, cbrtf's 1D TF and its 2D TF\n\n"
               "Written by `bench/tf_readability.sh` (`bench/tf_readability.cpp`). For each labelled volume, "
            << lines
            << " user-style lines (through one SOI and another, seed 1); for each line the TF is designed "
-              "(fused retrieval, tents, optimisation to uniform targets in the default view, 256 x 256) in both "
-              "styles. *Own colour*: share of an SOI's labelled voxels drawn in its colour (its component owns "
-              "their intensity, with opacity > 0), averaged over the TFs holding that SOI. *Purity*: of the voxels "
-              "its component draws, the share labelled as that SOI. *paper*: the query's percentiles, black feet, "
-              "the union by the largest opacity. *readable*: tents widened towards the KB where samples are few or "
-              "narrow, coloured feet, overlaps resolved by intensity.\n\n";
-        for (const auto& [data, perStyle] : byData) {
-            md << "## " << data << "\n\n| SOI | TFs | own colour, paper | own colour, readable | purity, paper | purity, readable |\n|---|---|---|---|---|---|\n";
+              "(fused retrieval, tents, optimisation to uniform targets in the default view, 256 x 256) in three "
+              "ways. *Own colour*: share of an SOI's labelled voxels drawn in its colour (its component owns "
+              "their intensity, at their gradient for 2D, with opacity > 0), averaged over the TFs holding that "
+              "SOI. *Purity*: of the voxels its component draws, the share labelled as that SOI. *paper*: the "
+              "query's percentiles, black feet, the union by the largest opacity. *readable*: tents widened "
+              "towards the KB where samples are few or narrow, coloured feet, overlaps resolved by intensity. "
+              "*2D*: the readable tents with overlaps resolved by intensity and gradient magnitude (`query "
+              "--tf-2d`). *Focused*: the same initial TF optimised again with each of its SOIs in turn at a "
+              "target of 0.8 (the others sharing 0.2); the mean share that SOI reaches.\n\n";
+        auto mean = [](double v, std::size_t n) { return n ? v / double(n) : 0.0; };
+        for (const auto& [data, perVariant] : byData) {
+            md << "## " << data << "\n\n| SOI | TFs |";
+            for (const char* what : {"own colour", "purity", "focused share"})
+                for (const Variant& var : kVariants) md << " " << what << ", " << var.name << " |";
+            md << "\n|---|---|";
+            for (std::size_t c = 0; c < 3 * kVariants.size(); ++c) md << "---|";
+            md << "\n";
             std::map<std::string, int> names;
-            for (const auto& [style, t] : perStyle)
-                for (const auto& [name, s] : t.perSoi) names[name] = 1;
-            double sums[4] = {0, 0, 0, 0};
+            for (const VariantTally& t : perVariant)
+                for (const auto& [name, unused] : t.perSoi) names[name] = 1;
+            std::vector<double> sums(3 * kVariants.size(), 0);
             int counted = 0;
+            char cell[64];
             for (const auto& [name, unused] : names) {
-                const auto get = [&](TentStyle st) {
-                    const auto it = perStyle.find(st);
-                    if (it == perStyle.end()) return Tally{};
-                    const auto s = it->second.perSoi.find(name);
-                    return s == it->second.perSoi.end() ? Tally{} : s->second;
-                };
-                const Tally p = get(TentStyle::paper), r = get(TentStyle::readable);
-                const auto mean = [](double v, std::size_t n) { return n ? v / double(n) : 0.0; };
-                char row[256];
-                std::snprintf(row, sizeof row, "| %s | %zu / %zu | %.3f | %.3f | %.3f | %.3f |\n", name.c_str(), p.tfs, r.tfs,
-                              mean(p.ownColour, p.tfs), mean(r.ownColour, r.tfs), mean(p.purity, p.tfs), mean(r.purity, r.tfs));
-                md << row;
-                sums[0] += mean(p.ownColour, p.tfs), sums[1] += mean(r.ownColour, r.tfs);
-                sums[2] += mean(p.purity, p.tfs), sums[3] += mean(r.purity, r.tfs);
+                md << "| " << name << " | ";
+                for (std::size_t k = 0; k < kVariants.size(); ++k) {
+                    const auto it = perVariant[k].perSoi.find(name);
+                    md << (k ? " / " : "") << (it == perVariant[k].perSoi.end() ? 0 : it->second.tfs);
+                }
+                md << " |";
+                for (std::size_t what = 0; what < 3; ++what)
+                    for (std::size_t k = 0; k < kVariants.size(); ++k) {
+                        double v = 0;
+                        if (what < 2) {
+                            const auto it = perVariant[k].perSoi.find(name);
+                            if (it != perVariant[k].perSoi.end())
+                                v = mean(what == 0 ? it->second.ownColour : it->second.purity, it->second.tfs);
+                        } else {
+                            const auto it = perVariant[k].focused.find(name);
+                            if (it != perVariant[k].focused.end()) v = mean(it->second.first, it->second.second);
+                        }
+                        sums[what * kVariants.size() + k] += v;
+                        std::snprintf(cell, sizeof cell, " %.3f |", v);
+                        md << cell;
+                    }
+                md << "\n";
                 ++counted;
             }
             if (counted) {
-                char row[256];
-                std::snprintf(row, sizeof row, "| **mean over SOIs** | | **%.3f** | **%.3f** | **%.3f** | **%.3f** |\n",
-                              sums[0] / counted, sums[1] / counted, sums[2] / counted, sums[3] / counted);
-                md << row;
+                md << "| **mean over SOIs** | |";
+                for (const double v : sums) {
+                    std::snprintf(cell, sizeof cell, " **%.3f** |", v / counted);
+                    md << cell;
+                }
+                md << "\n";
             }
-            md << "\n| style | designs | failed | targets | not reached | reasons |\n|---|---|---|---|---|---|\n";
-            for (const auto& [style, t] : perStyle) {
+            md << "\n| variant | designs | failed | targets | not reached | reasons |\n|---|---|---|---|---|---|\n";
+            for (std::size_t k = 0; k < kVariants.size(); ++k) {
+                const VariantTally& t = perVariant[k];
                 std::string reasons;
-                for (const auto& [k, c] : t.reasons) reasons += (reasons.empty() ? "" : ", ") + k + " " + std::to_string(c);
-                md << "| " << tentStyleName(style) << " | " << t.designs << " | " << t.failed << " | " << t.targets << " | "
+                for (const auto& [r, c] : t.reasons) reasons += (reasons.empty() ? "" : ", ") + r + " " + std::to_string(c);
+                md << "| " << kVariants[k].name << " | " << t.designs << " | " << t.failed << " | " << t.targets << " | "
                    << t.missed << " | " << reasons << " |\n";
             }
-            md << "\n";
+            const auto counts = overlapMisses[data];
+            md << "\nFocused runs where the 1D TF leaves the focused SOI below half its target (0.4) because of "
+                  "intensity overlap (reason: its range lies inside another's, or is mostly drawn as another): "
+               << counts[0] << "; of those, the 2D TF reaches half its target in " << counts[1] << ".\n\n";
         }
-        md << "## Renderings (each volume's first line, optimised, default view, shaded)\n\n| volume | paper | readable |\n|---|---|---|\n"
-           << pictures;
+        md << "## Renderings (each volume's first line, optimised, default view, shaded)\n\n| volume |";
+        for (const Variant& var : kVariants) md << " " << var.name << " |";
+        md << "\n|---|";
+        for (std::size_t k = 0; k < kVariants.size(); ++k) md << "---|";
+        md << "\n" << pictures;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "tf_readability: %s\n", e.what());
         return 1;

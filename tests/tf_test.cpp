@@ -673,3 +673,50 @@ TEST(TfGradient, BadGradientOpacityIsRefusedNamingTheComponent) {
     EXPECT_TRUE(contains(reason({{-5, 1}}), "tf.json"));
     EXPECT_THROW(toLut(tf), Error) << "a bad TF gives no lookup table";
 }
+
+TEST(TfOwnership2D, GradientFitsAreSmoothAndShrunkTowardsTheLine) {
+    const std::vector<double> flat(100, 4.0), line = {0.5, 2, 4, 8, 30, 120, 400, 4, 4, 6};
+    const GradientFit own = fitGradients(flat, line, 20);
+    const GradientFit pooled = fitGradients({}, line, 20);
+    const GradientFit alone = fitGradients(flat, line, 0);
+    EXPECT_NEAR(alone.mean, std::log1p(4.0), 1e-12);
+    EXPECT_DOUBLE_EQ(alone.spread, 0.25) << "a spread of 0 is raised to the floor";
+    EXPECT_GT(pooled.spread, 1) << "the line's gradients spread widely";
+    EXPECT_NEAR(own.mean, (100 * alone.mean + 20 * pooled.mean) / 120, 1e-12) << "100 samples against a prior of 20";
+    const std::vector<double> p = gradientProfile(own);
+    ASSERT_EQ(p.size(), kLutGradientRows);
+    double sum = 0;
+    for (double v : p) {
+        sum += v;
+        EXPECT_GT(v, 0);
+    }
+    EXPECT_NEAR(sum, 1, 1e-9);
+    const std::size_t peak = std::size_t(std::max_element(p.begin(), p.end()) - p.begin());
+    EXPECT_EQ(peak, std::size_t(gradientLevel(4.0)) * kLutGradientRows / 256) << "the mass peaks in 4 HU/mm's row";
+    EXPECT_THROW(fitGradients(flat, line, -1), Error);
+    EXPECT_THROW(gradientProfile(own, 0), Error);
+}
+
+TEST(TfOwnership2D, ShareAnIntensityRangeByGradient) {
+    // Parenchyma (low gradients) and vessels (high) over the same 100..300 HU.
+    const Tent organ{1, "organ", 50, 150, 250}, vessels{2, "vessels", 100, 200, 300};
+    const std::vector<double> line = {1, 2, 3, 60, 90, 150, 2, 3, 80};
+    const std::vector<double> organProfile = gradientProfile(fitGradients(std::vector<double>(60, 2.0), line));
+    const std::vector<double> vesselProfile = gradientProfile(fitGradients(std::vector<double>(30, 100.0), line));
+    TransferFunction tf = tentTransferFunction({organ, vessels});
+    applyOwnership(tf, resolveOwnership2D({organ, vessels}, {organProfile, vesselProfile}));
+    EXPECT_NO_THROW(validateTransferFunction(tf));
+    EXPECT_TRUE(hasGradientDimension(tf));
+    EXPECT_EQ(evaluate(tf, 180, 2).component, 0) << "organ-like gradients: the organ";
+    EXPECT_EQ(evaluate(tf, 180, 100).component, 1) << "vessel-like gradients: the vessels";
+    EXPECT_EQ(evaluate(tf, 120, 2).component, 0);
+    EXPECT_EQ(evaluate(tf, 270, 2).component, 1) << "beyond the organ's tent the vessels own every gradient";
+
+    // With the same profile for both, 2D resolution is the 1D one.
+    TransferFunction same = tentTransferFunction({organ, vessels}), oneD = same;
+    applyOwnership(same, resolveOwnership2D({organ, vessels}, {organProfile, organProfile}));
+    applyOwnership(oneD, resolveOwnership({organ, vessels}));
+    EXPECT_EQ(same, oneD);
+    EXPECT_FALSE(hasGradientDimension(same));
+    EXPECT_THROW(resolveOwnership2D({organ, vessels}, {organProfile}), Error) << "one profile per tent";
+}

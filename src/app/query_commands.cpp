@@ -116,7 +116,7 @@ void runRetrieve(const RetrieveOptions& o) {
 struct QueryCommandOptions : LineOptions {
     fs::path out, report;
     std::string targets, style = "readable";
-    bool noOptimise = false, force = false;
+    bool noOptimise = false, force = false, gradient = false;
 };
 
 void runQueryCommand(const QueryCommandOptions& o) {
@@ -125,6 +125,8 @@ void runQueryCommand(const QueryCommandOptions& o) {
     d.targets = o.targets;
     d.optimise = !o.noOptimise;
     d.style = parseTentStyle(o.style);
+    d.gradient = o.gradient;
+    if (d.gradient && d.style == TentStyle::paper) throw Error("--tf-2d needs --style readable", "--tf-2d");
     d.ray.extendToVolume = o.extend;
     const Vec3 from = parsePoint(o.from, "--from"), to = parsePoint(o.to, "--to");
     requireNewOutput(o.out, o.force);
@@ -187,6 +189,9 @@ void addQueryCommands(CLI::App& app) {
                       "readable (tents widened where samples are few, coloured feet, overlaps resolved by intensity) or "
                       "paper (the paper's tents)")
         ->capture_default_str();
+    query->add_flag("--tf-2d", qc->gradient,
+                    "a 2D TF: overlapping tents resolved by intensity and gradient magnitude, from the gradients at "
+                    "each SOI's samples on the line");
     query->add_flag("--force", qc->force, "replace existing outputs");
     query->callback([qc] { runQueryCommand(*qc); });
 }

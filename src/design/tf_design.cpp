@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "design/view.h"
+#include "render/normal_map.h"
 #include "tf/ownership.h"
 #include "tf/targets.h"
 
@@ -18,13 +19,41 @@ TentStyle parseTentStyle(const std::string& name) {
     throw Error("unknown tent style '" + name + "' (readable, paper)", "style");
 }
 
-TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style) {
-    if (style == TentStyle::paper) return tentTransferFunction(tents, kInitialApexOpacity, TentFeet::black);
+TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style,
+                              const std::vector<GradientFit>& gradientFits) {
+    if (style == TentStyle::paper) {
+        if (!gradientFits.empty()) throw Error("a 2D TF needs the readable style", "style");
+        return tentTransferFunction(tents, kInitialApexOpacity, TentFeet::black);
+    }
     TransferFunction tf = tentTransferFunction(tents, kInitialApexOpacity, TentFeet::coloured);
     std::vector<Tent> rivals;
     if (tissue) rivals.push_back(*tissue);
-    applyOwnership(tf, resolveOwnership(tents, rivals));
+    if (gradientFits.empty()) {
+        applyOwnership(tf, resolveOwnership(tents, rivals));
+        return tf;
+    }
+    if (gradientFits.size() != tents.size() + rivals.size()) throw Error("one gradient fit per tent and rival is needed");
+    std::vector<std::vector<double>> sois, rivalProfiles;
+    for (std::size_t i = 0; i < gradientFits.size(); ++i)
+        (i < tents.size() ? sois : rivalProfiles).push_back(gradientProfile(gradientFits[i]));
+    applyOwnership(tf, resolveOwnership2D(tents, sois, rivals, rivalProfiles));
     return tf;
+}
+
+std::vector<GradientFit> queryGradientFits(const CtVolume& ct, const RayProfile& profile,
+                                           const std::vector<std::uint8_t>& sampleLabels, const std::vector<Tent>& tents,
+                                           const std::optional<Tent>& tissue) {
+    const std::vector<double> g = gradientsAlong(ct, profile.entryVoxel, profile.exitVoxel, profile.intensity.size());
+    auto of = [&](std::uint8_t label) {
+        std::vector<double> mine;
+        for (std::size_t k = 0; k < g.size() && k < sampleLabels.size(); ++k)
+            if (sampleLabels[k] == label) mine.push_back(g[k]);
+        return fitGradients(mine, g);
+    };
+    std::vector<GradientFit> out;
+    for (const Tent& t : tents) out.push_back(of(t.label));
+    if (tissue) out.push_back(of(tissue->label));
+    return out;
 }
 
 VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction& tf, const Camera& view,
@@ -73,7 +102,11 @@ TfDesign designTransferFunction(QueryContext& c, const CtVolume& ct, Vec3 fromMm
         if (!e.where().empty()) throw;
         throw Error(e.reason(), "from/to");
     }
-    d.initial = styledTentTf(d.tents, d.tissue, o.style);
+    if (o.gradient) {
+        if (o.style == TentStyle::paper) throw Error("a 2D TF needs the readable style", "style");
+        d.gradientFits = queryGradientFits(ct, d.query.ray.profile, d.query.sampleLabels, d.tents, d.tissue);
+    }
+    d.initial = styledTentTf(d.tents, d.tissue, o.style, d.gradientFits);
     const std::vector<double> targets = parseTargets(o.targets, d.initial);
     if (!o.optimise) {
         d.optimised.tf = d.initial;

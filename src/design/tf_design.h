@@ -14,6 +14,7 @@
 #include "render/visibility.h"
 #include "retrieval/query.h"
 #include "tf/optimise.h"
+#include "tf/ownership.h"
 #include "tf/tents.h"
 
 namespace cbr {
@@ -39,12 +40,18 @@ struct TfDesignOptions {
     OptimiseOptions optimiser;
     bool optimise = true;
     TentStyle style = TentStyle::readable;
+    // A 2D TF (issue 16): overlaps resolved over intensity and gradient magnitude, each SOI
+    // weighed by the gradients at its own samples on the line. Needs the readable style.
+    bool gradient = false;
 };
 
 struct TfDesign {
     QueryResult query;
     std::vector<Tent> tents;
     std::optional<Tent> tissue;  // readable style: the body's other tissue, the tents' rival
+    // 2D: per tent (then the tissue, when there is one) the fit of its gradients
+    // (tf/ownership.h), from the query's samples of its label.
+    std::vector<GradientFit> gradientFits;
     TransferFunction initial;
     OptimiseResult optimised;  // optimised.tf == initial when options.optimise is false
 };
@@ -62,8 +69,19 @@ VisibilityShares visibilitySharesFor(const CtVolume& ct, const TransferFunction&
 // The initial TF of `tents` (apex opacity 0.3) in `style`; `tissue` is the readable
 // style's rival for overlap resolution (may be absent). Priors are equal: weighting the SOIs
 // by their KB voxel counts was tried and drew fewer own voxels and no purer colours on the
-// phantoms (bench/tf_readability.sh).
-TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style);
+// phantoms (bench/tf_readability.sh). With `gradientFits` (one per tent, then one for the
+// tissue when present) the TF is 2D: overlaps resolved over intensity and gradient
+// (resolveOwnership2D). A gradient opacity cutting each SOI off above its own gradients
+// (partial-volume borders) was tried: on the phantoms it lost lung (whose vessels are lung)
+// 0.26 of own colour for no gain in purity (bench/tf_readability.sh). The paper's style
+// takes none.
+TransferFunction styledTentTf(const std::vector<Tent>& tents, const std::optional<Tent>& tissue, TentStyle style,
+                              const std::vector<GradientFit>& gradientFits = {});
+
+// Per tent (then the tissue), the fit of the gradients at the query's samples of its label.
+std::vector<GradientFit> queryGradientFits(const CtVolume& ct, const RayProfile& profile,
+                                           const std::vector<std::uint8_t>& sampleLabels, const std::vector<Tent>& tents,
+                                           const std::optional<Tent>& tissue);
 
 // Any TF's apex opacities tuned to `targets` (one per component, tf/targets.h) for `view`
 // of `ct`, framed on the body (nothing: kOptimisedView from the body's default direction);

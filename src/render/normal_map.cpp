@@ -116,4 +116,33 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
     return m;
 }
 
+double voxelGradient(const CtVolume& ct, std::array<int, 3> v) {
+    const double spacing[3] = {ct.geom.spacing.x, ct.geom.spacing.y, ct.geom.spacing.z};
+    double sum = 0;
+    for (int a = 0; a < 3; ++a) {
+        std::array<int, 3> lo = v, hi = v;
+        lo[a] = std::max(v[a] - 1, 0);
+        hi[a] = std::min(v[a] + 1, ct.geom.dims[a] - 1);
+        if (lo[a] == hi[a]) continue;
+        const double d = (double(ct.at(hi[0], hi[1], hi[2])) - double(ct.at(lo[0], lo[1], lo[2]))) /
+                         (double(hi[a] - lo[a]) * spacing[a]);
+        sum += d * d;
+    }
+    return std::sqrt(sum);
+}
+
+std::vector<double> gradientsAlong(const CtVolume& ct, Vec3 from, Vec3 to, std::size_t samples) {
+    std::vector<double> out;
+    out.reserve(samples);
+    for (std::size_t k = 0; k < samples; ++k) {
+        const double t = samples > 1 ? double(k) / double(samples - 1) : 0;
+        const Vec3 p = from + (to - from) * t;
+        const double c[3] = {p.x, p.y, p.z};
+        std::array<int, 3> v{};
+        for (int a = 0; a < 3; ++a) v[a] = std::clamp(int(std::floor(c[a] + 0.5)), 0, ct.geom.dims[a] - 1);
+        out.push_back(voxelGradient(ct, v));
+    }
+    return out;
+}
+
 }  // namespace cbr

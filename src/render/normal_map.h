@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "core/vec3.h"
 #include "volume/volume.h"
@@ -41,5 +42,13 @@ Vec3 decodeNormal(std::uint16_t code);
 // differ by one from gradientLevel() of the same vector in double where it rounds at a
 // half. `threads` 0 means the hardware's count.
 NormalMap buildNormalMap(const CtVolume& ct, unsigned threads = 0);
+
+// The gradient magnitude (HU/mm) that buildNormalMap's level stands for at voxel `v` (in
+// the volume), in double.
+double voxelGradient(const CtVolume& ct, std::array<int, 3> v);
+// voxelGradient of the voxel nearest each of `samples` points evenly spaced from index-space
+// point `from` to `to` (a ray profile's samples), so a line's samples are classified by
+// gradient as the renderer classifies them.
+std::vector<double> gradientsAlong(const CtVolume& ct, Vec3 from, Vec3 to, std::size_t samples);
 
 }  // namespace cbr

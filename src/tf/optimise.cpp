@@ -88,15 +88,18 @@ RangeOwnership rangeOwnership(const TransferFunction& tf, std::size_t m) {
     constexpr int kProbes = 256;
     int own = 0, counted = 0;
     std::map<int, int> rivals;
-    for (int k = 1; k < kProbes; ++k) {  // interior points: the feet have no opacity to own
-        const double hu = lo + (hi - lo) * k / kProbes;
-        const TfSample s = evaluate(probe, hu);
-        ++counted;
-        if (s.component == int(m))
-            ++own;
-        else if (s.component >= 0)
-            ++rivals[s.component];
-    }
+    // A 2D TF is probed at every gradient row of its lookup table.
+    const std::size_t rows = hasGradientDimension(tf) ? kLutGradientRows : 1;
+    for (std::size_t r = 0; r < rows; ++r)
+        for (int k = 1; k < kProbes; ++k) {  // interior points: the feet have no opacity to own
+            const double hu = lo + (hi - lo) * k / kProbes;
+            const TfSample s = evaluate(probe, hu, rows > 1 ? lutRowGradient(r, rows) : 0);
+            ++counted;
+            if (s.component == int(m))
+                ++own;
+            else if (s.component >= 0)
+                ++rivals[s.component];
+        }
     RangeOwnership r;
     r.ownFraction = counted ? double(own) / counted : 1;
     int most = 0;

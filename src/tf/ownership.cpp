@@ -14,13 +14,18 @@ double tentDensity(const Tent& t, double hu) {
     return hu <= t.mean ? peak * (hu - t.low) / (t.mean - t.low) : peak * (t.high - hu) / (t.high - t.mean);
 }
 
-std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& sois, const std::vector<Tent>& rivals,
-                                                      double stepHu) {
-    if (!(stepHu > 0) || !std::isfinite(stepHu)) throw Error("the ownership grid step must be a positive number of HU");
-    std::vector<std::vector<OwnedRegion>> owned(sois.size());
-    if (sois.empty()) return owned;
-    std::vector<Tent> all = sois;
-    all.insert(all.end(), rivals.begin(), rivals.end());
+namespace {
+
+// Per tent of `sois`, its runs of the grid where weight * density is highest among `all`
+// (sois then rivals), clipped to its own range; `whole` set per tent owning all of it.
+struct Runs {
+    std::vector<std::vector<OwnedRegion>> owned;
+    std::vector<bool> whole;
+};
+
+Runs ownedRuns(const std::vector<Tent>& sois, const std::vector<Tent>& all, const std::vector<double>& weight,
+               double stepHu) {
+    Runs out{std::vector<std::vector<OwnedRegion>>(sois.size()), std::vector<bool>(sois.size(), false)};
     double lo = sois.front().low, hi = sois.front().high;
     for (const Tent& t : sois) lo = std::min(lo, t.low), hi = std::max(hi, t.high);
     const auto steps = static_cast<std::size_t>(std::ceil((hi - lo) / stepHu));
@@ -31,7 +36,7 @@ std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& 
         int best = -1;
         double density = 0;
         for (std::size_t m = 0; m < all.size(); ++m) {
-            const double d = tentDensity(all[m], hu);
+            const double d = weight[m] * tentDensity(all[m], hu);
             if (d > density) density = d, best = int(m);
         }
         return best;
@@ -42,17 +47,120 @@ std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& 
         const int next = k <= steps ? ownerAt(k) : -1;
         if (next == current) continue;
         const double boundary = lo + (double(k) - 0.5) * stepHu;
-        if (current >= 0 && std::size_t(current) < sois.size()) owned[std::size_t(current)].push_back({start, boundary});
+        if (current >= 0 && std::size_t(current) < sois.size()) out.owned[std::size_t(current)].push_back({start, boundary});
         current = next;
         start = boundary;
     }
     for (std::size_t m = 0; m < sois.size(); ++m) {
-        auto& runs = owned[m];
+        auto& runs = out.owned[m];
         // Clip to the tent's own range; drop what that leaves empty.
         for (OwnedRegion& r : runs) r.lo = std::max(r.lo, sois[m].low), r.hi = std::min(r.hi, sois[m].high);
         std::erase_if(runs, [](const OwnedRegion& r) { return !(r.lo < r.hi); });
-        const bool whole = runs.size() == 1 && runs[0].lo <= sois[m].low + stepHu && runs[0].hi >= sois[m].high - stepHu;
-        if (whole) runs.clear();
+        out.whole[m] = runs.size() == 1 && runs[0].lo <= sois[m].low + stepHu && runs[0].hi >= sois[m].high - stepHu;
+    }
+    return out;
+}
+
+void checkStep(double stepHu) {
+    if (!(stepHu > 0) || !std::isfinite(stepHu)) throw Error("the ownership grid step must be a positive number of HU");
+}
+
+}  // namespace
+
+std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& sois, const std::vector<Tent>& rivals,
+                                                       double stepHu) {
+    checkStep(stepHu);
+    if (sois.empty()) return {};
+    std::vector<Tent> all = sois;
+    all.insert(all.end(), rivals.begin(), rivals.end());
+    Runs r = ownedRuns(sois, all, std::vector<double>(all.size(), 1.0), stepHu);
+    for (std::size_t m = 0; m < sois.size(); ++m)
+        if (r.whole[m]) r.owned[m].clear();
+    return r.owned;
+}
+
+namespace {
+
+struct LogNormal {
+    double mean = 0, spread = 0;
+    std::size_t n = 0;
+};
+
+LogNormal fitLog(const std::vector<double>& gradients) {
+    LogNormal f;
+    f.n = gradients.size();
+    if (f.n == 0) return f;
+    for (const double g : gradients) f.mean += std::log1p(std::max(0.0, g));
+    f.mean /= double(f.n);
+    for (const double g : gradients) f.spread += std::pow(std::log1p(std::max(0.0, g)) - f.mean, 2);
+    f.spread = std::sqrt(f.spread / double(f.n));
+    return f;
+}
+
+}  // namespace
+
+GradientFit fitGradients(const std::vector<double>& gradients, const std::vector<double>& pooled, double shrinkSamples,
+                         double minSpread) {
+    if (!(shrinkSamples >= 0) || !(minSpread > 0)) throw Error("the gradient fit needs a shrinkage >= 0 and a spread > 0");
+    const LogNormal all = fitLog(pooled), own = fitLog(gradients);
+    const double w = own.n ? double(own.n) / (double(own.n) + shrinkSamples) : 0;
+    return {w * own.mean + (1 - w) * all.mean, std::max(minSpread, w * own.spread + (1 - w) * all.spread)};
+}
+
+std::vector<double> gradientProfile(const GradientFit& fit, std::size_t rows) {
+    if (rows == 0) throw Error("a gradient profile needs at least one row");
+    auto below = [&](std::size_t r) {  // the normal's mass below row r's band
+        if (r == 0) return 0.0;
+        if (r == rows) return 1.0;
+        return 0.5 * std::erfc(-(std::log1p(lutRowStart(r, rows)) - fit.mean) / (fit.spread * std::sqrt(2.0)));
+    };
+    std::vector<double> p(rows);
+    for (std::size_t r = 0; r < rows; ++r) p[r] = std::max(below(r + 1) - below(r), 1e-12);
+    return p;
+}
+
+std::vector<std::vector<OwnedRegion>> resolveOwnership2D(const std::vector<Tent>& sois,
+                                                         const std::vector<std::vector<double>>& soiProfiles,
+                                                         const std::vector<Tent>& rivals,
+                                                         const std::vector<std::vector<double>>& rivalProfiles,
+                                                         double stepHu) {
+    checkStep(stepHu);
+    if (soiProfiles.size() != sois.size() || rivalProfiles.size() != rivals.size())
+        throw Error("one gradient profile per tent is needed");
+    if (sois.empty()) return {};
+    const std::size_t rows = soiProfiles.front().size();
+    std::vector<Tent> all = sois;
+    all.insert(all.end(), rivals.begin(), rivals.end());
+    std::vector<std::vector<double>> profiles = soiProfiles;
+    profiles.insert(profiles.end(), rivalProfiles.begin(), rivalProfiles.end());
+    for (const auto& p : profiles)
+        if (p.size() != rows || rows == 0) throw Error("the gradient profiles need the same number of rows");
+    std::vector<Runs> perRow;
+    for (std::size_t r = 0; r < rows; ++r) {
+        std::vector<double> weight;
+        for (const auto& p : profiles) weight.push_back(p[r]);
+        perRow.push_back(ownedRuns(sois, all, weight, stepHu));
+    }
+    std::vector<std::vector<OwnedRegion>> owned(sois.size());
+    for (std::size_t m = 0; m < sois.size(); ++m) {
+        const bool sameEverywhere = std::all_of(perRow.begin(), perRow.end(), [&](const Runs& r) {
+            return r.owned[m] == perRow.front().owned[m];
+        });
+        if (sameEverywhere) {  // as in 1D: all gradients, or nothing to say
+            if (!perRow.front().whole[m]) owned[m] = perRow.front().owned[m];
+            continue;
+        }
+        for (std::size_t r0 = 0; r0 < rows;) {
+            std::size_t r1 = r0 + 1;
+            while (r1 < rows && perRow[r1].owned[m] == perRow[r0].owned[m]) ++r1;
+            const double gLo = lutRowStart(r0, rows), gHi = r1 == rows ? INFINITY : lutRowStart(r1, rows);
+            for (OwnedRegion region : perRow[r0].owned[m]) {
+                region.gradientLo = gLo;
+                region.gradientHi = gHi;
+                owned[m].push_back(region);
+            }
+            r0 = r1;
+        }
     }
     return owned;
 }
