@@ -14,6 +14,7 @@
 #include "render/raycaster.h"
 #include "tf/optimise.h"
 #include "tf/targets.h"
+#include "tf/tf_json.h"
 #include "test_support.h"
 #include "volume/intensity_stats.h"
 #include "volume/volume_io.h"
@@ -226,6 +227,47 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
     expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + (tmp / "bad.json").string() + " --out " + (tmp / "e.png").string()),
                        "bad.json");
     EXPECT_FALSE(fs::exists(tmp / "e.png"));
+}
+
+TEST(TfCli, Query2DDesignsRendersAndRefusesBadInput) {
+    ScratchDir tmp;
+    ASSERT_EQ(runCbrtf("phantom --count 3 --seed 6 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
+    const std::string kb = (tmp / "kb.sqlite").string();
+    ASSERT_EQ(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()).exitCode, 0);
+    ASSERT_EQ(runCbrtf("kb features --quiet --builtin --kb " + kb).exitCode, 0);
+    const std::string ct = (tmp / "pop" / "phantom_001_ct.nii.gz").string();
+    const Geometry g = readCtVolume(ct).geom;
+    const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] * 0.6, g.dims[2] / 2.0});
+    const std::string y = std::to_string(c.y), z = std::to_string(c.z);
+    const std::string line = " --volume " + ct + " --from -200," + y + "," + z + " --to 200," + y + "," + z;
+    const std::string tf = (tmp / "tf2d.json").string();
+    const RunResult q = runCbrtf("query --kb " + kb + line + " --tf-2d --out " + tf);
+    ASSERT_EQ(q.exitCode, 0) << q.err;
+    const TransferFunction designed = readTransferFunctionJson(tf);
+    ASSERT_TRUE(hasGradientDimension(designed)) << "the SOIs on this line differ in gradient";
+    EXPECT_EQ(toLut(designed).gradientRows, kLutGradientRows);
+    const std::string png = (tmp / "dvr2d.png").string();
+    const RunResult r = runCbrtf("render --volume " + ct + " --tf " + tf + " --size 96 --out " + png);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_GT(fs::file_size(png), 1000u);
+
+    // Bad input: one line, non-zero exit, nothing written.
+    expectOneErrorLine(runCbrtf("query --kb " + kb + line + " --tf-2d --style paper --out " + (tmp / "p.json").string()),
+                       "--tf-2d needs --style readable");
+    EXPECT_FALSE(fs::exists(tmp / "p.json"));
+    CtVolume slab(makeGeometry({32, 32, 1}, {1, 1, 1}), 40);
+    writeVolume(slab, tmp / "slab.nii.gz");
+    expectOneErrorLine(runCbrtf("render --volume " + (tmp / "slab.nii.gz").string() + " --tf " + tf + " --out " +
+                                (tmp / "slab.png").string()),
+                       "at least 2 along each axis are needed");
+    EXPECT_FALSE(fs::exists(tmp / "slab.png"));
+    std::ofstream(tmp / "negative.json") << "{\"format\": \"cbrtf-transfer-function\", \"version\": 1, \"components\": "
+                                            "[{\"name\": \"a\", \"colour\": [1, 0, 0], \"gradientOpacity\": [[-3, 1], [10, 0.5]], "
+                                            "\"points\": [{\"hu\": 0, \"opacity\": 0}, {\"hu\": 100, \"opacity\": 1}]}]}";
+    expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + (tmp / "negative.json").string() + " --out " +
+                                (tmp / "n.png").string()),
+                       "negative gradient");
+    EXPECT_FALSE(fs::exists(tmp / "n.png"));
 }
 
 TEST(RenderPhantom, BoneAndSoftTissueByImageStatistics) {
