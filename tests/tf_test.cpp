@@ -444,9 +444,9 @@ TEST(TfOwnership, OwnedIntervalsAreValidated) {
     TransferFunction tf;
     tf.components.push_back(tentComponent("liver", kRed, 0, 100, 200));
     tf.components[0].owned = {{50, 40}};
-    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned interval 1"), std::string::npos);
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned region 1"), std::string::npos);
     tf.components[0].owned = {{0, 50}, {50, 60}};
-    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned interval 2"), std::string::npos);
+    EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }).find("owned region 2"), std::string::npos);
     tf.components[0].owned = {{0, NAN}};
     EXPECT_NE(errorOf([&] { validateTransferFunction(tf); }), "");
 }
