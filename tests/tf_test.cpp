@@ -542,6 +542,120 @@ TEST(TfJson, BadFilesAreOneLineErrorsNamingTheFile) {
     EXPECT_TRUE(contains(missing, "not found") && contains(missing, "absent.json")) << missing;
 }
 
+// twoTents() with a gradient dimension: a fades at small gradients, and owns [0, 93.25] below
+// 50 HU/mm and [10, 200] from 50 on; b owns its range at every gradient.
+TransferFunction gradientTents() {
+    TransferFunction tf = twoTents();
+    tf.components[0].gradientOpacity = {{0, 0.1}, {30.5, 1}, {200, 0.25}};
+    tf.components[0].owned = {{0, 93.25, 0, 50}, {10, 200, 50, INFINITY}};
+    tf.components[1].owned = {{100, 300}};
+    return tf;
+}
+
+TEST(TfJson, GradientDimensionRoundTrips) {
+    const TransferFunction tf = gradientTents();
+    ASSERT_NO_THROW(validateTransferFunction(tf));
+    const std::string text = formatTransferFunctionJson(tf);
+    EXPECT_TRUE(contains(text, "\"owned\": [[0.0, 93.25, 0.0, 50.0], [10.0, 200.0, 50.0, null]],")) << text;
+    EXPECT_TRUE(contains(text, "\"gradientOpacity\": [[0.0, 0.1], [30.5, 1.0], [200.0, 0.25]]")) << text;
+    EXPECT_TRUE(contains(text, "\"owned\": [[100.0, 300.0]]\n")) << "every gradient: [lo, hi], as in 1D; " << text;
+    const TransferFunction back = parseTransferFunctionJson(text, "test");
+    EXPECT_EQ(back, tf);
+    EXPECT_EQ(formatTransferFunctionJson(back), text);
+    EXPECT_EQ(back.components[0].owned[1].gradientHi, INFINITY) << "null is no bound";
+    // Bounds that cover every gradient read as [lo, hi].
+    const TransferFunction all = parseTransferFunctionJson(R"({"format": "cbrtf-transfer-function", "version": 1,
+        "components": [{"name": "a", "colour": [1, 0, 0], "owned": [[0, 1, 0, null]],
+                        "points": [{"hu": 0, "opacity": 0}, {"hu": 1, "opacity": 1}]}]})",
+                                                           "all.json");
+    EXPECT_FALSE(hasGradientDimension(all));
+    EXPECT_TRUE(contains(formatTransferFunctionJson(all), "\"owned\": [[0.0, 1.0]]\n"));
+}
+
+TEST(TfJson, OneDimensionalFilesAreAsBeforeTheGradientDimension) {
+    TransferFunction tf = twoTents();
+    tf.name = "two tents";
+    tf.components[0].owned = {{0, 93.25}, {153.5, 200}};
+    tf.components[1].points[1].opacity = 0.5;
+    EXPECT_EQ(formatTransferFunctionJson(tf), R"({
+  "format": "cbrtf-transfer-function",
+  "version": 1,
+  "name": "two tents",
+  "components": [
+    {
+      "name": "a",
+      "colour": [1.0, 0.0, 0.0],
+      "apex": 1,
+      "points": [
+        {"hu": 0.0, "opacity": 0.0, "colour": [0.0, 0.0, 0.0]},
+        {"hu": 100.0, "opacity": 0.3, "colour": [1.0, 0.0, 0.0]},
+        {"hu": 200.0, "opacity": 0.0, "colour": [0.0, 0.0, 0.0]}
+      ],
+      "owned": [[0.0, 93.25], [153.5, 200.0]]
+    },
+    {
+      "name": "b",
+      "colour": [0.0, 0.0, 1.0],
+      "apex": 1,
+      "points": [
+        {"hu": 100.0, "opacity": 0.0, "colour": [0.0, 0.0, 0.0]},
+        {"hu": 200.0, "opacity": 0.5, "colour": [0.0, 0.0, 1.0]},
+        {"hu": 300.0, "opacity": 0.0, "colour": [0.0, 0.0, 0.0]}
+      ]
+    }
+  ]
+}
+)");
+}
+
+TEST(TfJson, BadGradientDimensionsAreOneLineErrorsNamingThePath) {
+    ScratchDir dir;
+    const std::string good = formatTransferFunctionJson(gradientTents());
+    auto errorFor = [&](const std::string& from, const std::string& to) {
+        std::string text = good;
+        const auto at = text.find(from);
+        EXPECT_NE(at, std::string::npos) << from;
+        const fs::path f = dir / "tf.json";
+        writeFile(f, text.replace(at, from.size(), to));
+        const std::string e = errorOf([&] { readTransferFunctionJson(f); });
+        EXPECT_TRUE(contains(e, f.string())) << e;
+        EXPECT_FALSE(contains(e, "\n")) << e;
+        return e;
+    };
+    // Gradient opacity: the points' values...
+    std::string e = errorFor("[30.5, 1.0]", "[300.5, 1.0]");
+    EXPECT_TRUE(contains(e, "component 'a': gradient opacity point 3 (gradient 200) does not follow point 2")) << e;
+    e = errorFor("[[0.0, 0.1]", "[[-1.0, 0.1]");
+    EXPECT_TRUE(contains(e, "component 'a': gradient opacity point 1 has a negative gradient magnitude (-1)")) << e;
+    e = errorFor("[200.0, 0.25]", "[200.0, 1.25]");
+    EXPECT_TRUE(contains(e, "gradient opacity point 3 has opacity 1.25, outside [0,1]")) << e;
+    // ... and their shape.
+    e = errorFor("[200.0, 0.25]", "[200.0, \"low\"]");
+    EXPECT_TRUE(contains(e, "components[0].gradientOpacity[2][1] must be a number")) << e;
+    e = errorFor("[30.5, 1.0]", "[30.5]");
+    EXPECT_TRUE(contains(e, "components[0].gradientOpacity[1] must be [gradient, opacity]")) << e;
+    e = errorFor("\"gradientOpacity\": [[0.0, 0.1], [30.5, 1.0], [200.0, 0.25]]", "\"gradientOpacity\": 0.5");
+    EXPECT_TRUE(contains(e, "components[0].gradientOpacity must be an array of [gradient, opacity] points")) << e;
+    // Owned regions: malformed entries...
+    e = errorFor("[10.0, 200.0, 50.0, null]", "[10.0, 200.0, 50.0]");
+    EXPECT_TRUE(contains(e, "components[0].owned[1] must be [lo, hi] or [lo, hi, gradientLo, gradientHi]")) << e;
+    e = errorFor("[10.0, 200.0, 50.0, null]", "[10.0, 200.0, 50.0, \"inf\"]");
+    EXPECT_TRUE(contains(e, "components[0].owned[1][3] must be a number or null (no bound)")) << e;
+    e = errorFor("[10.0, 200.0, 50.0, null]", "[10.0, 200.0, null, null]");
+    EXPECT_TRUE(contains(e, "components[0].owned[1][2] must be a number")) << e;
+    e = errorFor("\"owned\": [[100.0, 300.0]]", "\"owned\": [100.0, 300.0]");
+    EXPECT_TRUE(contains(e, "components[1].owned[0] must be [lo, hi]")) << e;
+    e = errorFor("\"owned\": [[100.0, 300.0]]", "\"owned\": {}");
+    EXPECT_TRUE(contains(e, "components[1].owned must be an array")) << e;
+    // ... and bands that are not.
+    e = errorFor("[0.0, 93.25, 0.0, 50.0]", "[0.0, 93.25, 60.0, 50.0]");
+    EXPECT_TRUE(contains(e, "component 'a': owned region 1 needs 0 <= gradientLo < gradientHi")) << e;
+    e = errorFor("[0.0, 93.25, 0.0, 50.0]", "[0.0, 93.25, -1.0, 50.0]");
+    EXPECT_TRUE(contains(e, "owned region 1 needs 0 <= gradientLo")) << e;
+    e = errorFor("[0.0, 93.25, 0.0, 50.0]", "[0.0, 93.25, 0.0, 70.0]");
+    EXPECT_TRUE(contains(e, "component 'a': owned region 2 must follow the one before")) << e;
+}
+
 // ---- targets ----
 
 TEST(TfTargets, UniformByDefault) {

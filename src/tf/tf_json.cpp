@@ -43,6 +43,19 @@ std::string text(const json& v, const std::string& path, const std::string& wher
     return v.get<std::string>();
 }
 
+// [lo, hi] (every gradient) or [lo, hi, gradientLo, gradientHi], gradientHi null for no bound.
+OwnedRegion ownedRegion(const json& v, const std::string& path, const std::string& where) {
+    if (!v.is_array() || (v.size() != 2 && v.size() != 4))
+        throw Error(path + " must be [lo, hi] or [lo, hi, gradientLo, gradientHi]", where);
+    OwnedRegion o{number(v[0], path + "[0]", where), number(v[1], path + "[1]", where)};
+    if (v.size() == 4) {
+        o.gradientLo = number(v[2], path + "[2]", where);
+        if (!v[3].is_null() && !v[3].is_number()) throw Error(path + "[3] must be a number or null (no bound)", where);
+        o.gradientHi = v[3].is_null() ? INFINITY : v[3].get<double>();
+    }
+    return o;
+}
+
 TfComponent componentFromJson(const json& j, const std::string& path, const std::string& where) {
     if (!j.is_object()) throw Error(path + " must be an object", where);
     TfComponent c;
@@ -73,11 +86,17 @@ TfComponent componentFromJson(const json& j, const std::string& path, const std:
     }
     if (j.contains("owned")) {
         const json& owned = j["owned"];
-        if (!owned.is_array()) throw Error(path + ".owned must be an array of [lo, hi] intervals", where);
-        for (std::size_t i = 0; i < owned.size(); ++i) {
-            const std::string op = path + ".owned[" + std::to_string(i) + "]";
-            if (!owned[i].is_array() || owned[i].size() != 2) throw Error(op + " must be [lo, hi]", where);
-            c.owned.push_back({number(owned[i][0], op + "[0]", where), number(owned[i][1], op + "[1]", where)});
+        if (!owned.is_array()) throw Error(path + ".owned must be an array of owned regions", where);
+        for (std::size_t i = 0; i < owned.size(); ++i)
+            c.owned.push_back(ownedRegion(owned[i], path + ".owned[" + std::to_string(i) + "]", where));
+    }
+    if (j.contains("gradientOpacity")) {
+        const json& g = j["gradientOpacity"];
+        if (!g.is_array()) throw Error(path + ".gradientOpacity must be an array of [gradient, opacity] points", where);
+        for (std::size_t i = 0; i < g.size(); ++i) {
+            const std::string gp = path + ".gradientOpacity[" + std::to_string(i) + "]";
+            if (!g[i].is_array() || g[i].size() != 2) throw Error(gp + " must be [gradient, opacity]", where);
+            c.gradientOpacity.push_back({number(g[i][0], gp + "[0]", where), number(g[i][1], gp + "[1]", where)});
         }
     }
     if (j.contains("apex")) {
@@ -149,8 +168,20 @@ ordered_json transferFunctionToJson(const TransferFunction& tf) {
         cj["points"] = std::move(points);
         if (!c.owned.empty()) {
             ordered_json owned = ordered_json::array();
-            for (const OwnedRegion& o : c.owned) owned.push_back({clean(o.lo), clean(o.hi)});
+            for (const OwnedRegion& o : c.owned) {
+                ordered_json r = {clean(o.lo), clean(o.hi)};
+                if (!o.allGradients()) {
+                    r.push_back(clean(o.gradientLo));
+                    r.push_back(o.gradientHi == INFINITY ? ordered_json() : ordered_json(o.gradientHi));
+                }
+                owned.push_back(std::move(r));
+            }
             cj["owned"] = std::move(owned);
+        }
+        if (!c.gradientOpacity.empty()) {
+            ordered_json g = ordered_json::array();
+            for (const GradientOpacityPoint& p : c.gradientOpacity) g.push_back({clean(p.gradient), clean(p.opacity)});
+            cj["gradientOpacity"] = std::move(g);
         }
         components.push_back(std::move(cj));
     }

@@ -16,9 +16,19 @@
 //           { "hu": 200, "opacity": 0,       required numbers; opacity in [0,1]
 //             "colour": [r, g, b] }          optional; default: the component colour
 //         ],                                 scaled by opacity / the largest opacity
-//         "owned": [[lo, hi], ...] } ] }     optional HU intervals the component is
-//                                            confined to (increasing, disjoint)
-// Unknown keys are ignored, so later versions can add fields.
+//         "owned": [[lo, hi], ...],          optional regions the component is confined
+//                                            to: [lo, hi] in HU at every gradient, or
+//                                            [lo, hi, gradientLo, gradientHi] over
+//                                            gradients gradientLo (HU/mm, included) to
+//                                            gradientHi (excluded; null: no bound);
+//                                            grouped by gradient band as
+//                                            TfComponent::owned says
+//         "gradientOpacity": [[g, o], ...] } ] }  optional factor on the opacity over
+//                                            gradient magnitude g (HU/mm, >= 0, strictly
+//                                            increasing), o in [0,1]; absent: 1 (1D)
+// A region over every gradient is written as [lo, hi] and an empty gradient opacity not at
+// all, so a 1D TF's file is what it was before the gradient dimension. Unknown keys are
+// ignored, so later versions can add fields.
 #pragma once
 
 #include <filesystem>
