@@ -38,6 +38,20 @@ TransferFunction richTf() {
     return tf;
 }
 
+// richTf() with one gradient opacity on every component: Slicer's one curve holds it.
+TransferFunction sharedGradientTf() {
+    TransferFunction tf = richTf();
+    for (TfComponent& c : tf.components) c.gradientOpacity = {{0, 0.2}, {40, 1}, {300.5, 0.5}};
+    return tf;
+}
+
+// richTf() with a gradient opacity on liver alone: no one curve holds it.
+TransferFunction differentGradientTf() {
+    TransferFunction tf = richTf();
+    tf.components[1].gradientOpacity = {{0, 0}, {100, 1}};
+    return tf;
+}
+
 // Colour under zero opacity draws nothing, and the exchange formats need not keep it.
 void expectSameLut(const TransferLut& a, const TransferLut& b) {
     ASSERT_EQ(a.rgba.size(), b.rgba.size());
@@ -328,7 +342,6 @@ TEST(TfExchange, SlicersShippedPresetsAllImport) {
         names.push_back(p.tf.name);
         EXPECT_NO_THROW(validateTransferFunction(p.tf, p.tf.name));
         EXPECT_TRUE(p.linearInterpolation) << p.tf.name;
-        EXPECT_FALSE(p.gradientOpacity.empty()) << p.tf.name;
         shaded += p.shading.shade;
     }
     EXPECT_EQ(shaded, 24);
@@ -342,19 +355,11 @@ TEST(TfExchange, SlicersShippedPresetsAllImport) {
     };
     const SlicerVolumeProperty bones = byName("CT-Bones");
     EXPECT_EQ(bones.shading, (SlicerShading{true, 0.2, 1, 0, 1}));
-    EXPECT_EQ(bones.gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {985.12, 1}}));
     EXPECT_EQ(byName("MR-T2-Brain").shading, (SlicerShading{true, 0.3, 0.6, 0.5, 40}));
     EXPECT_FALSE(byName("CT-Soft-Tissue").shading.shade);
     EXPECT_EQ(byName("DTI-FA-Brain").effectiveRange, (std::array<double, 2>{0, 1}));
     EXPECT_FALSE(byName("uCT-Skull").effectiveRange) << "\"0 -1\" is Slicer's unset range";
     EXPECT_FALSE(byName("CT-X-ray").effectiveRange) << "Slicer ships \"-250.0.0 1550.0\"";
-    // uCT-Skull's gradient opacity holds x = 0 twice: the second moves up, as Slicer moves it.
-    const auto skull = byName("uCT-Skull").gradientOpacity;
-    ASSERT_EQ(skull.size(), 5u);
-    EXPECT_EQ(skull[0], (GradientOpacityPoint{0, 1}));
-    EXPECT_GT(skull[1].gradient, 0);
-    EXPECT_LT(skull[1].gradient, 1e-300);
-    EXPECT_EQ(skull[2], (GradientOpacityPoint{46.9644546508789, 0.1}));
 }
 
 TEST(TfExchange, CtAaaFromThePresetsFile) {
@@ -362,7 +367,7 @@ TEST(TfExchange, CtAaaFromThePresetsFile) {
     const SlicerVolumeProperty aaa = importSlicerVolumeProperty(sharedPresets().string() + "#CT-AAA");
     EXPECT_EQ(aaa.tf.name, "CT-AAA");
     EXPECT_EQ(aaa.shading, (SlicerShading{true, 0.1, 0.9, 0.2, 10}));
-    EXPECT_EQ(aaa.gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {255, 1}}));
+    EXPECT_FALSE(hasGradientDimension(aaa.tf)) << "its gradient opacity is 1 everywhere";
     EXPECT_EQ(aaa.effectiveRange, (std::array<double, 2>{143.556, 419.736}));
     const TransferFunction& tf = aaa.tf;
     EXPECT_EQ(opacityAt(tf, -1000), 0) << "air";
@@ -382,7 +387,6 @@ TEST(TfExchange, APresetIsAVpInAnotherWrapper) {
     const SlicerVolumeProperty vp = importSlicerVolumeProperty(dir / "CT-AAA.vp");
     EXPECT_EQ(preset.tf, vp.tf);
     EXPECT_EQ(preset.shading, vp.shading);
-    EXPECT_EQ(preset.gradientOpacity, vp.gradientOpacity);
     EXPECT_EQ(preset.effectiveRange, (std::array<double, 2>{143.556, 419.736}));
     EXPECT_FALSE(vp.effectiveRange);
     EXPECT_EQ(toSlicerVp(preset.tf), toSlicerVp(vp.tf));
@@ -451,6 +455,8 @@ TEST(TfExchange, MalformedPresetsAreErrorsNamingTheFile) {
     EXPECT_TRUE(contains(errorFor("gradcount.xml", with("gradientOpacity", "4 0 1 255")), "gradientOpacity: the count 4"));
     EXPECT_TRUE(contains(errorFor("gradempty.xml", with("gradientOpacity", "0")), "gradientOpacity has no points"));
     EXPECT_TRUE(contains(errorFor("gradhigh.xml", with("gradientOpacity", "4 0 1 255 2")), "opacity 2 outside [0,1]"));
+    EXPECT_TRUE(contains(errorFor("gradorder.xml", with("gradientOpacity", "6 0 1 50 0.5 40 1")),
+                         "preset 'CT-Good' gradientOpacity: point 3 (x 40) is below point 2 (x 50)"));
     EXPECT_TRUE(contains(errorFor("opacity.xml", with("scalarOpacity", "4 -3024 0 3071 1.5")),
                          "preset 'CT-Good': component 'imported'"));
     EXPECT_TRUE(contains(errorFor("inf.xml", with("scalarOpacity", "4 -3024 0 inf 1")), "non-finite"));
@@ -484,7 +490,7 @@ TEST(TfExchange, VpLightingIsKeptAndChecked) {
     const std::string vp = "1\n0\n0.6\n0.3\n0.5\n40\n4 0 0 100 1\n6 0 1 50 0.5 255 1\n8 0 0 0 0 100 1 1 1\n";
     const SlicerVolumeProperty p = slicerVolumePropertyFromVp(vp, "x.vp");
     EXPECT_EQ(p.shading, (SlicerShading{false, 0.3, 0.6, 0.5, 40}));
-    EXPECT_EQ(p.gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {50, 0.5}, {255, 1}}));
+    EXPECT_EQ(p.tf.components.at(0).gradientOpacity, (std::vector<GradientOpacityPoint>{{0, 1}, {50, 0.5}, {255, 1}}));
     EXPECT_TRUE(p.linearInterpolation);
     EXPECT_TRUE(contains(errorOf([&] { fromSlicerVp("0\n3" + vp.substr(3), "x.vp"); }), "line 2 (shading) must be 0 or 1"));
     EXPECT_TRUE(contains(errorOf([&] { fromSlicerVp("1\n1\n-0.1" + vp.substr(7), "x.vp"); }),
@@ -518,4 +524,175 @@ TEST(TfExchange, CliListsAndUsesPresets) {
     writeFile(dir / "bad.xml", "<MRML><VolumeProperty name=\"x\"/></MRML>");
     expectOneErrorLine(runCbrtf("tf presets " + (dir / "bad.xml").string()), "has no interpolation attribute");
     expectOneErrorLine(runCbrtf("tf presets " + (dir / "absent.xml").string()), "absent.xml");
+}
+
+// ---- the gradient dimension ----
+
+TEST(TfExchange, SharedGradientOpacityRoundTripsThroughSlicer) {
+    const TransferFunction tf = sharedGradientTf();
+    EXPECT_TRUE(contains(toSlicerVp(tf), "\n6 0 0.2 40 1 300.5 0.5\n")) << toSlicerVp(tf);
+    EXPECT_TRUE(contains(toSlicerVpJson(tf), "{\"x\": 300.5, \"y\": 0.5, \"midpoint\": 0.5, \"sharpness\": 0.0}"));
+    const TransferLut lut = toLut(tf);
+    ASSERT_EQ(lut.gradientRows, kLutGradientRows);
+    const std::size_t bone = 400 + 1024;  // bone's apex, 0.55, alone there
+    EXPECT_NEAR(lut.rgba[bone][3], 0.55 * gradientFactor(tf.components[0], lutRowGradient(0, kLutGradientRows)), 1e-6);
+    EXPECT_LT(lut.rgba[bone][3], 0.55 * 0.3) << "the gradient opacity acts in the first row";
+    for (const auto& [format, name] :
+         {std::pair{TfFormat::slicerVp, "tf.vp"}, std::pair{TfFormat::slicerVpJson, "tf.vp.json"}}) {
+        ScratchDir dir;
+        EXPECT_EQ(exportTransferFunction(tf, dir / name, format, false), std::nullopt) << name;
+        const TransferFunction imported = importTransferFunction(dir / name);
+        ASSERT_EQ(imported.components.size(), 1u);
+        EXPECT_EQ(imported.components[0].gradientOpacity, tf.components[0].gradientOpacity) << name;
+        expectSameLut(lut, toLut(imported));
+        expectSameLut(toLut(tf, -1000, 1600, 4001), toLut(imported, -1000, 1600, 4001));
+        const fs::path again = dir / ("again-" + std::string(name));
+        exportTransferFunction(imported, again, format, false);
+        EXPECT_EQ(readTextFile(dir / name), readTextFile(again)) << name;
+    }
+}
+
+TEST(TfExchange, ExportWarnsWhereTheGradientDimensionDoesNotFit) {
+    for (const TfFormat f : {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::paraview})
+        EXPECT_EQ(exportWarning(richTf(), f), std::nullopt) << "a 1D TF, " << tfFormatName(f);
+    const TransferFunction shared = sharedGradientTf();
+    for (const TfFormat f : {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson})
+        EXPECT_EQ(exportWarning(shared, f), std::nullopt) << tfFormatName(f);
+    const auto paraview = exportWarning(shared, TfFormat::paraview);
+    ASSERT_TRUE(paraview);
+    EXPECT_TRUE(contains(*paraview, "ParaView's colour-map JSON has no gradient dimension")) << *paraview;
+    EXPECT_EQ(toParaViewJson(shared), toParaViewJson(projectTo1D(shared)));
+
+    TransferFunction banded = richTf();
+    banded.components[2].owned = {{100, 300, 0, 50}};  // kidney, at small gradients only
+    const std::vector<std::pair<TransferFunction, std::string>> unfit = {
+        {differentGradientTf(), "components 'bone' and 'liver' have different gradient opacities"},
+        {banded, "component 'kidney' owns intensities only over some gradients"}};
+    for (const auto& [tf, why] : unfit) {
+        for (const TfFormat f : {TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::paraview}) {
+            const auto w = exportWarning(tf, f);
+            ASSERT_TRUE(w) << why << ", " << tfFormatName(f);
+            EXPECT_TRUE(contains(*w, "the file holds the TF projected to 1D, with gradient opacity 1")) << *w;
+            EXPECT_TRUE(f == TfFormat::paraview || contains(*w, why)) << *w;
+            EXPECT_FALSE(contains(*w, "\n")) << *w;
+        }
+        EXPECT_EQ(exportWarning(tf, TfFormat::cbrtf), std::nullopt) << "cbrtf's own file holds it all";
+        EXPECT_EQ(toSlicerVp(tf), toSlicerVp(projectTo1D(tf))) << why;
+        EXPECT_EQ(toSlicerVpJson(tf), toSlicerVpJson(projectTo1D(tf))) << why;
+        EXPECT_TRUE(contains(toSlicerVp(tf), "\n4 0 1 255 1\n")) << why;
+    }
+    ScratchDir dir;
+    const TransferFunction differ = differentGradientTf();
+    EXPECT_EQ(exportTransferFunction(differ, dir / "d.vp", TfFormat::slicerVp, false),
+              exportWarning(differ, TfFormat::slicerVp));
+    const TransferFunction imported = importTransferFunction(dir / "d.vp");
+    EXPECT_FALSE(hasGradientDimension(imported));
+    expectSameLut(toLut(projectTo1D(differ)), toLut(imported));
+}
+
+TEST(TfExchange, CliPrintsTheExportWarning) {
+    ScratchDir dir;
+    const TransferFunction differ = differentGradientTf();
+    writeTransferFunctionJson(differ, dir / "2d.json", false);
+    writeTransferFunctionJson(sharedGradientTf(), dir / "shared.json", false);
+    const fs::path vp = dir / "2d.vp";
+    const RunResult lossy = runCbrtf("tf export --tf " + (dir / "2d.json").string() + " --out " + vp.string());
+    ASSERT_EQ(lossy.exitCode, 0) << lossy.err;
+    EXPECT_EQ(lossy.err, "cbrtf: warning: " + *exportWarning(differ, TfFormat::slicerVp) + " (" + vp.string() + ")\n");
+    EXPECT_EQ(readTextFile(vp), toSlicerVp(projectTo1D(differ)));
+    const std::string keeps[] = {
+        "--tf " + (dir / "2d.json").string() + " --format cbrtf --out " + (dir / "copy.json").string(),
+        "--tf " + (dir / "shared.json").string() + " --out " + (dir / "shared.vp").string()};
+    for (const std::string& args : keeps) {
+        const RunResult kept = runCbrtf("tf export " + args);
+        ASSERT_EQ(kept.exitCode, 0) << kept.err;
+        EXPECT_EQ(kept.err, "") << args;
+    }
+    EXPECT_EQ(readTransferFunctionJson(dir / "copy.json"), differ);
+}
+
+TEST(TfExchange, SlicerGradientOpacityAsTheTfHoldsIt) {
+    using Curve = std::vector<GradientOpacityPoint>;
+    auto gradientOf = [](const std::string& line) {
+        return fromSlicerVp("1\n1\n0.9\n0.1\n0.2\n10\n4 0 0 100 1\n" + line + "\n8 0 0 0 0 100 1 1 1\n", "x.vp")
+            .components.at(0)
+            .gradientOpacity;
+    };
+    EXPECT_EQ(gradientOf("4 0 1 255 1"), Curve{}) << "1 everywhere: no gradient dimension";
+    EXPECT_EQ(gradientOf("2 7 1"), Curve{});
+    EXPECT_EQ(gradientOf("6 0 1 50 0.5 255 1"), (Curve{{0, 1}, {50, 0.5}, {255, 1}}));
+    EXPECT_EQ(gradientOf("2 7 0.25"), (Curve{{7, 0.25}})) << "one point: its value at every gradient";
+    // Below gradient 0 nothing applies: the curve is cut at 0, evaluated there linearly.
+    EXPECT_EQ(gradientOf("6 -10 0 10 1 20 0.5"), (Curve{{0, 0.5}, {10, 1}, {20, 0.5}}));
+    EXPECT_EQ(gradientOf("6 -10 0.2 0 0.7 5 1"), (Curve{{0, 0.7}, {5, 1}}));
+    EXPECT_EQ(gradientOf("4 -10 0 -5 0.25"), (Curve{{0, 0.25}})) << "the last value, held beyond";
+    EXPECT_EQ(gradientOf("8 -10 0 -1 1 20 1 90 1"), Curve{}) << "US-Fetal's: 1 from 0 on";
+    // An x equal to the one before moves to the next double; a smaller one is an error.
+    EXPECT_EQ(gradientOf("6 0 1 0 0.5 100 1"), (Curve{{0, 1}, {std::nextafter(0.0, 1.0), 0.5}, {100, 1}}));
+    const std::string e = errorOf([&] { gradientOf("6 0 1 50 0.5 40 1"); });
+    EXPECT_TRUE(contains(e, "line 8 (gradient opacity): point 3 (x 40) is below point 2 (x 50)")) << e;
+    EXPECT_TRUE(contains(e, "(x.vp)")) << e;
+    EXPECT_TRUE(contains(errorOf([&] { gradientOf("4 0 1 50 1.5"); }), "opacity 1.5 outside [0,1]"));
+    EXPECT_TRUE(contains(errorOf([&] { gradientOf("4 0 1 nan 1"); }), "non-finite"));
+}
+
+TEST(TfExchange, SlicerVpJsonGradientOpacity) {
+    const TransferFunction tf = sharedGradientTf();
+    const std::string vpj = toSlicerVpJson(tf);
+    auto replaced = [](std::string s, const std::string& from, const std::string& to) {
+        const auto at = s.find(from);
+        EXPECT_NE(at, std::string::npos) << from;
+        return s.replace(at, from.size(), to);
+    };
+    auto gradientOf = [](const std::string& text) {
+        return fromSlicerVpJson(text, "x.vp.json").components.at(0).gradientOpacity;
+    };
+    EXPECT_EQ(gradientOf(vpj), tf.components[0].gradientOpacity);
+    EXPECT_EQ(gradientOf(replaced(vpj, "\"disableGradientOpacity\": false", "\"disableGradientOpacity\": true")),
+              std::vector<GradientOpacityPoint>{});
+    EXPECT_EQ(gradientOf(replaced(vpj, "\"gradientOpacity\"", "\"unknown\"")), std::vector<GradientOpacityPoint>{})
+        << "optional in Slicer's schema";
+    EXPECT_EQ(gradientOf(replaced(vpj, "{\"x\": 0.0, \"y\": 0.2", "{\"x\": -40.0, \"y\": 0.2")),
+              (std::vector<GradientOpacityPoint>{{0, std::lerp(0.2, 1.0, 0.5)}, {40, 1}, {300.5, 0.5}}))
+        << "cut at 0, half way from -40 to 40";
+    std::string e = errorOf([&] { gradientOf(replaced(vpj, "{\"x\": 40.0, \"y\": 1.0", "{\"x\": 500.0, \"y\": 1.0")); });
+    EXPECT_TRUE(contains(e, "components[0].gradientOpacity: point 3 (x 300.5) is below point 2 (x 500)")) << e;
+    e = errorOf([&] { gradientOf(replaced(vpj, "\"disableGradientOpacity\": false", "\"disableGradientOpacity\": 0")); });
+    EXPECT_TRUE(contains(e, "disableGradientOpacity must be true or false")) << e;
+    e = errorOf([&] { gradientOf(replaced(vpj, "{\"x\": 40.0, \"y\": 1.0", "{\"x\": 40.0, \"y\": 2")); });
+    EXPECT_TRUE(contains(e, "gradientOpacity: opacity 2 outside [0,1]")) << e;
+}
+
+TEST(TfExchange, ShippedPresetsGradientOpacities) {
+    REQUIRE_PRESETS();
+    std::vector<std::string> withGradient;
+    for (const SlicerVolumeProperty& p : readSlicerPresets(sharedPresets()))
+        if (hasGradientDimension(p.tf)) withGradient.push_back(p.tf.name);
+    EXPECT_EQ(withGradient, std::vector<std::string>{"uCT-Skull"}) << "the others' are 1 wherever they apply";
+    const auto preset = [](const std::string& name) {
+        return importTransferFunction(sharedPresets().string() + "#" + name);
+    };
+    EXPECT_FALSE(hasGradientDimension(preset("CT-Fat")));  // "6 0 1 985.12 1 988 1"
+    EXPECT_FALSE(hasGradientDimension(preset("CT-Bones")));
+    EXPECT_EQ(toLut(preset("CT-Bones")).gradientRows, 1u) << "a 1D lookup table";
+    // US-Fetal's "8 -10 0 -1 1 20 1 90 1" is 1 at 0 and beyond.
+    const TransferFunction fetal = preset("US-Fetal");
+    EXPECT_FALSE(hasGradientDimension(fetal));
+    EXPECT_EQ(gradientFactor(fetal.components.at(0), 0), 1);
+    // uCT-Skull's "10 0 1 0 1 46.96 0.1 128.36 1 255 1": its second x = 0 moves up, as Slicer moves it.
+    const TransferFunction skull = preset("uCT-Skull");
+    const auto& g = skull.components.at(0).gradientOpacity;
+    EXPECT_EQ(g, (std::vector<GradientOpacityPoint>{{0, 1},
+                                                    {std::nextafter(0.0, 1.0), 1},
+                                                    {46.9644546508789, 0.1},
+                                                    {128.360549926758, 1},
+                                                    {255, 1}}));
+    EXPECT_NEAR(gradientFactor(skull.components[0], (46.9644546508789 + 128.360549926758) / 2), 0.55, 1e-12);
+    EXPECT_EQ(toLut(skull).gradientRows, kLutGradientRows);
+    // It stays so through cbrtf's JSON and a .vp.
+    EXPECT_EQ(parseTransferFunctionJson(formatTransferFunctionJson(skull), "skull.json"), skull);
+    EXPECT_EQ(exportWarning(skull, TfFormat::slicerVp), std::nullopt);
+    const TransferFunction back = fromSlicerVp(toSlicerVp(skull), "skull.vp");
+    EXPECT_EQ(back.components.at(0).gradientOpacity, g);
+    expectSameLut(toLut(skull), toLut(back));
 }

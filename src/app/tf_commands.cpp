@@ -12,6 +12,7 @@
 #include "app/commands.h"
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/progress.h"
 #include "design/tf_design.h"
 #include "design/tf_legend.h"
 #include "design/view.h"
@@ -155,8 +156,10 @@ void addTfCommands(CLI::App& app) {
     exportCmd->add_option("--format", te->format, "slicer-vp, slicer-vp-json, paraview or cbrtf (default: from --out's name)");
     exportCmd->add_flag("--force", te->force, "replace an existing file");
     exportCmd->callback([te] {
-        exportTransferFunction(importTransferFunction(te->tf), te->out,
-                               te->format.empty() ? tfFormatForPath(te->out) : parseTfFormat(te->format), te->force);
+        const auto warning =
+            exportTransferFunction(importTransferFunction(te->tf), te->out,
+                                   te->format.empty() ? tfFormatForPath(te->out) : parseTfFormat(te->format), te->force);
+        if (warning) warn(*warning + " (" + te->out.string() + ")");
     });
     auto to = std::make_shared<TfOptimiseOptions>();
     auto* optimise = tf->add_subcommand("optimise", "tune a TF's apex opacities to visibility targets (anterior view)");

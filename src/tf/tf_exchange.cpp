@@ -48,18 +48,34 @@ std::string lower(std::string s) {
     return s;
 }
 
-// The two curves a single-curve format holds: opacity in TfPoint::opacity, colour in
-// TfPoint::colour.
+// The curves a single-curve format holds: opacity in TfPoint::opacity, colour in
+// TfPoint::colour, and (Slicer's) one gradient opacity for the whole TF, empty for 1.
 struct Curves {
     std::vector<TfPoint> opacity, colour;
+    std::vector<GradientOpacityPoint> gradient;
 };
+
+// Why one gradient opacity for the whole TF cannot hold tf's gradient dimension, or
+// nothing when it can: every component has the same one (the union then is the 1D union
+// times that factor) and owns its intensities at every gradient.
+std::optional<std::string> sharedGradientMisfit(const TransferFunction& tf) {
+    const TfComponent& first = tf.components.front();
+    for (const TfComponent& c : tf.components) {
+        if (std::any_of(c.owned.begin(), c.owned.end(), [](const OwnedRegion& o) { return !o.allGradients(); }))
+            return "component '" + c.name + "' owns intensities only over some gradients";
+        if (c.gradientOpacity != first.gradientOpacity)
+            return "components '" + first.name + "' and '" + c.name + "' have different gradient opacities";
+    }
+    return std::nullopt;
+}
 
 Curves curvesOf(const TransferFunction& tf) {
     Curves c;
-    for (const TfCurvePoint& p : unionCurve(tf)) {
+    for (const TfCurvePoint& p : unionCurve(tf)) {  // validates tf, and projects it to 1D
         c.opacity.push_back({p.hu, p.value.opacity, {}});
         c.colour.push_back({p.hu, 0, p.value.colour});
     }
+    if (!sharedGradientMisfit(tf)) c.gradient = tf.components.front().gradientOpacity;
     return c;
 }
 
@@ -104,6 +120,7 @@ TransferFunction fromCurves(Curves c, const std::string& name, const std::string
                                        [](const TfPoint& a, const TfPoint& b) { return a.opacity < b.opacity; });
     out.apex = std::size_t(peak - out.points.begin());
     out.colour = peak->colour;
+    out.gradientOpacity = std::move(c.gradient);
     TransferFunction tf;
     tf.name = name;
     tf.components.push_back(std::move(out));
@@ -171,6 +188,15 @@ std::vector<double> countedValues(const std::string& text, const std::string& la
     return v;
 }
 
+// The gradient opacity as x, y pairs; none (a 1D TF, or one written projected to 1D) is
+// constant 1, as Slicer's CT presets write it.
+std::vector<double> gradientValues(const Curves& c) {
+    if (c.gradient.empty()) return {0, 1, 255, 1};
+    std::vector<double> v;
+    for (const GradientOpacityPoint& p : c.gradient) v.insert(v.end(), {p.gradient, p.opacity});
+    return v;
+}
+
 Curves curvesFromValues(const std::vector<double>& opacity, const std::vector<double>& colour) {
     Curves c;
     for (std::size_t i = 0; i < opacity.size(); i += 2) c.opacity.push_back({opacity[i], opacity[i + 1], {}});
@@ -179,19 +205,39 @@ Curves curvesFromValues(const std::vector<double>& opacity, const std::vector<do
     return c;
 }
 
+// A gradient-opacity curve ("x y" pairs) as the TF holds it: x must not decrease, an x
+// equal to the one before moves to the next double (as Slicer moves it), the part below
+// gradient 0 (which VTK never looks up) is cut off at 0, and a curve that is 1 wherever
+// it applies is no gradient dimension (empty).
 std::vector<GradientOpacityPoint> gradientOpacityOf(const std::vector<double>& v, const std::string& label,
                                                     const std::string& where) {
     if (v.empty()) throw Error(label + " has no points", where);
-    std::vector<TfPoint> points;
+    std::vector<GradientOpacityPoint> points;
     for (std::size_t i = 0; i < v.size(); i += 2) {
         if (!std::isfinite(v[i]) || !std::isfinite(v[i + 1])) throw Error(label + " holds a non-finite value", where);
         if (v[i + 1] < 0 || v[i + 1] > 1) throw Error(label + ": opacity " + num(v[i + 1]) + " outside [0,1]", where);
-        points.push_back({v[i], v[i + 1], {}});
+        if (i > 0 && v[i] < v[i - 2])
+            throw Error(label + ": point " + std::to_string(i / 2 + 1) + " (x " + num(v[i]) + ") is below point " +
+                            std::to_string(i / 2) + " (x " + num(v[i - 2]) + "): gradient magnitudes must not decrease",
+                        where);
+        double x = v[i];
+        if (!points.empty() && !(x > points.back().gradient))
+            x = std::nextafter(points.back().gradient, std::numeric_limits<double>::infinity());
+        points.push_back({x, v[i + 1]});
     }
-    sortAsSlicerDoes(points);
-    std::vector<GradientOpacityPoint> out;
-    for (const TfPoint& p : points) out.push_back({p.hu, p.opacity});
-    return out;
+    const auto applied = std::find_if(points.begin(), points.end(), [](const auto& p) { return p.gradient >= 0; });
+    if (applied == points.end()) {
+        points = {{0, points.back().opacity}};  // the last value, held beyond
+    } else if (applied != points.begin() && applied->gradient > 0) {
+        const GradientOpacityPoint a = *(applied - 1), b = *applied;
+        const double at0 = std::lerp(a.opacity, b.opacity, -a.gradient / (b.gradient - a.gradient));
+        points.erase(points.begin(), applied);
+        points.insert(points.begin(), {0, at0});
+    } else {
+        points.erase(points.begin(), applied);
+    }
+    if (std::all_of(points.begin(), points.end(), [](const auto& p) { return p.opacity == 1; })) return {};
+    return points;
 }
 
 // The .vp's first six lines, in its order: interpolation, shade, diffuse, ambient,
@@ -309,9 +355,10 @@ SlicerVolumeProperty presetOf(const Attributes& a, std::size_t index, const std:
     const auto opacity = countedValues(text("scalarOpacity"), label + " scalarOpacity", 2, where);
     const auto colour = countedValues(text("colorTransfer"), label + " colorTransfer", 4, where);
     const auto gradient = countedValues(text("gradientOpacity"), label + " gradientOpacity", 2, where);
-    vp.gradientOpacity = gradientOpacityOf(gradient, label + " gradientOpacity", where);
+    Curves c = curvesFromValues(opacity, colour);
+    c.gradient = gradientOpacityOf(gradient, label + " gradientOpacity", where);
     try {
-        vp.tf = fromCurves(curvesFromValues(opacity, colour), name, where);
+        vp.tf = fromCurves(std::move(c), name, where);
     } catch (const Error& e) {
         throw Error(label + ": " + e.reason(), where);
     }
@@ -530,7 +577,7 @@ std::string toSlicerVp(const TransferFunction& tf) {
     s += "1\n";  // shading
     s += num(kDiffuse) + "\n" + num(kAmbient) + "\n" + num(kSpecular) + "\n" + num(kSpecularPower) + "\n";
     s += functionText(opacity) + "\n";
-    s += functionText({0, 1, 255, 1}) + "\n";  // gradient opacity: constant 1
+    s += functionText(gradientValues(c)) + "\n";
     s += functionText(colour) + "\n";
     return s;
 }
@@ -558,8 +605,9 @@ SlicerVolumeProperty slicerVolumePropertyFromVp(const std::string& text, const s
     const auto opacity = countedValues(lines[6], lineLabel(6, "scalar opacity"), 2, where);
     const auto gradient = countedValues(lines[7], lineLabel(7, "gradient opacity"), 2, where);
     const auto colour = countedValues(lines[8], lineLabel(8, "colour transfer function"), 4, where);
-    vp.gradientOpacity = gradientOpacityOf(gradient, lineLabel(7, "gradient opacity"), where);
-    vp.tf = fromCurves(curvesFromValues(opacity, colour), "", where);
+    Curves c = curvesFromValues(opacity, colour);
+    c.gradient = gradientOpacityOf(gradient, lineLabel(7, "gradient opacity"), where);
+    vp.tf = fromCurves(std::move(c), "", where);
     return vp;
 }
 
@@ -580,7 +628,14 @@ std::string toSlicerVpJson(const TransferFunction& tf) {
         q["sharpness"] = 0.0;
         opacity.push_back(std::move(q));
     }
-    for (const double x : {0.0, 255.0}) gradient.push_back({{"x", x}, {"y", 1.0}, {"midpoint", 0.5}, {"sharpness", 0.0}});
+    const std::vector<double> g = gradientValues(c);
+    for (std::size_t i = 0; i < g.size(); i += 2) {
+        ordered_json q = vpPoint(g[i]);
+        q["y"] = clean(g[i + 1]);
+        q["midpoint"] = 0.5;
+        q["sharpness"] = 0.0;
+        gradient.push_back(std::move(q));
+    }
 
     ordered_json component;
     component["componentWeight"] = 1.0;
@@ -622,6 +677,20 @@ TransferFunction fromSlicerVpJson(const std::string& text, const std::string& wh
     c.opacity = slicerPoints(member(component, "scalarOpacity", path, where), false, path + ".scalarOpacity", where);
     c.colour =
         slicerPoints(member(component, "rgbTransferFunction", path, where), true, path + ".rgbTransferFunction", where);
+    // Optional in Slicer's schema, and off where the component disables it.
+    bool disabled = false;
+    if (component.contains("disableGradientOpacity")) {
+        if (!component["disableGradientOpacity"].is_boolean())
+            throw Error(path + ".disableGradientOpacity must be true or false", where);
+        disabled = component["disableGradientOpacity"].get<bool>();
+    }
+    if (component.contains("gradientOpacity") && !disabled) {
+        const std::string gp = path + ".gradientOpacity";
+        std::vector<double> v;
+        for (const TfPoint& p : slicerPoints(component["gradientOpacity"], false, gp, where))
+            v.insert(v.end(), {p.hu, p.opacity});
+        c.gradient = gradientOpacityOf(v, gp, where);
+    }
     return fromCurves(std::move(c), "", where);
 }
 
@@ -663,7 +732,26 @@ TransferFunction fromParaViewJson(const std::string& text, const std::string& wh
     return fromCurves(std::move(c), name, where);
 }
 
-void exportTransferFunction(const TransferFunction& tf, const fs::path& path, TfFormat format, bool force) {
+std::optional<std::string> exportWarning(const TransferFunction& tf, TfFormat format) {
+    validateTransferFunction(tf);
+    const std::string written = ": the file holds the TF projected to 1D, with gradient opacity 1";
+    switch (format) {
+        case TfFormat::cbrtf:
+        case TfFormat::slicerPresets: break;
+        case TfFormat::slicerVp:
+        case TfFormat::slicerVpJson:
+            if (const auto why = sharedGradientMisfit(tf))
+                return "a Slicer volume property has one gradient opacity for the whole TF, and " + *why + written;
+            break;
+        case TfFormat::paraview:
+            if (hasGradientDimension(tf)) return "ParaView's colour-map JSON has no gradient dimension" + written;
+            break;
+    }
+    return std::nullopt;
+}
+
+std::optional<std::string> exportTransferFunction(const TransferFunction& tf, const fs::path& path, TfFormat format,
+                                                  bool force) {
     std::string text;
     switch (format) {
         case TfFormat::cbrtf: text = formatTransferFunctionJson(tf); break;
@@ -675,6 +763,7 @@ void exportTransferFunction(const TransferFunction& tf, const fs::path& path, Tf
         case TfFormat::paraview: text = toParaViewJson(tf); break;
     }
     writeTextFileAtomically(path, text, force);
+    return exportWarning(tf, format);
 }
 
 std::vector<SlicerVolumeProperty> slicerPresetsFromXml(const std::string& text, const std::string& where) {

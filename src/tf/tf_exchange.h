@@ -5,22 +5,36 @@
 // "Points", "RGBPoints"), plus dispatch by format for cbrtf's own JSON.
 //
 // Mapping. Those formats hold one opacity curve and one colour curve, not per-SOI
-// components. Export writes unionCurve(): opacity and colour at the same strictly
-// increasing HU, linear between (Slicer: interpolation linear; ParaView: ColorSpace "RGB",
-// midpoint 0.5, sharpness 0), transparent black at both ends, so the file reproduces the
-// union exactly. Import gives one component "imported" (source "import") holding a point
-// at every HU of either curve, each curve evaluated there as VTK does (linear inside,
-// clamped to its end values outside); its apex and colour are those of its first point of
-// largest opacity. So cbrtf -> format -> import gives the same lookup table, and export
-// again gives the same bytes. Approximations on import, for files made elsewhere: midpoint
-// and sharpness are read but interpolated linearly; ColorSpace other than RGB is
-// interpolated in RGB; outside the file's first and last points the TF is empty (VTK
-// would extend the end values); in a .vp.json, shading, lighting and gradient opacity are
-// not read; from a .vp or a preset they are validated and kept beside the TF in a
+// components, and (Slicer's) one gradient opacity for the whole TF. Export writes
+// unionCurve(): opacity and colour at the same strictly increasing HU, linear between
+// (Slicer: interpolation linear; ParaView: ColorSpace "RGB", midpoint 0.5, sharpness 0),
+// transparent black at both ends, so the file reproduces the union exactly. Slicer's
+// gradient opacity is the components' own where they all have the same one (the union
+// is then the 1D union times it) and constant 1 for a 1D TF. A TF whose gradient
+// dimension a file cannot hold (components with different gradient opacities or owned
+// regions bounded in gradient, for Slicer; any, for ParaView) is written as
+// projectTo1D(tf) with gradient opacity 1, and exportWarning() says so. Import gives one
+// component "imported" (source "import") holding a point at every HU of either curve,
+// each curve evaluated there as VTK does (linear inside, clamped to its end values
+// outside), and the file's gradient opacity as its own; its apex and colour are those of
+// its first point of largest opacity. So cbrtf -> format -> import gives the same lookup
+// table, and export again gives the same bytes. Approximations on import, for files made
+// elsewhere: midpoint and sharpness are read but interpolated linearly; ColorSpace other
+// than RGB is interpolated in RGB; outside the file's first and last points the TF is
+// empty (VTK would extend the end values); in a .vp.json, shading and lighting are not
+// read; from a .vp or a preset they are validated and kept beside the TF in a
 // SlicerVolumeProperty, not in the TransferFunction (export writes Slicer's CT-preset
-// lighting and a constant gradient opacity of 1). Points out of order are sorted, and an x not above the one before moves
-// to the next double, as Slicer does. Values are HU as written: ParaView rescales a preset
-// to the data range unless told to keep the preset's range.
+// lighting). Scalar and colour points out of order are sorted, and an x not above the
+// one before moves to the next double, as Slicer does. Gradient-opacity points out of
+// order are an error; an x equal to the one before moves to the next double (Slicer's
+// uCT-Skull holds "0 1 0 1"). A gradient opacity that is 1 at every gradient (Slicer's
+// CT presets: "4 0 1 255 1") is no gradient dimension, so such a TF stays 1D, as does a
+// .vp.json component without one or with disableGradientOpacity true. VTK's
+// gradient magnitudes are >= 0, so a curve's part below 0 never applies: it is cut at 0,
+// where the curve is evaluated linearly (Slicer's US-Fetal, "8 -10 0 -1 1 20 1 90 1",
+// keeps 1 from 0 on, so it too imports as 1D). Gradients are HU/mm as written. Values
+// are HU as written: ParaView rescales a preset to the data range unless told to keep
+// the preset's range.
 #pragma once
 
 #include <array>
@@ -56,13 +70,13 @@ struct SlicerShading {
     friend bool operator==(const SlicerShading&, const SlicerShading&) = default;
 };
 
-// A whole .vp or presets entry. Kept apart from TransferFunction so that the TF's ==, its
-// JSON and the round trips stay what they are.
+// A whole .vp or presets entry. Its gradient opacity is the TF's (its component's); the
+// lighting, interpolation and range are kept apart from TransferFunction so that the TF's
+// ==, its JSON and the round trips stay what they are.
 struct SlicerVolumeProperty {
     TransferFunction tf;  // named after the preset (presets file) or the file's stem (.vp)
     SlicerShading shading;
-    bool linearInterpolation = true;                    // interpolation 1; 0 is nearest
-    std::vector<GradientOpacityPoint> gradientOpacity;  // increasing gradient, as Slicer orders them
+    bool linearInterpolation = true;  // interpolation 1; 0 is nearest
     // Slicer's TF editor range; absent from .vp files, and unset where Slicer leaves it
     // unset (min > max, its default "0 -1") or where it is not two numbers (Slicer's own
     // CT-X-ray ships "-250.0.0 1550.0"): it plays no part in rendering.
@@ -89,8 +103,13 @@ TransferFunction fromSlicerVpJson(const std::string& text, const std::string& wh
 std::string toParaViewJson(const TransferFunction& tf);  // preset "Name": tf.name, or "cbrtf"
 TransferFunction fromParaViewJson(const std::string& text, const std::string& where);  // the first preset
 
-// Atomic (refuses an existing file unless `force`); slicerPresets is read-only.
-void exportTransferFunction(const TransferFunction& tf, const std::filesystem::path& path, TfFormat format, bool force);
+// A one-line warning when `format` cannot hold tf's gradient dimension, so the file holds
+// projectTo1D(tf) (see Mapping above); nothing otherwise. Validates `tf` first.
+std::optional<std::string> exportWarning(const TransferFunction& tf, TfFormat format);
+// Atomic (refuses an existing file unless `force`); slicerPresets is read-only. Returns
+// exportWarning(tf, format), for the caller to print.
+std::optional<std::string> exportTransferFunction(const TransferFunction& tf, const std::filesystem::path& path,
+                                                  TfFormat format, bool force);
 // The TF's name is the preset's "Name" (ParaView), the preset's name (presets file) or the
 // file name without its format extension (Slicer); cbrtf files keep their own. A presets
 // file's entry is chosen as "presets.xml#CT-AAA" (a file whose own name holds '#' is taken
