@@ -740,7 +740,9 @@ TEST(TfGradient, OwnedRegionsSplitAnIntensityRangeByGradient) {
     for (std::size_t r = 0; r < lut.gradientRows; ++r) {
         const double g = lutRowGradient(r, lut.gradientRows);
         EXPECT_GE(g, lutRowStart(r, lut.gradientRows));
-        if (r + 1 < lut.gradientRows) EXPECT_LT(g, lutRowStart(r + 1, lut.gradientRows));
+        if (r + 1 < lut.gradientRows) {
+            EXPECT_LT(g, lutRowStart(r + 1, lut.gradientRows));
+        }
         EXPECT_EQ(lut.rowStart(gradientLevel(g)), r * 4096) << "row " << r << "'s own gradient falls in it";
         EXPECT_EQ(lut.component[r * 4096 + entryOf(180)], g < 15 ? 0 : 1) << "row " << r;
     }
