@@ -36,6 +36,27 @@ TransferFunction phantomTf(const PhantomCase& p, const std::vector<std::string>&
     return tentTransferFunction(tents);
 }
 
+// A KB of 3 phantoms (seed 6, built-in features) in `tmp`, and the CLI arguments of a line
+// across phantom 1's middle; an empty kb where making it failed.
+struct QueryCase {
+    std::string kb, ct, line;
+};
+QueryCase queryCase(const ScratchDir& tmp) {
+    QueryCase q;
+    const std::string kb = (tmp / "kb.sqlite").string();
+    if (runCbrtf("phantom --count 3 --seed 6 --quiet --out " + (tmp / "pop").string()).exitCode != 0 ||
+        runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()).exitCode != 0 ||
+        runCbrtf("kb features --quiet --builtin --kb " + kb).exitCode != 0)
+        return q;
+    q.kb = kb;
+    q.ct = (tmp / "pop" / "phantom_001_ct.nii.gz").string();
+    const Geometry g = readCtVolume(q.ct).geom;
+    const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] * 0.6, g.dims[2] / 2.0});
+    const std::string y = std::to_string(c.y), z = std::to_string(c.z);
+    q.line = " --volume " + q.ct + " --from -200," + y + "," + z + " --to 200," + y + "," + z;
+    return q;
+}
+
 }  // namespace
 
 TEST(TfOptimise, ReachesGivenVisibilityTargetsOnAPhantom) {
@@ -164,15 +185,9 @@ TEST(TfQuarterView, ShowsThreeSlicesWithTheLineAndTheDvr) {
 
 TEST(TfCli, QueryRenderAndExportEndToEnd) {
     ScratchDir tmp;
-    ASSERT_EQ(runCbrtf("phantom --count 3 --seed 6 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
-    const std::string kb = (tmp / "kb.sqlite").string();
-    ASSERT_EQ(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()).exitCode, 0);
-    ASSERT_EQ(runCbrtf("kb features --quiet --builtin --kb " + kb).exitCode, 0);
-    const std::string ct = (tmp / "pop" / "phantom_001_ct.nii.gz").string();
-    const Geometry g = readCtVolume(ct).geom;
-    const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] * 0.6, g.dims[2] / 2.0});
-    const std::string y = std::to_string(c.y), z = std::to_string(c.z);
-    const std::string line = " --volume " + ct + " --from -200," + y + "," + z + " --to 200," + y + "," + z;
+    const QueryCase q0 = queryCase(tmp);
+    ASSERT_FALSE(q0.kb.empty());
+    const std::string &kb = q0.kb, &ct = q0.ct, &line = q0.line;
     const std::string tf = (tmp / "tf.json").string();
     const RunResult q = runCbrtf("query --kb " + kb + line + " --out " + tf + " --report " + (tmp / "r.json").string());
     ASSERT_EQ(q.exitCode, 0) << q.err;
@@ -231,15 +246,9 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
 
 TEST(TfCli, Query2DDesignsRendersAndRefusesBadInput) {
     ScratchDir tmp;
-    ASSERT_EQ(runCbrtf("phantom --count 3 --seed 6 --quiet --out " + (tmp / "pop").string()).exitCode, 0);
-    const std::string kb = (tmp / "kb.sqlite").string();
-    ASSERT_EQ(runCbrtf("kb build --quiet --out " + kb + " " + (tmp / "pop").string()).exitCode, 0);
-    ASSERT_EQ(runCbrtf("kb features --quiet --builtin --kb " + kb).exitCode, 0);
-    const std::string ct = (tmp / "pop" / "phantom_001_ct.nii.gz").string();
-    const Geometry g = readCtVolume(ct).geom;
-    const Vec3 c = g.indexToPhysical({g.dims[0] / 2.0, g.dims[1] * 0.6, g.dims[2] / 2.0});
-    const std::string y = std::to_string(c.y), z = std::to_string(c.z);
-    const std::string line = " --volume " + ct + " --from -200," + y + "," + z + " --to 200," + y + "," + z;
+    const QueryCase q0 = queryCase(tmp);
+    ASSERT_FALSE(q0.kb.empty());
+    const std::string &kb = q0.kb, &ct = q0.ct, &line = q0.line;
     const std::string tf = (tmp / "tf2d.json").string();
     const RunResult q = runCbrtf("query --kb " + kb + line + " --tf-2d --out " + tf);
     ASSERT_EQ(q.exitCode, 0) << q.err;

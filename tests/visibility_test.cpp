@@ -108,6 +108,16 @@ CtVolume blobVolume(std::uint32_t seed) {
     return v;
 }
 
+// 64 x 48, from 20 degrees azimuth and 15 elevation: rays along no axis.
+CameraSpec obliqueView() {
+    CameraSpec s;
+    s.width = 64;
+    s.height = 48;
+    s.azimuthDeg = 20;
+    s.elevationDeg = 15;
+    return s;
+}
+
 std::vector<Tent> threeTents(float a0, float a1, float a2) {
     return {{-100, 40, 150, a0, {1, 0, 0}}, {100, 300, 600, a1, {0, 1, 0}}, {500, 900, 1400, a2, {0, 0, 1}}};
 }
@@ -167,11 +177,7 @@ TEST(Visibility, LayeredSlabsMatchHandComputedValues) {
 
 TEST(Visibility, CompiledViewEvaluatesExactlyAsTheOneShotPass) {
     const CtVolume ct = blobVolume(7);
-    CameraSpec s;
-    s.width = 64;
-    s.height = 48;
-    s.azimuthDeg = 20;
-    s.elevationDeg = 15;
+    CameraSpec s = obliqueView();
     const TransferLut rangeLut = tentLut(threeTents(0.3f, 0.3f, 0.3f));
     for (Projection p : {Projection::orthographic, Projection::perspective}) {
         s.projection = p;
@@ -287,11 +293,7 @@ TransferLut rowsOf(const TransferLut& lut, const TransferLut& other, std::size_t
 
 TEST(Visibility, GradientRowsAttributeEachSampleByItsGradient) {
     const CtVolume ct = blobVolume(7);
-    CameraSpec s;
-    s.width = 64;
-    s.height = 48;
-    s.azimuthDeg = 20;
-    s.elevationDeg = 15;
+    CameraSpec s = obliqueView();
     const Camera cam = makeCamera(ct.geom, s);
     const TransferLut flat = tentLut(threeTents(0.3f, 0.3f, 0.3f));
     // Equal rows: the very numbers of the 1D LUT.
