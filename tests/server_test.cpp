@@ -17,6 +17,7 @@
 #include "app/server.h"
 #include "app/server_api.h"
 #include "test_support.h"
+#include "tf/tf_json.h"
 #include "volume/volume_io.h"
 
 namespace fs = std::filesystem;
@@ -64,6 +65,16 @@ protected:
     static const json& designed() {  // one query's answer, shared by the tests that need a TF
         static const json q = [] {
             const auto r = post("/api/query", line_);
+            EXPECT_EQ(r->status, 200) << r->body;
+            return body(r);
+        }();
+        return q;
+    }
+    static const json& designed2d() {  // the same line's answer with "tf2d": true
+        static const json q = [] {
+            json request = line_;
+            request["tf2d"] = true;
+            const auto r = post("/api/query", request);
             EXPECT_EQ(r->status, 200) << r->body;
             return body(r);
         }();
@@ -210,6 +221,89 @@ TEST_F(ServerTest, QueryDesignsATransferFunction) {
     EXPECT_EQ(j["tf"]["components"].size(), j["sois"].size());
     EXPECT_EQ(j["shares"].size(), j["sois"].size());
     EXPECT_TRUE(j["residual"].is_number());
+}
+
+// Owned entries bounded in gradient: [lo, hi, gradientLo, gradientHi] (tf_json.h).
+std::size_t gradientBoundedRegions(const json& tf) {
+    std::size_t n = 0;
+    for (const auto& c : tf.at("components"))
+        for (const auto& o : c.value("owned", json::array())) n += o.size() == 4;
+    return n;
+}
+
+// The suite's line crosses SOIs whose gradients differ (organ interiors against vessels
+// and bone rims), so its 2D design owns intensities per gradient band; the 1D one cannot.
+TEST_F(ServerTest, Tf2dDesignsAGradientDimension) {
+    EXPECT_EQ(gradientBoundedRegions(tfOf(designed())), 0u) << tfOf(designed());
+    const json& j = designed2d();
+    EXPECT_EQ(j["sois"], designed()["sois"]) << "the same retrieval";
+    EXPECT_GT(gradientBoundedRegions(tfOf(j)), 0u) << tfOf(j);
+    const TransferFunction tf = transferFunctionFromJson(tfOf(j), "tf");
+    EXPECT_TRUE(hasGradientDimension(tf));
+    EXPECT_EQ(toLut(tf).gradientRows, kLutGradientRows);
+    json off = line_;
+    off["tf2d"] = false;
+    const auto r = post("/api/query", off);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(body(r)["tf"], tfOf(designed())) << "tf2d false is the default";
+}
+
+TEST_F(ServerTest, PickTakesTf2dToo) {
+    json p = {{"volume", "phantom_001_ct.nii.gz"}, {"camera", camera()}, {"x", 32}, {"y", 38}, {"tf2d", true}};
+    const auto r = post("/api/pick", p);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_TRUE(hasGradientDimension(transferFunctionFromJson(tfOf(body(r)), "tf"))) << tfOf(body(r));
+    p["tf2d"] = 1;
+    expectError(post("/api/pick", p), 400, "must be true or false (tf2d)");
+}
+
+TEST_F(ServerTest, Tf2dMustBeABoolean) {
+    for (const json& bad : {json("true"), json(1), json(nullptr)}) {
+        json q = line_;
+        q["tf2d"] = bad;
+        expectError(post("/api/query", q), 400, "must be true or false (tf2d)");
+    }
+}
+
+// The gradient dimension reaches the renderer: a gradient opacity of 0 at every gradient
+// draws nothing, exactly as opacity 0 does, where the 2D TF itself draws.
+TEST_F(ServerTest, RenderDrawsA2dTf) {
+    const json tf = tfOf(designed2d());
+    json r = {{"volume", "phantom_001_ct.nii.gz"}, {"tf", tf}, {"camera", camera()}, {"shading", false}};
+    const auto drawn = post("/api/render", r);
+    ASSERT_EQ(drawn->status, 200) << drawn->body;
+    json cut = tf, clear = tf;
+    for (auto& c : cut["components"]) c["gradientOpacity"] = {{0, 0}, {1000, 0}};
+    for (auto& c : clear["components"])
+        for (auto& p : c["points"]) p["opacity"] = 0;
+    r["tf"] = cut;
+    const auto none = post("/api/render", r);
+    r["tf"] = clear;
+    const auto transparent = post("/api/render", r);
+    ASSERT_EQ(none->status, 200) << none->body;
+    ASSERT_EQ(transparent->status, 200) << transparent->body;
+    EXPECT_EQ(none->body, transparent->body);
+    EXPECT_NE(drawn->body, transparent->body);
+}
+
+TEST_F(ServerTest, OptimiseAndExportTakeA2dTf) {
+    const json tf = tfOf(designed2d());
+    const auto o = post("/api/optimise", {{"volume", "phantom_001_ct.nii.gz"}, {"tf", tf}});
+    ASSERT_EQ(o->status, 200) << o->body;
+    const json tuned = body(o)["tf"];
+    ASSERT_EQ(tuned["components"].size(), tf["components"].size());
+    for (std::size_t i = 0; i < tf["components"].size(); ++i)
+        EXPECT_EQ(tuned["components"][i].value("owned", json()), tf["components"][i].value("owned", json()))
+            << "the optimiser moves apex opacities only";
+    for (const char* format : {"slicer-vp", "slicer-vp-json", "paraview"}) {
+        const auto r = post("/api/export", {{"tf", tf}, {"format", format}});
+        ASSERT_EQ(r->status, 200) << format << r->body;
+        EXPECT_FALSE(r->body.empty()) << format;
+    }
+    const auto own = post("/api/export", {{"tf", tf}, {"format", "cbrtf"}});
+    ASSERT_EQ(own->status, 200) << own->body;
+    EXPECT_EQ(parseTransferFunctionJson(own->body, "tf.json"), transferFunctionFromJson(tf, "tf"))
+        << "cbrtf's JSON keeps the gradient dimension";
 }
 
 TEST_F(ServerTest, QueryAnswersGoOutUncompressed) {

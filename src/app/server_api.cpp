@@ -104,6 +104,12 @@ std::string text(const json& j, const std::string& key) {
 
 std::string textOr(const json& j, const std::string& key) { return j.contains(key) ? text(j, key) : ""; }
 
+bool flagOr(const json& j, const std::string& key, bool fallback) {
+    if (!j.contains(key)) return fallback;
+    if (!j[key].is_boolean()) throw Error("must be true or false", key);
+    return j[key].get<bool>();
+}
+
 int integer(const json& j, const std::string& key) {
     const double v = number(j, key);
     if (v != std::floor(v) || std::abs(v) > 1e6) throw Error("must be an integer", key);
@@ -346,9 +352,10 @@ ApiResponse ServerApi::voxels(const std::string& id) {
 
 // The design with the slice pictures the match panel shows: the query's co-planar images and
 // each match's, with their rays drawn in.
-std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets) {
+std::string ServerApi::designJson(const ServedVolume& v, Vec3 from, Vec3 to, const json& request) {
     TfDesignOptions o;  // fused retrieval, uniform or given targets, the optimiser's view
-    o.targets = targets;
+    o.targets = textOr(request, "targets");
+    o.gradient = flagOr(request, "tf2d", false);
     TfDesign d;
     {
         const std::lock_guard lock(extractorMutex_);
@@ -381,7 +388,7 @@ ApiResponse ServerApi::query(const std::string& body) {
     return answer([&] {
         const json j = parseBody(body);
         const auto v = volume(text(j, "volume"));
-        return ApiResponse{200, kJsonType, designJson(*v, point(j, "from"), point(j, "to"), textOr(j, "targets")), {}};
+        return ApiResponse{200, kJsonType, designJson(*v, point(j, "from"), point(j, "to"), j), {}};
     });
 }
 
@@ -398,7 +405,7 @@ ApiResponse ServerApi::pick(const std::string& body) {
             throw Error(e.reason(), "x/y");
         }
         if (!ray) throw Error("the ray misses the volume", "x/y");
-        return ApiResponse{200, kJsonType, designJson(*v, ray->entry(), ray->exit(), textOr(j, "targets")), {}};
+        return ApiResponse{200, kJsonType, designJson(*v, ray->entry(), ray->exit(), j), {}};
     });
 }
 
@@ -409,10 +416,7 @@ ApiResponse ServerApi::render(const std::string& body) {
         const TransferFunction tf = transferFunction(j);
         const Camera cam = camera(j, *v);
         RenderOptions o;
-        if (j.contains("shading")) {
-            if (!j["shading"].is_boolean()) throw Error("must be true or false", "shading");
-            o.shading = j["shading"].get<bool>();
-        }
+        o.shading = flagOr(j, "shading", o.shading);
         const RgbImage image = renderDvr(v->ct, v->render, toLut(tf), cam, o);
         try {
             return ApiResponse{200, "image/png", encodePng(image), {}};

@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "core/error.h"
 #include "design/query_context.h"
 #include "render/raycaster.h"
@@ -87,7 +89,9 @@ public:
 
 private:
     std::shared_ptr<const ServedVolume> volume(const std::string& id);
-    std::string designJson(const ServedVolume& v, Vec3 from, Vec3 to, const std::string& targets);
+    // The design for the line from..to with the request's options: "targets" (text) and
+    // "tf2d" (true: a TF over intensity and gradient magnitude).
+    std::string designJson(const ServedVolume& v, Vec3 from, Vec3 to, const nlohmann::json& request);
 
     QueryContext context_;
     mutable std::mutex kbMutex_;  // one SQLite connection (the match figures' slice images), one reader at a time
