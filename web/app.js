@@ -5,6 +5,7 @@ import { Volume } from './volume.js';
 import { SliceView, windowLut } from './slices.js';
 import { DvrView } from './dvr.js';
 import { TfEditor, rgb } from './tf_editor.js';
+import { GradientPanel } from './tf_gradient.js';
 import { renderMatches } from './matches.js';
 
 const $ = (id) => document.getElementById(id);
@@ -110,7 +111,7 @@ const sized = new ResizeObserver((entries) => {
     c.width = w;
     c.height = h;
     if (c.id === 'dvr') dvr.resized();
-    else if (c.id === 'tf') editor.draw();
+    else if (c.id === 'tf' || c.id === 'tf-gradient') editor.draw();
     else for (const s of slices) if (s.canvas === c) { s.resize(); s.draw(); }
   }
 });
@@ -137,8 +138,10 @@ function resetViews() {
 const editor = new TfEditor($('tf'), {
   onChange: () => dvr.request(true),
   onCommit: () => { state.shares = []; state.outcomes = []; record(); dvr.request(false); drawSois(); },  // shares were of the old TF
+  onDraw: () => gradientPanel.draw(),
 });
-for (const c of [...slices.map((s) => s.canvas), $('dvr'), $('tf')]) sized.observe(c);
+const gradientPanel = new GradientPanel(editor, { canvas: $('tf-gradient'), soi: $('gradient-soi'), toggle: $('gradient-opacity') });
+for (const c of [...slices.map((s) => s.canvas), $('dvr'), $('tf'), $('tf-gradient')]) sized.observe(c);
 
 // Undo and redo of TF edits: snapshots of the TF with its targets (and the shares and
 // verdicts that belong to it), one per committed change.
@@ -351,7 +354,7 @@ function query(what, add = false) {
   const earlier = add ? state.results : [];
   return withProgress('Retrieving and optimising…', async () => {
     try {
-      const body = { volume: state.volume.id, ...what };
+      const body = { volume: state.volume.id, ...what, tf2d: $('tf2d').checked };
       const r = what.camera ? await api.pick(body, control.signal) : await api.query(body, control.signal);
       if (mine !== generation) return;
       if (!earlier.length) { showResults([r], r); return; }
@@ -586,5 +589,5 @@ async function main() {
   if (ok) await loadVolume($('volume').value);
 }
 
-window.cbrtf = { state, slices, dvr, editor, history };  // for the end-to-end test and benchmarks
+window.cbrtf = { state, slices, dvr, editor, gradientPanel, history };  // for the end-to-end test and benchmarks
 main();

@@ -1,17 +1,19 @@
 // The TF as tents over the volume's intensity histogram (log counts). Each component's
 // points can be dragged: inner points (a tent's apex) in intensity and opacity, the end
 // points (the feet) in intensity only, always kept in increasing order. A tent is filled
-// where it draws (its owned intervals); moving one of its points in intensity drops them. Changes are
-// reported while dragging (`onChange`) and when the drag ends (`onCommit`). Neighbouring
-// points keep HIT pixels apart, so an apex dragged onto a foot leaves a tent, not a step,
-// and both points stay separately grabbable. The intensity axis is the span of the KB's
-// tents (setRange) and only grows, to take in a TF that reaches past it: it does not jump
-// with each query, and a dragged point stays under the pointer.
+// where it draws (its owned intervals, at any gradient for a 2D TF); moving one of its
+// points in intensity drops them. Changes are reported while dragging (`onChange`) and
+// when the drag ends (`onCommit`). Neighbouring points keep HIT pixels apart, so an apex
+// dragged onto a foot leaves a tent, not a step, and both points stay separately
+// grabbable. The intensity axis is the span of the KB's tents (setRange) and only grows, to
+// take in a TF that reaches past it: it does not jump with each query, and a dragged point
+// stays under the pointer. Grabbing a tent selects its component, the one the gradient
+// panel (tf_gradient.js, drawn on `onDraw`) edits.
 import { canvasPoint } from './pointer.js';
 
 const HU_FLOOR = -1024, HU_CEIL = 3071, MARGIN = 250, MIN_SPAN = 600;
-const PAD = { left: 40, right: 10, top: 10, bottom: 24 };
-const HIT = 8;
+export const PAD = { left: 40, right: 10, top: 10, bottom: 24 };
+export const HIT = 8;
 
 export class TfEditor {
   constructor(canvas, events) {
@@ -23,6 +25,7 @@ export class TfEditor {
     this.lo = HU_FLOOR;
     this.hi = HU_CEIL;
     this.range = null;  // intensities the axis has had to show, before the margin
+    this.selectedName = null;  // by name: components are deleted and added under it
     this.attach();
   }
 
@@ -51,6 +54,10 @@ export class TfEditor {
   }
   setHistogram(h) { this.histogram = h; this.draw(); }
 
+  // The selected component's index: the one named, else the first.
+  get selected() { return Math.max(0, this.tf?.components.findIndex((c) => c.name === this.selectedName) ?? 0); }
+  select(name) { this.selectedName = name; this.draw(); }
+
   get plot() {
     const c = this.canvas;
     return { x0: PAD.left, x1: c.width - PAD.right, y0: PAD.top, y1: c.height - PAD.bottom };
@@ -61,6 +68,11 @@ export class TfEditor {
   opacityOf(y) { const p = this.plot; return Math.max(0, Math.min(1, (p.y1 - y) / (p.y1 - p.y0))); }
 
   draw() {
+    this.drawTents();
+    this.events.onDraw?.();
+  }
+
+  drawTents() {
     const ctx = this.ctx, c = this.canvas, p = this.plot;
     ctx.fillStyle = '#111';
     ctx.fillRect(0, 0, c.width, c.height);
@@ -137,7 +149,9 @@ export class TfEditor {
     c.addEventListener('pointerdown', (e) => {
       const [x, y] = canvasPoint(this.canvas, e);
       this.drag = this.hit(x, y);
-      if (this.drag) c.setPointerCapture(e.pointerId);
+      if (!this.drag) return;
+      c.setPointerCapture(e.pointerId);
+      this.select(this.tf.components[this.drag.ci].name);
     });
     c.addEventListener('pointermove', (e) => {
       const [x, y] = canvasPoint(this.canvas, e);

@@ -2,8 +2,8 @@
 // one): open the page, scroll the axial view to the slice whose row crosses most SOIs
 // (liver among them), draw a line along that row, and check the SOIs shown against the
 // phantom's own labels along that line, that the labels are drawn on the line and that
-// the DVR changed; then click the DVR and check a second result; then a line through
-// air, which must show a readable error.
+// the DVR changed; then click the DVR and check a second result; then a 2D TF's gradient
+// panel and gradient opacity; then a line through air, which must show a readable error.
 // Then the real CTs of REALCT (../shared/data/realct): the NIfTI and the DICOM series load
 // with every voxel (their sums against the files'), and a line across the NIfTI's
 // labelled structures queries.
@@ -439,6 +439,87 @@ try {
   two.perLine.forEach((sois, i) => assert.equal(two.lines[i], `line ${i + 1}: ${sois.join(', ') || 'none'}`));
   assert.equal(await page.locator('#matches .line-matches').count(), 2, 'matches are shown for each line');
   await page.screenshot({ path: `${outDir}/06-two-lines.png` });
+
+  step('a 2D TF: the gradient panel, a gradient opacity added, dragged and undone');
+  const gradientCanvas = page.locator('#tf-gradient');
+  assert.ok(await gradientCanvas.isHidden(), 'a 1D TF shows no gradient panel');
+  const tfBefore2d = await tfText();
+  const pastBefore2d = await page.evaluate(() => window.cbrtf.history.past.length);
+  await page.locator('#tf2d').check();
+  await drawRow(row, slice, best.first, best.last);
+  await answered();
+  const bands = await page.evaluate(() => window.cbrtf.state.tf.components.flatMap((c) => (c.owned || []).filter((o) => o.length === 4)).length);
+  assert.ok(bands > 0, 'the 2D query owns intensities per gradient band');
+  await gradientCanvas.scrollIntoViewIfNeeded();
+  // Drawn at the size it is shown, with the regions bounded in gradient as rectangles.
+  await page.waitForFunction(() => {
+    const c = document.querySelector('#tf-gradient');
+    return Math.abs(c.width - c.getBoundingClientRect().width) <= 1 && Number(c.dataset.bounded) > 0;
+  });
+  const axes = await page.evaluate(() => {
+    const { editor, gradientPanel: p } = window.cbrtf;
+    return { half: p.yOf(250) - (p.plot.y0 + p.plot.y1) / 2, x: [editor.lo, 0, editor.hi].map((hu) => p.xOf(hu) - editor.xOf(hu)) };
+  });
+  assert.ok(Math.abs(axes.half) < 0.5, `gradient on a square-root scale: 250 HU/mm half way up (${axes.half} px off)`);
+  assert.ok(axes.x.every((d) => Math.abs(d) < 0.5), `intensity on the tent panel's axis (${axes.x} px off)`);
+  // The largest of them is filled in its component's colour (45% over the panel's #111).
+  const cell = await page.evaluate(() => {
+    const { state, gradientPanel: p } = window.cbrtf;
+    let best = null;
+    state.tf.components.forEach((c) => (c.owned || []).filter((o) => o.length === 4).forEach((o) => {
+      const w = p.xOf(o[1]) - p.xOf(o[0]), h = p.yOf(o[2]) - p.yOf(o[3] ?? Infinity);
+      if (!best || w * h > best.area) best = { area: w * h, x: p.xOf(o[0]) + w / 2, y: p.yOf(o[2]) - h / 2, colour: c.colour, name: c.name };
+    }));
+    best.pixel = [...p.ctx.getImageData(Math.round(best.x), Math.round(best.y), 1, 1).data.slice(0, 3)];
+    return best;
+  });
+  cell.colour.forEach((v, k) => assert.ok(Math.abs(cell.pixel[k] - (0.45 * v * 255 + 0.55 * 17)) <= 3,
+    `the ${cell.name} region at (${cell.x.toFixed(0)}, ${cell.y.toFixed(0)}) is drawn in its colour (${cell.pixel} for ${cell.colour})`));
+  // A gradient opacity on the SOI that shows most in the 3D view, so that it shows there.
+  const soi = await page.evaluate(() => { const s = window.cbrtf.state; return s.tf.components[s.shares.indexOf(Math.max(...s.shares))].name; });
+  const gradientOf = () => page.evaluate((n) => window.cbrtf.state.tf.components.find((c) => c.name === n).gradientOpacity, soi);
+  await page.locator('#gradient-soi').selectOption(soi);
+  await page.locator('#gradient-opacity').click();
+  assert.deepEqual(await gradientOf(), [[0, 1], [1000, 1]], `the button gives ${soi} a gradient opacity of 1`);
+  assert.equal(await page.locator('#gradient-opacity').innerText(), 'Remove gradient opacity');
+  await page.waitForFunction(() => dvrIdle());
+  const gBox = await gradientCanvas.boundingBox();
+  const gScale = gBox.width / (await gradientCanvas.evaluate((c) => c.width));
+  const onPanel = async (factor, gradient) => {
+    const [x, y] = await page.evaluate(([f, g]) => [window.cbrtf.gradientPanel.factorX(f), window.cbrtf.gradientPanel.yOf(g)], [factor, gradient]);
+    return [gBox.x + x * gScale, gBox.y + y * gScale];
+  };
+  const dragOnPanel = async (from, to) => {
+    await page.mouse.move(...from);
+    await page.mouse.down();
+    await page.mouse.move(...to, { steps: 6 });
+    await page.mouse.up();
+  };
+  const dvrBeforeGradient = await dvrHash();
+  frames = await page.evaluate(() => Number(document.querySelector('#dvr').dataset.frames));
+  await dragOnPanel(await onPanel(1, 0), await onPanel(0.05, 50));
+  await page.waitForFunction((n) => Number(document.querySelector('#dvr').dataset.frames) > n && dvrIdle(), frames);
+  let curve = await gradientOf();
+  assert.ok(curve[0][1] < 0.1 && Math.abs(curve[0][0] - 50) < 5, `the low-gradient point moved to factor 0.05 at 50 HU/mm (${curve[0]})`);
+  assert.notEqual(await dvrHash(), dvrBeforeGradient, `the DVR follows ${soi}'s gradient opacity`);
+  await page.mouse.dblclick(...await onPanel(0.5, 360));
+  curve = await gradientOf();
+  assert.equal(curve.length, 3, 'a double-click adds a point');
+  assert.ok(curve[0][0] < curve[1][0] && curve[1][0] < curve[2][0], `in gradient order (${JSON.stringify(curve)})`);
+  await page.mouse.dblclick(...await onPanel(curve[1][1], curve[1][0]));
+  assert.equal((await gradientOf()).length, 2, 'a double-click on a point removes it');
+  await dragOnPanel(await onPanel(1, 1000), [gBox.x + gBox.width / 2, gBox.y + gBox.height + 30]);
+  curve = await gradientOf();
+  assert.ok(curve[0][0] >= 0 && curve[1][0] > curve[0][0], `a point dragged below its neighbour stays above it (${JSON.stringify(curve)})`);
+  await page.waitForFunction(() => dvrIdle());
+  await page.locator('#tf-editor').screenshot({ path: `${outDir}/09-tf-2d-editor.png` });
+  await page.screenshot({ path: `${outDir}/09-tf-2d.png` });
+  const edits = await page.evaluate((n) => window.cbrtf.history.past.length - n, pastBefore2d);
+  for (let n = 0; n < edits; ++n) await page.locator('#undo').click();
+  assert.equal(await tfText(), tfBefore2d, 'undo goes back through the gradient edits and the 2D query');
+  assert.ok(await gradientCanvas.isHidden(), 'to the 1D TF, without the gradient panel');
+  await page.locator('#tf2d').uncheck();
+  await page.waitForFunction(() => dvrIdle());
 
   step('cancel a running query (the button, then Esc)');
   for (const how of ['button', 'Escape']) {
