@@ -5,6 +5,10 @@
 #include <cmath>
 #include <cstring>
 
+#if defined(__x86_64__)
+#include <emmintrin.h>
+#endif
+
 #include "core/error.h"
 #include "core/parallel.h"
 #include "tf/transfer_lut.h"
@@ -61,7 +65,13 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
     constexpr float kHalfSpan = 0.5f * (kNormalLevels - 1), kFlat2 = 1e-6f;
     // gradientLevel(|g|) = 255 sqrt(|g| / top) = 255 (|g|^2)^(1/4) / sqrt(top).
     const float levelScale = float(255 / std::sqrt(kGradientAtTopLevel));
-    auto sqrt4 = [](F4 v) { return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])}; };
+    auto sqrt4 = [](F4 v) {
+#if defined(__x86_64__)
+        return F4(_mm_sqrt_ps(__m128(v)));
+#else
+        return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
+#endif
+    };
     auto codes = [&](F4 gx, F4 gy, F4 gz, std::size_t at, int n) {
         const F4 zero{0, 0, 0, 0};
         const I4 flip = gz < zero;
