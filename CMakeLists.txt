@@ -64,7 +64,7 @@ function(cbrtf_module name)
 endfunction()
 
 cbrtf_module(core
-  SOURCES src/core/progress.cpp src/core/paths.cpp src/core/parallel.cpp
+  SOURCES src/core/progress.cpp src/core/paths.cpp src/core/parallel.cpp src/core/large_array.cpp
   PUBLIC Threads::Threads)
 cbrtf_module(volume
   SOURCES src/volume/volume_io.cpp src/volume/dicom_series.cpp src/volume/volume.cpp src/volume/patient_frame.cpp

@@ -52,8 +52,8 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
     m.dims = ct.geom.dims;
     const int nx = m.dims[0], ny = m.dims[1], nz = m.dims[2];
     if (nx < 2 || ny < 2 || nz < 2) throw Error("the volume needs at least 2 voxels along every axis", "volume");
-    m.code = std::make_unique_for_overwrite<std::uint16_t[]>(std::size_t(nx) * ny * nz);
-    m.level = std::make_unique_for_overwrite<std::uint8_t[]>(std::size_t(nx) * ny * nz);
+    m.code = largeArray<std::uint16_t>(std::size_t(nx) * ny * nz);
+    m.level = largeArray<std::uint8_t>(std::size_t(nx) * ny * nz);
     const float ix = float(1 / ct.geom.spacing.x), iy = float(1 / ct.geom.spacing.y), iz = float(1 / ct.geom.spacing.z);
     const std::size_t sy = std::size_t(nx), sz = std::size_t(nx) * ny;
     const float* v = ct.voxels.data();
@@ -72,7 +72,9 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
         return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
 #endif
     };
-    auto codes = [&](F4 gx, F4 gy, F4 gz, std::size_t at, int n) {
+    // The codes and levels of n voxels (1 or 4) from `code` and `levels` on; pointers, not
+    // indices into `m`, so that the byte stores (which may alias anything) reload nothing.
+    auto codes = [&](F4 gx, F4 gy, F4 gz, std::uint16_t* code, std::uint8_t* levels, int n) {
         const F4 zero{0, 0, 0, 0};
         const I4 flip = gz < zero;
         gx = flip ? -gx : gx;
@@ -90,8 +92,8 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
         l = l < 255.f ? l : zero + 255.f;
         const I4 level = __builtin_convertvector(l, I4);
         for (int k = 0; k < n; ++k) {
-            m.code[at + std::size_t(k)] = std::uint16_t(c[k]);
-            m.level[at + std::size_t(k)] = std::uint8_t(level[k]);
+            code[k] = std::uint16_t(c[k]);
+            levels[k] = std::uint8_t(level[k]);
         }
     };
     auto load = [](const float* p) {
@@ -108,18 +110,19 @@ NormalMap buildNormalMap(const CtVolume& ct, unsigned threads) {
             const float* row = v + z * sz + y * sy;
             const float *up = v + z * sz + y1 * sy, *down = v + z * sz + y0 * sy;
             const float *back = v + z1 * sz + y * sy, *front = v + z0 * sz + y * sy;
-            const std::size_t out = z * sz + y * sy;
+            std::uint16_t* out = m.code.get() + z * sz + y * sy;
+            std::uint8_t* outLevel = m.level.get() + z * sz + y * sy;
             // x differences are one-sided at the row's ends, central (over 2 voxels) inside.
             auto one = [&](int x) {
                 const int x0 = std::max(x - 1, 0), x1 = std::min(x + 1, nx - 1);
                 const F4 gx{(row[x1] - row[x0]) * ix / float(x1 - x0), 0, 0, 0};
-                codes(gx, F4{(up[x] - down[x]) * fy, 0, 0, 0}, F4{(back[x] - front[x]) * fz, 0, 0, 0}, out + std::size_t(x), 1);
+                codes(gx, F4{(up[x] - down[x]) * fy, 0, 0, 0}, F4{(back[x] - front[x]) * fz, 0, 0, 0}, out + x, outLevel + x, 1);
             };
             one(0);
             int x = 1;
             for (; x + 4 <= nx - 1; x += 4)
                 codes((load(row + x + 1) - load(row + x - 1)) * (0.5f * ix), (load(up + x) - load(down + x)) * fy,
-                      (load(back + x) - load(front + x)) * fz, out + std::size_t(x), 4);
+                      (load(back + x) - load(front + x)) * fz, out + x, outLevel + x, 4);
             for (; x < nx; ++x) one(x);
         }
     });

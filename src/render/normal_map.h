@@ -10,9 +10,9 @@
 
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <vector>
 
+#include "core/large_array.h"
 #include "core/vec3.h"
 #include "volume/volume.h"
 
@@ -22,8 +22,8 @@ struct NormalMap {
     std::array<int, 3> dims{0, 0, 0};  // voxels of the volume it was built for
     // Per voxel, x fastest. Not a std::vector: zero-filling a hundred megabytes on one
     // thread before the workers write every code cost as much as computing them.
-    std::unique_ptr<std::uint16_t[]> code;
-    std::unique_ptr<std::uint8_t[]> level;  // per voxel, gradientLevel() of its gradient's magnitude
+    LargeArray<std::uint16_t> code;
+    LargeArray<std::uint8_t> level;  // per voxel, gradientLevel() of its gradient's magnitude
 };
 
 // Codes are 0 .. kNormalCodes - 1; kFlatNormal marks a voxel without a gradient.
