@@ -299,9 +299,15 @@ TEST_F(ServerTest, OptimiseAndExportTakeA2dTf) {
         const auto r = post("/api/export", {{"tf", tf}, {"format", format}});
         ASSERT_EQ(r->status, 200) << format << r->body;
         EXPECT_FALSE(r->body.empty()) << format;
+        EXPECT_NE(r->get_header_value("X-Cbrtf-Warning").find("projected to 1D"), std::string::npos)
+            << format << ": the page is told what the file lost";
     }
     const auto own = post("/api/export", {{"tf", tf}, {"format", "cbrtf"}});
     ASSERT_EQ(own->status, 200) << own->body;
+    EXPECT_FALSE(own->has_header("X-Cbrtf-Warning")) << "cbrtf's JSON holds it all";
+    const auto flat = post("/api/export", {{"tf", tfOf(designed())}, {"format", "slicer-vp"}});
+    ASSERT_EQ(flat->status, 200) << flat->body;
+    EXPECT_FALSE(flat->has_header("X-Cbrtf-Warning")) << "a 1D TF loses nothing";
     EXPECT_EQ(parseTransferFunctionJson(own->body, "tf.json"), transferFunctionFromJson(tf, "tf"))
         << "cbrtf's JSON keeps the gradient dimension";
 }

@@ -42,6 +42,6 @@ export const api = {
     const res = await post('/api/export', body);
     const disposition = res.headers.get('Content-Disposition') || '';
     const name = /filename="([^"]+)"/.exec(disposition);
-    return { blob: await res.blob(), file: name ? name[1] : 'tf' };
+    return { blob: await res.blob(), file: name ? name[1] : 'tf', warning: res.headers.get('X-Cbrtf-Warning') };
   },
 };

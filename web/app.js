@@ -335,8 +335,9 @@ function download(blob, file) {
 }
 
 $('export').onclick = () => withProgress('Exporting…', async () => {
-  const { blob, file } = await api.exportTf({ tf: state.tf, format: $('format').value });
+  const { blob, file, warning } = await api.exportTf({ tf: state.tf, format: $('format').value });
   download(blob, file);
+  if (warning) showError(`${file} was written with a warning: ${warning}`);
 });
 
 // A query by a drawn line ({from, to}) or a DVR click ({camera, x, y}); `add`: one more

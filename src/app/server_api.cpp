@@ -456,6 +456,8 @@ ApiResponse ServerApi::exportTf(const std::string& body) const {
             case TfFormat::slicerPresets: throw Error("cbrtf does not write Slicer presets files", "format");
         }
         r.headers = {{"Content-Disposition", "attachment; filename=\"" + file + "\""}};
+        // What the file could not hold (a 2D TF in a 1D format), for the page to say.
+        if (const auto warning = exportWarning(tf, format)) r.headers.push_back({"X-Cbrtf-Warning", *warning});
         return r;
     });
 }
