@@ -80,30 +80,9 @@ TransferLut tissueLut() {
     return lut;
 }
 
-// A 2D LUT of 16 gradient rows: `lo`..`hi` HU drawn warm below row `split`, cool from it on.
+// A 2D LUT: `lo`..`hi` HU drawn warm below gradient row `split`, cool from it on.
 TransferLut twoBandLut(float lo, float hi, std::size_t split) {
-    TransferLut lut;
-    const TransferLut warm = boxLut(lo, hi, 0.2f, {0.9f, 0.3f, 0.1f}), cool = boxLut(lo, hi, 0.2f, {0.1f, 0.8f, 0.3f});
-    lut.gradientRows = 16;
-    for (std::size_t r = 0; r < 16; ++r) {
-        const TransferLut& row = r < split ? warm : cool;
-        lut.rgba.insert(lut.rgba.end(), row.rgba.begin(), row.rgba.end());
-        lut.component.insert(lut.component.end(), row.component.begin(), row.component.end());
-    }
-    return lut;
-}
-
-// `lut` repeated in every one of 16 gradient rows: a 2D LUT that ignores the gradient.
-TransferLut sameInEveryRow(const TransferLut& lut) {
-    TransferLut out = lut;
-    out.gradientRows = 16;
-    out.rgba.clear();
-    out.component.clear();
-    for (int r = 0; r < 16; ++r) {
-        out.rgba.insert(out.rgba.end(), lut.rgba.begin(), lut.rgba.end());
-        out.component.insert(out.component.end(), lut.component.begin(), lut.component.end());
-    }
-    return out;
+    return gradientRowsLut(boxLut(lo, hi, 0.2f, {0.9f, 0.3f, 0.1f}), boxLut(lo, hi, 0.2f, {0.1f, 0.8f, 0.3f}), split);
 }
 
 int maxChannelDifference(const RgbImage& a, const RgbImage& b) {
@@ -993,7 +972,7 @@ TEST(RenderGradientTf, ALutTheSameInEveryRowDrawsThe1DImage) {
     // The 2D path looks up rows and nothing else: with equal rows every sample has the same
     // entry, so every pixel is the 1D frame's, shaded or not, along an axis or oblique.
     const CtVolume ct = blobVolume(5);
-    const TransferLut flat = tissueLut(), rows = sameInEveryRow(flat);
+    const TransferLut flat = tissueLut(), rows = gradientRowsLut(flat, flat, 16);
     const RenderCache cache = buildRenderCache(ct, 2);
     CameraSpec s;
     s.width = s.height = 64;

@@ -69,6 +69,19 @@ Geometry makeGeometry(std::array<int, 3> dims, Vec3 spacing, Vec3 origin) {
     return g;
 }
 
+TransferLut gradientRowsLut(const TransferLut& low, const TransferLut& high, std::size_t split) {
+    TransferLut out = low;
+    out.gradientRows = 16;
+    out.rgba.clear();
+    out.component.clear();
+    for (std::size_t r = 0; r < out.gradientRows; ++r) {
+        const TransferLut& row = r < split ? low : high;
+        out.rgba.insert(out.rgba.end(), row.rgba.begin(), row.rgba.end());
+        out.component.insert(out.component.end(), row.component.begin(), row.component.end());
+    }
+    return out;
+}
+
 CtVolume rampVolume(const Geometry& g, Vec3 gradient, double offset) {
     CtVolume v(g);
     for (int k = 0; k < g.dims[2]; ++k)

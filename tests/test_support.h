@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tf/transfer_lut.h"
 #include "volume/volume.h"
 
 namespace cbr::test {
@@ -52,6 +53,10 @@ std::string errorOf(const std::function<void()>& f);
 // interpolation reproduces it exactly.
 CtVolume rampVolume(const Geometry& g, Vec3 gradient, double offset);
 Geometry makeGeometry(std::array<int, 3> dims, Vec3 spacing, Vec3 origin = {0, 0, 0});
+
+// A 2D LUT of 16 gradient rows from 1D ones of the same grid: `low` in rows 0..split-1,
+// `high` in the rest (split 16: `low` in every row, a 2D LUT that ignores the gradient).
+TransferLut gradientRowsLut(const TransferLut& low, const TransferLut& high, std::size_t split);
 
 
 }  // namespace cbr::test

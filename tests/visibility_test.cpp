@@ -273,31 +273,13 @@ TEST(Visibility, RefusesLutsAndOptionsItCannotEvaluate) {
     EXPECT_EQ(whereOf([&] { visibility(ct, lut, tiny); }), "(camera)");
 }
 
-namespace {
-
-// `lut` in rows 0..split-1 of a 16-row 2D LUT, and `other` in the rest.
-TransferLut rowsOf(const TransferLut& lut, const TransferLut& other, std::size_t split) {
-    TransferLut out = lut;
-    out.gradientRows = 16;
-    out.rgba.clear();
-    out.component.clear();
-    for (std::size_t r = 0; r < 16; ++r) {
-        const TransferLut& row = r < split ? lut : other;
-        out.rgba.insert(out.rgba.end(), row.rgba.begin(), row.rgba.end());
-        out.component.insert(out.component.end(), row.component.begin(), row.component.end());
-    }
-    return out;
-}
-
-}  // namespace
-
 TEST(Visibility, GradientRowsAttributeEachSampleByItsGradient) {
     const CtVolume ct = blobVolume(7);
     CameraSpec s = obliqueView();
     const Camera cam = makeCamera(ct.geom, s);
     const TransferLut flat = tentLut(threeTents(0.3f, 0.3f, 0.3f));
     // Equal rows: the very numbers of the 1D LUT.
-    const TransferLut same = rowsOf(flat, flat, 16);
+    const TransferLut same = gradientRowsLut(flat, flat, 16);
     const VisibilityResult oneD = visibility(ct, flat, cam);
     EXPECT_EQ(visibility(ct, same, cam).visibility, oneD.visibility);
     EXPECT_EQ(evaluate(compileView(ct, same, cam), same).visibility, oneD.visibility);
@@ -305,10 +287,10 @@ TEST(Visibility, GradientRowsAttributeEachSampleByItsGradient) {
     // every component loses visibility, and the compiled view still agrees with the one-shot
     // pass to the bit, for apex opacities it was not compiled with too.
     const TransferLut clear = boxLut({}, {}, {});
-    const TransferLut inner = rowsOf(flat, clear, 2);
-    const CompiledView view = compileView(ct, rowsOf(flat, flat, 16), cam);
+    const TransferLut inner = gradientRowsLut(flat, clear, 2);
+    const CompiledView view = compileView(ct, gradientRowsLut(flat, flat, 16), cam);
     for (const auto& apex : std::vector<std::array<float, 3>>{{0.3f, 0.3f, 0.3f}, {0.05f, 0.6f, 0.2f}}) {
-        const TransferLut lut = rowsOf(tentLut(threeTents(apex[0], apex[1], apex[2])), clear, 2);
+        const TransferLut lut = gradientRowsLut(tentLut(threeTents(apex[0], apex[1], apex[2])), clear, 2);
         const VisibilityResult direct = visibility(ct, lut, cam);
         EXPECT_EQ(evaluate(view, lut).visibility, direct.visibility);
         EXPECT_EQ(evaluate(compileView(ct, lut, cam), lut).visibility, direct.visibility);

@@ -141,14 +141,16 @@ struct PixelRay {
     }
     bool operator()(float hu, Float4 p) {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
+        // The nearest voxel, where its gradient row or its normal is read.
+        const std::size_t voxel = kGradient || (kShade && f->normals) ? f->sampler.nearestVoxel(p) : 0;
         int b = f->bin(hu);
-        if constexpr (kGradient) b += int(f->rows(f->sampler.nearestVoxel(p)));
+        if constexpr (kGradient) b += int(f->rows(voxel));
         const Float4 e = f->table[b];
         if constexpr (kShade) {
             if (e[3] == 1) return true;
             Float4 lit, spec;
             if (f->normals) {
-                const std::uint32_t s = f->shade->terms[f->normals[f->sampler.nearestVoxel(p)]];
+                const std::uint32_t s = f->shade->terms[f->normals[voxel]];
                 lit[0] = float(s & 0xFFFF) * f->shade->scale[0];
                 spec[0] = float(s >> 16) * f->shade->scale[1];
             } else {

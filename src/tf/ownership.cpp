@@ -81,19 +81,14 @@ std::vector<std::vector<OwnedRegion>> resolveOwnership(const std::vector<Tent>& 
 
 namespace {
 
-struct LogNormal {
-    double mean = 0, spread = 0;
-    std::size_t n = 0;
-};
-
-LogNormal fitLog(const std::vector<double>& gradients) {
-    LogNormal f;
-    f.n = gradients.size();
-    if (f.n == 0) return f;
+// The mean and spread of log(1 + gradient); a spread of 0 where there are no gradients.
+GradientFit fitLog(const std::vector<double>& gradients) {
+    GradientFit f{0, 0};
+    if (gradients.empty()) return f;
     for (const double g : gradients) f.mean += std::log1p(std::max(0.0, g));
-    f.mean /= double(f.n);
+    f.mean /= double(gradients.size());
     for (const double g : gradients) f.spread += std::pow(std::log1p(std::max(0.0, g)) - f.mean, 2);
-    f.spread = std::sqrt(f.spread / double(f.n));
+    f.spread = std::sqrt(f.spread / double(gradients.size()));
     return f;
 }
 
@@ -102,8 +97,8 @@ LogNormal fitLog(const std::vector<double>& gradients) {
 GradientFit fitGradients(const std::vector<double>& gradients, const std::vector<double>& pooled, double shrinkSamples,
                          double minSpread) {
     if (!(shrinkSamples >= 0) || !(minSpread > 0)) throw Error("the gradient fit needs a shrinkage >= 0 and a spread > 0");
-    const LogNormal all = fitLog(pooled), own = fitLog(gradients);
-    const double w = own.n ? double(own.n) / (double(own.n) + shrinkSamples) : 0;
+    const GradientFit all = fitLog(pooled), own = fitLog(gradients);
+    const double n = double(gradients.size()), w = n > 0 ? n / (n + shrinkSamples) : 0;
     return {w * own.mean + (1 - w) * all.mean, std::max(minSpread, w * own.spread + (1 - w) * all.spread)};
 }
 
