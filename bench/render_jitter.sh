@@ -5,8 +5,10 @@
 # view, with a sharp TF (a thin skin layer and a steep bone ramp). Both images are compared with
 # a reference at an 8 times finer step (no jitter), by the RMS of the difference blurred over
 # 5 x 5 pixels: bands are coherent and survive the blur, jitter's per-pixel noise mostly
-# averages away; and the same with the nearest voxel's normals (--nearest-normals). Writes
-# bench/results/render_jitter/{before.png,after.png,nearest.png,README.md}.
+# averages away; and the same with the normal map's normals (--nearest-normals), each voxel's
+# own (nearest_unblended.png) and blended across voxels coarse on screen (nearest.png, the
+# default). Writes bench/results/render_jitter/{before,after,nearest,nearest_unblended}.png
+# and README.md.
 # Usage: bash bench/render_jitter.sh   (BUILD=folder of a build, CT=another volume)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,6 +31,7 @@ view=(--volume "$CT" --tf "$work/tf.json" --elevation 25 --azimuth 30 --size 512
 "$BUILD/cbrtf" render "${view[@]}" --no-jitter --out "$out/before.png"
 "$BUILD/cbrtf" render "${view[@]}" --out "$out/after.png"
 "$BUILD/cbrtf" render "${view[@]}" --nearest-normals --out "$out/nearest.png"
+"$BUILD/cbrtf" render "${view[@]}" --nearest-normals --coarse-voxel-pixels inf --out "$out/nearest_unblended.png"
 step=$(/usr/bin/python3 - "$CT" <<'PY'
 import gzip, struct, sys
 h = gzip.open(sys.argv[1]).read(348)
@@ -38,7 +41,7 @@ PY
 )
 "$BUILD/cbrtf" render "${view[@]}" --no-jitter --step "$step" --out "$work/reference.png"
 
-stats=$(/usr/bin/python3 - "$work/reference.png" "$out/before.png" "$out/after.png" "$out/nearest.png" <<'PY'
+stats=$(/usr/bin/python3 - "$work/reference.png" "$out/before.png" "$out/after.png" "$out/nearest_unblended.png" "$out/nearest.png" <<'PY'
 import struct, sys, zlib
 
 def read_png(path):
@@ -98,11 +101,11 @@ def mean_abs(a, ref):
     w, h, pa = a
     return sum(abs(pa[y][x] - ref[2][y][x]) for y in range(h) for x in range(w)) / (w * h)
 
-ref, *images = (grey(read_png(p)) for p in sys.argv[1:5])
+ref, *images = (grey(read_png(p)) for p in sys.argv[1:6])
 print(" ".join(f"{low_frequency_error(i, ref):.2f}" for i in images), " ".join(f"{mean_abs(i, ref):.2f}" for i in images))
 PY
 )
-read -r lfBefore lfAfter lfNearest maBefore maAfter maNearest <<<"$stats"
+read -r lfBefore lfAfter lfUnblended lfNearest maBefore maAfter maUnblended maNearest <<<"$stats"
 
 cat >"$out/README.md" <<MD
 # Wood-grain banding on a 3 mm CT, without and with jitter
@@ -125,7 +128,8 @@ level (0..255):
 |---|---|---|
 | before (no jitter) | ${lfBefore} | ${maBefore} |
 | after (jitter) | ${lfAfter} | ${maAfter} |
-| nearest.png (jitter, \`--nearest-normals\`: the web app's shading) | ${lfNearest} | ${maNearest} |
+| nearest_unblended.png (jitter, \`--nearest-normals --coarse-voxel-pixels inf\`: each voxel's own normal) | ${lfUnblended} | ${maUnblended} |
+| nearest.png (jitter, \`--nearest-normals\`: the web app's shading, blended across coarse voxels) | ${lfNearest} | ${maNearest} |
 
 The blurred difference keeps what is coherent over several pixels (bands) and averages away
 most per-pixel noise; the mean absolute difference counts both. On this volume and TF jitter
@@ -137,9 +141,15 @@ removes them (a smoother reconstruction filter would); the reference shows them 
 \`RenderJitter.RemovesWoodGrainBanding\` measures the same on a synthetic field with 3 mm
 slices.
 
-\`nearest.png\` shades each sample with the precomputed normal of its nearest voxel (the
-default of interactive frames, which reuse a normal map per volume) where the stills above
-interpolate the gradient at each sample; on 3 mm voxels its shading changes in 3 mm steps,
-which the last row measures against the same reference.
+The last two rows shade from the normal map of interactive frames (the web app's, which
+reuse one per volume), where the stills above interpolate the gradient at each sample.
+\`nearest_unblended.png\` takes each sample's nearest voxel's normal, so on 3 mm voxels (4
+pixels here) its shading changes in 3 mm steps. \`nearest.png\`, the default, blends the
+shading of the voxels either side, weighted by trilinear weight times gradient magnitude,
+along every axis whose voxels span more than 1.5 pixels (here all three).
+
+| nearest_unblended.png | nearest.png | after.png (smooth normals) |
+|---|---|---|
+| ![](nearest_unblended.png) | ![](nearest.png) | ![](after.png) |
 MD
 cat "$out/README.md"

@@ -238,6 +238,10 @@ TEST(TfCli, QueryRenderAndExportEndToEnd) {
     expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + tf + " --elevation 120 --out " + (tmp / "e.png").string()),
                        "--elevation");
     expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + tf + " --size 5 --out " + (tmp / "e.png").string()), "size");
+    for (const char* coarse : {"0", "-2", "nan", "many"})
+        expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + tf + " --nearest-normals --coarse-voxel-pixels " +
+                                    coarse + " --out " + (tmp / "e.png").string()),
+                           "--coarse-voxel-pixels");
     std::ofstream(tmp / "bad.json") << "{\"format\": \"cbrtf-transfer-function\", \"version\": 1, \"components\": []}";
     expectOneErrorLine(runCbrtf("render --volume " + ct + " --tf " + (tmp / "bad.json").string() + " --out " + (tmp / "e.png").string()),
                        "bad.json");

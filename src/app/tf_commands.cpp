@@ -140,6 +140,14 @@ void addTfCommands(CLI::App& app) {
     render->add_flag("--nearest-normals", rc->nearestNormals,
                      "shade with each voxel's precomputed normal, as the web app's frames do, instead of the gradient "
                      "interpolated at each sample");
+    render->add_option("--coarse-voxel-pixels", rc->render.coarseVoxelPixels,
+                       "with --nearest-normals: blend the shading of neighbouring voxels along each axis whose voxels "
+                       "span more than this many pixels (inf: never, each voxel's own)")
+        ->check([](const std::string& text) -> std::string {
+            double v = 0;
+            return CLI::detail::lexical_cast(text, v) && v > 0 ? "" : "must be a number > 0 or inf, not " + text;
+        })
+        ->capture_default_str();
     render->add_option("--out", rc->out, "PNG to write")->required();
     render->add_flag("--force", rc->force, "replace an existing PNG");
     render->callback([rc, render] {

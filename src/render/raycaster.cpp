@@ -104,6 +104,106 @@ ShadeTable shadeTable(const Material& m, const std::vector<float>& powTable, Vec
     return t;
 }
 
+// The shading terms of samples from the normal map, in ShadeTable's fixed point scaled back:
+// a sample takes its nearest voxel's terms, except along the axes where voxels are coarse on
+// screen, where it blends those of the voxels either side. A nearest voxel's normal holds
+// over the whole voxel, so at a few pixels a voxel its shading steps from voxel to voxel in
+// terraces. The blend weights each voxel by its trilinear weight times its gradient's
+// magnitude, as interpolating the gradients themselves would: a voxel at the faint edge of a
+// boundary has a direction of little meaning, which equal weights would let darken the
+// boundary in lines. Blending terms (not normals) keeps the cost to three loads and a
+// lookup per corner.
+struct NormalTerms {
+    const std::uint16_t* codes = nullptr;  // the NormalMap's; null: smooth normals
+    const std::uint8_t* levels = nullptr;  // its gradient levels, where an axis blends
+    const ShadeTable* table = nullptr;
+    int blended = 0;                       // how many axes blend
+    std::array<int, 3> axis{0, 0, 0};      // which, the first `blended`
+    std::array<unsigned, 3> snap{0, 0, 0};  // per axis, the stride to the upper voxel where it snaps to the nearest (0 where it blends)
+    std::array<unsigned, 8> corner{};       // per blended corner (bit j: upper along axis[j]), its offset from the lower one
+    std::array<float, kGradientLevels> magnitude{};  // HU/mm per level; level 0 (flat) a little above 0
+
+    // The terms of four samples in cells with lower-corner voxel indices `offset` and
+    // fractions (fx, fy, fz): lane for lane, the same arithmetic for one sample as for four.
+    void four(UInt4 offset, Float4 fx, Float4 fy, Float4 fz, Float4& lit, Float4& spec) const {
+        const Float4 half{0.5f, 0.5f, 0.5f, 0.5f}, one{1, 1, 1, 1};
+        const UInt4 base = offset + (UInt4(fx >= half) & snap[0]) + (UInt4(fy >= half) & snap[1]) +
+                           (UInt4(fz >= half) & snap[2]);
+        if (blended == 0) {
+            const UInt4 s = gather(base);
+            lit = __builtin_convertvector(Int4(s & 0xFFFF), Float4) * table->scale[0];
+            spec = __builtin_convertvector(Int4(s >> 16), Float4) * table->scale[1];
+            return;
+        }
+        const std::array<Float4, 3> f{fx, fy, fz};
+        if (blended == 1) {  // the usual case, slices coarser than rows: two voxels, without the loops
+            UInt4 s0, s1;
+            Float4 m0, m1;
+            for (int k = 0; k < 4; ++k) {  // each lane's index taken out of its register once
+                const std::size_t v0 = base[k], v1 = v0 + corner[1];
+                s0[k] = table->terms[codes[v0]];
+                s1[k] = table->terms[codes[v1]];
+                m0[k] = magnitude[levels[v0]];
+                m1[k] = magnitude[levels[v1]];
+            }
+            const Float4 hi = f[std::size_t(axis[0])], w0 = (one - hi) * m0, w1 = hi * m1;
+            const Float4 inverse = one / (w0 + w1);
+            lit = (w0 * __builtin_convertvector(Int4(s0 & 0xFFFF), Float4) +
+                   w1 * __builtin_convertvector(Int4(s1 & 0xFFFF), Float4)) * inverse * table->scale[0];
+            spec = (w0 * __builtin_convertvector(Int4(s0 >> 16), Float4) +
+                    w1 * __builtin_convertvector(Int4(s1 >> 16), Float4)) * inverse * table->scale[1];
+            return;
+        }
+        Float4 sumWeight{0, 0, 0, 0}, sumLit{0, 0, 0, 0}, sumSpec{0, 0, 0, 0};
+        for (int c = 0; c < 1 << blended; ++c) {
+            const UInt4 voxel = base + corner[std::size_t(c)];
+            Float4 w = magnitudes(voxel);
+            for (int j = 0; j < blended; ++j) {
+                const Float4 fa = f[std::size_t(axis[std::size_t(j)])];
+                w *= (c >> j & 1) ? fa : one - fa;
+            }
+            const UInt4 s = gather(voxel);
+            sumWeight += w;
+            sumLit += w * __builtin_convertvector(Int4(s & 0xFFFF), Float4);
+            sumSpec += w * __builtin_convertvector(Int4(s >> 16), Float4);
+        }
+        lit = sumLit / sumWeight * table->scale[0];
+        spec = sumSpec / sumWeight * table->scale[1];
+    }
+    Float4 magnitudes(UInt4 voxel) const {
+        return Float4{magnitude[levels[voxel[0]]], magnitude[levels[voxel[1]]], magnitude[levels[voxel[2]]],
+                      magnitude[levels[voxel[3]]]};
+    }
+    UInt4 gather(UInt4 voxel) const {
+        UInt4 s;
+        for (int k = 0; k < 4; ++k) s[k] = table->terms[codes[voxel[k]]];
+        return s;
+    }
+};
+
+// Which axes blend their terms (NormalTerms) for this view of `volume`: those whose voxels
+// span more than `coarsePixels` pixels (at the view's centre for a perspective camera).
+NormalTerms normalTerms(const Geometry& volume, const Camera& camera, double coarsePixels, const NormalMap* map,
+                        const ShadeTable* table) {
+    NormalTerms n{map ? map->code.get() : nullptr, map ? map->level.get() : nullptr, table};
+    n.magnitude[0] = 1e-3f;  // buildNormalMap's flat
+    for (int level = 1; level < kGradientLevels; ++level) n.magnitude[std::size_t(level)] = float(levelGradient(level));
+    const double pixelMm = camera.projection == Projection::orthographic
+                               ? camera.pixelSize
+                               : camera.pixelSize * norm(camera.target - camera.eye);
+    const std::array<unsigned, 3> stride{1, unsigned(volume.dims[0]), unsigned(volume.dims[0]) * unsigned(volume.dims[1])};
+    for (int a = 0; a < 3; ++a) {
+        if (volume.spacing[a] > coarsePixels * pixelMm)
+            n.axis[std::size_t(n.blended++)] = a;
+        else
+            n.snap[std::size_t(a)] = stride[std::size_t(a)];
+    }
+    for (int c = 0; c < 1 << n.blended; ++c)
+        for (int j = 0; j < n.blended; ++j)
+            if (c >> j & 1) n.corner[std::size_t(c)] += stride[std::size_t(n.axis[std::size_t(j)])];
+    return n;
+}
+
 struct Frame {
     const CtVolume* ct;
     VoxelSampler sampler;
@@ -112,8 +212,7 @@ struct Frame {
     BinIndex bin;
     GradientRows rows;  // a 2D LUT's rows; levels null for a 1D one
     Shader shader;
-    const std::uint16_t* normals;  // the NormalMap's codes; null: smooth normals
-    const ShadeTable* shade;       // of this frame, with `normals`
+    NormalTerms normals;  // codes null: smooth normals
     const Camera* camera;
     double stepMm;
     bool jitter;
@@ -141,18 +240,18 @@ struct PixelRay {
     }
     bool operator()(float hu, Float4 p) {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
-        // The nearest voxel, where its gradient row or its normal is read.
-        const std::size_t voxel = kGradient || (kShade && f->normals) ? f->sampler.nearestVoxel(p) : 0;
         int b = f->bin(hu);
-        if constexpr (kGradient) b += int(f->rows(voxel));
+        if constexpr (kGradient) b += int(f->rows(f->sampler.nearestVoxel(p)));
         const Float4 e = f->table[b];
         if constexpr (kShade) {
             if (e[3] == 1) return true;
             Float4 lit, spec;
-            if (f->normals) {
-                const std::uint32_t s = f->shade->terms[f->normals[voxel]];
-                lit[0] = float(s & 0xFFFF) * f->shade->scale[0];
-                spec[0] = float(s >> 16) * f->shade->scale[1];
+            if (f->normals.codes) {
+                Float4 fr;
+                const Int4 c = f->sampler.cell(p, fr);  // before `fr` is read
+                const Float4 zero{0, 0, 0, 0};
+                f->normals.four(UInt4{0, 0, 0, 0} + unsigned(f->sampler.offset(c)), zero + fr[0], zero + fr[1],
+                                zero + fr[2], lit, spec);
             } else {
                 const Float4 g = f->sampler.gradient(p);
                 f->shader.terms({g, g, g, g}, light, lit, spec);
@@ -212,15 +311,11 @@ struct PixelRay {
     bool four(Float4 hu, const FourCells& at)
         requires kShade
     {
-        const UInt4 nearest = kGradient || f->normals ? f->sampler.nearestVoxels(at) : UInt4{};
-        const std::array<Float4, 4> e = entries(hu, nearest);
+        const std::array<Float4, 4> e = entries(hu, kGradient ? f->sampler.nearestVoxels(at) : UInt4{});
         if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
         Float4 lit, spec;
-        if (f->normals) {
-            UInt4 s;
-            for (int k = 0; k < 4; ++k) s[k] = f->shade->terms[f->normals[nearest[k]]];
-            lit = __builtin_convertvector(Int4(s & 0xFFFF), Float4) * f->shade->scale[0];
-            spec = __builtin_convertvector(Int4(s >> 16), Float4) * f->shade->scale[1];
+        if (f->normals.codes) {
+            f->normals.four(at.offset, at.fx, at.fy, at.fz, lit, spec);
             return composite(e, lit, spec);
         }
         std::array<Float4, 4> g;
@@ -288,6 +383,7 @@ void checkOptions(const RenderOptions& o, const Camera& camera) {
         if (!std::isfinite(value) || !(value >= 0)) throw Error("must be a finite number >= 0", name);
     if (!std::isfinite(m.specularPower) || !(m.specularPower >= 1))
         throw Error("must be a finite number >= 1", "material.specularPower");
+    if (!(o.coarseVoxelPixels > 0)) throw Error("must be a number > 0 (infinity: never blend)", "coarseVoxelPixels");
     if (camera.width < 16 || camera.width > 4096 || camera.height < 16 || camera.height > 4096)
         throw Error("image size must be 16..4096 pixels", "camera");
 }
@@ -335,8 +431,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                   GradientRows(lut, normals.level.get()),
                   Shader{float(m.ambient), float(m.diffuse), float(m.specular), powTable.data(),
                          Float4{float(1 / g.spacing.x), float(1 / g.spacing.y), float(1 / g.spacing.z), 0}},
-                  nearest ? normals.code.get() : nullptr,
-                  &shade,
+                  normalTerms(g, camera, options.coarseVoxelPixels, nearest ? &normals : nullptr, &shade),
                   &camera,
                   step,
                   options.jitter,

@@ -2,7 +2,8 @@
 // samples at a fixed mm step, nearest-bin lookup in the shared TransferLut with the LUT's
 // opacity correction, front-to-back compositing, early ray termination, empty-space
 // skipping over min/max bricks and optional gradient Phong shading (normals of the nearest
-// voxel from a NormalMap, or interpolated per sample). Multi-threaded over image tiles.
+// voxel from a NormalMap, blended across voxels coarse on screen, or interpolated per
+// sample). Multi-threaded over image tiles.
 // Sampling itself is ray_march.h's, shared with the visibility pass.
 #pragma once
 
@@ -34,6 +35,12 @@ struct RenderOptions {
     // blended with its trilinear weights) instead: smooth across coarse voxels, about twice
     // the cost of an unshaded frame where the nearest voxel's normal adds about a tenth.
     bool smoothNormals = false;
+    // With the normal map's normals, a voxel's normal holds over the whole voxel, so where a
+    // voxel spans a few pixels its shading steps from voxel to voxel in terraces; along each
+    // axis whose voxels span more than this many pixels, a sample blends the shading of the
+    // voxels either side with its trilinear weights instead (a coarse 3 mm series at 512^2).
+    // Infinity: always the nearest voxel's.
+    double coarseVoxelPixels = 1.5;
     Material material;
     double earlyTermination = 0.99;  // stop a ray once its accumulated opacity reaches this (0..1]
     bool emptySpaceSkipping = true;
