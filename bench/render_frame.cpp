@@ -13,6 +13,7 @@
 //                                  time of all threads with it, and the cache's build time
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
@@ -111,17 +112,21 @@ void renderFrame(const fs::path& dir, int runs) {
     for (int r = 0; r < runs; ++r) full.push_back(timeMs([&] { im = renderDvr(ct, lut, cam, o); }, cpu));
     const RenderCache cache = buildRenderCache(ct);
     // Unshaded and shaded frames alternate, so that a change of load on the machine hits both.
-    RenderOptions shaded = o, smooth = o;
-    shaded.shading = smooth.shading = true;
+    RenderOptions shaded = o, own = o, smooth = o;
+    shaded.shading = own.shading = smooth.shading = true;
+    own.coarseVoxelPixels = INFINITY;  // each voxel's own normal, not blended across coarse voxels
     smooth.smoothNormals = true;
     RgbImage lit = renderDvr(ct, cache, lut, cam, shaded);  // warm-up
+    RgbImage ownLit = renderDvr(ct, cache, lut, cam, own);
     RgbImage smoothLit = renderDvr(ct, cache, lut, cam, smooth);
-    std::vector<double> cached, cachedCpu, shadedMs, shadedCpu, smoothMs, smoothCpu;
+    std::vector<double> cached, cachedCpu, shadedMs, shadedCpu, ownMs, ownCpu, smoothMs, smoothCpu;
     for (int r = 0; r < runs; ++r) {
         cached.push_back(timeMs([&] { im = renderDvr(ct, cache, lut, cam, o); }, cpu));
         cachedCpu.push_back(cpu);
         shadedMs.push_back(timeMs([&] { lit = renderDvr(ct, cache, lut, cam, shaded); }, cpu));
         shadedCpu.push_back(cpu);
+        ownMs.push_back(timeMs([&] { ownLit = renderDvr(ct, cache, lut, cam, own); }, cpu));
+        ownCpu.push_back(cpu);
         smoothMs.push_back(timeMs([&] { smoothLit = renderDvr(ct, cache, lut, cam, smooth); }, cpu));
         smoothCpu.push_back(cpu);
     }
@@ -132,9 +137,10 @@ void renderFrame(const fs::path& dir, int runs) {
     writePng(lit, dir / "cbrtf_shaded.png");
     writePng(smoothLit, dir / "cbrtf_shaded_smooth.png");
     std::printf("full_ms %.2f\ncached_ms %.2f\ncached_cpu_ms %.2f\nshaded_ms %.2f\nshaded_cpu_ms %.2f\n"
-                "smooth_ms %.2f\nsmooth_cpu_ms %.2f\ncache_build_ms %.2f\nstep_mm %.4f\nruns %d\n",
+                "own_ms %.2f\nown_cpu_ms %.2f\nsmooth_ms %.2f\nsmooth_cpu_ms %.2f\ncache_build_ms %.2f\n"
+                "step_mm %.4f\nruns %d\n",
                 medianMs(full), medianMs(cached), medianMs(cachedCpu), medianMs(shadedMs), medianMs(shadedCpu),
-                medianMs(smoothMs), medianMs(smoothCpu), cacheMs, o.stepMm, runs);
+                medianMs(ownMs), medianMs(ownCpu), medianMs(smoothMs), medianMs(smoothCpu), cacheMs, o.stepMm, runs);
 }
 
 }  // namespace

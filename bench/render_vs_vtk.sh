@@ -46,6 +46,7 @@ for step in default 1; do
   cached=$(value cached_ms "$c"); cpu=$(value cached_cpu_ms "$c")
   lit=$(value shaded_ms "$c"); litCpu=$(value shaded_cpu_ms "$c")
   smooth=$(value smooth_ms "$c"); smoothCpu=$(value smooth_cpu_ms "$c")
+  own=$(value own_ms "$c"); ownCpu=$(value own_cpu_ms "$c")
   for mode in unshaded shaded "shaded, smooth normals"; do
     case $mode in
       unshaded) v=$work/vtk.txt; ms=$cached; msCpu=$cpu; fullCell="$full | $(ratio "$(value vtk_ms "$v")" "$full")" ;;
@@ -57,7 +58,7 @@ for step in default 1; do
     [ "$mode" = unshaded ] || [ "$mode" = shaded ] || diffs="- | -"
     rows+="| $mm | $mode | $fullCell | $ms | $vtkms | $(ratio "$vtkms" "$ms") | $msCpu | $vtkcpu | $(ratio "$vtkcpu" "$msCpu") | $diffs |"$'\n'
   done
-  shadedRows+="| $mm | $cached | $lit | $(ratio "$lit" "$cached") | $smooth | $(ratio "$smooth" "$cached") | $cpu | $litCpu | $(ratio "$litCpu" "$cpu") | $smoothCpu | $(ratio "$smoothCpu" "$cpu") | $(value cache_build_ms "$c") |"$'\n'
+  shadedRows+="| $mm | $cached | $lit | $(ratio "$lit" "$cached") | $own | $(ratio "$own" "$cached") | $smooth | $(ratio "$smooth" "$cached") | $cpu | $litCpu | $(ratio "$litCpu" "$cpu") | $smoothCpu | $(ratio "$smoothCpu" "$cpu") | $(value cache_build_ms "$c") |"$'\n'
   if [ "$step" = default ]; then
     mkdir -p "$out"
     cp "$work/cbrtf.png" "$work/vtk.png" "$work/cbrtf_shaded.png" "$work/cbrtf_shaded_smooth.png" "$work/vtk_shaded.png" "$out/"
@@ -87,14 +88,16 @@ distance, \`ScalarOpacityUnitDistance\` 1, automatic sample-distance adjustment 
 threads, offscreen (Xvfb), its default light (a headlight); shaded, it takes normals from
 a gradient volume it precomputes on the warm-up frame (directions encoded in 2 bytes per voxel). cbrtf:
 \`renderDvr\`, default options otherwise (early termination at 0.99, empty-space skipping,
-jittered ray starts, all cores); shaded, each sample takes the normal of its nearest voxel from
-a normal map built once per volume (central differences, 2 bytes per voxel) and its shading
-from a per-frame table of every code; "shaded, smooth normals" (\`smoothNormals\`, what cbrtf's
+jittered ray starts, all cores); shaded, samples take their shading from a normal map built
+once per volume (central differences, 2 bytes per voxel) through a per-frame table of every
+code: a sample takes its nearest voxel's, except along the axes whose voxels span more than
+1.5 pixels (here z: 1.98 mm slices at 0.8 mm per pixel), where it blends the two voxels'
+either side, weighted by trilinear weight times gradient magnitude; "shaded, smooth normals" (\`smoothNormals\`, what cbrtf's
 stills use) blends the voxels' central differences with each non-clear sample's trilinear
 weights instead. Medians of $RUNS renders measured inside each process after one warm-up
 render; file loading is not timed. "cached" reuses the volume's brick and normal maps (built
 once per volume, as VTK keeps its min/max and gradient volumes between frames); "full" builds
-the brick map in every call (unshaded only). cbrtf's three kinds of frame alternate in one process.
+the brick map in every call (unshaded only). cbrtf's four kinds of frame alternate in one process.
 
 Wall-clock medians, then the CPU time of all threads per frame (cbrtf cached vs VTK), which
 other jobs on the machine disturb less than the wall clock:
@@ -103,18 +106,19 @@ other jobs on the machine disturb less than the wall clock:
 |---|---|---|---|---|---|---|---|---|---|---|---|
 ${rows}
 What shading costs cbrtf (cached brick and normal maps, the same process, frames alternating;
-"smooth" interpolates the gradient at each sample instead of taking the nearest voxel's
-precomputed normal; the last column builds both maps once, for a new volume):
+"own normal" takes each sample's nearest voxel's normal without blending (\`coarseVoxelPixels\`
+infinity, as before blending); "smooth" interpolates the gradient at each sample instead; the
+last column builds both maps once, for a new volume):
 
-| step (mm) | unshaded (ms) | shaded (ms) | shaded / unshaded | smooth (ms) | smooth / unshaded | unshaded CPU (ms) | shaded CPU (ms) | CPU ratio | smooth CPU (ms) | smooth CPU ratio | cache build (ms) |
-|---|---|---|---|---|---|---|---|---|---|---|---|
+| step (mm) | unshaded (ms) | shaded (ms) | shaded / unshaded | own normal (ms) | own normal / unshaded | smooth (ms) | smooth / unshaded | unshaded CPU (ms) | shaded CPU (ms) | CPU ratio | smooth CPU (ms) | smooth CPU ratio | cache build (ms) |
+|---|---|---|---|---|---|---|---|---|---|---|---|---|---|
 ${shadedRows}
 The default step is half the smallest voxel spacing. Differences between the images
 (\`cbrtf.png\`, \`vtk.png\`, \`cbrtf_shaded.png\`, \`vtk_shaded.png\`, default step;
 \`cbrtf_shaded_smooth.png\` for the smooth normals) come from VTK's 15-bit fixed-point
 arithmetic and its own sample placement (no jitter), and shaded also from its normals (both
-take the nearest voxel's precomputed normal, VTK's encoded in its own 2-byte scheme and
-cbrtf's on a 255 x 255 octahedral map) and its lighting model; they are largest at the body outline.
+take precomputed normals, VTK's the nearest voxel's encoded in its own 2-byte scheme, cbrtf's
+on a 255 x 255 octahedral map and blended along z) and its lighting model; they are largest at the body outline.
 The machine is shared: other jobs ran at the same time, so absolute times vary between runs;
 both renderers ran back to back under the same conditions.
 
