@@ -47,6 +47,7 @@ for size in $sizes; do
     start=$(date +%s.%N)
     "$bin" kb index --kb "$kb.tmp" >/dev/null
     echo "$built $(elapsed "$start")" >"$kb.seconds"
+    rm -rf "$work/eval_${label}_index" "$work/eval_${label}_exact"
     mv "$kb.tmp" "$kb"
   fi
   echo "scale: measuring the $label KB" >&2
@@ -58,10 +59,17 @@ for size in $sizes; do
   to=$(awk '$1 == "line_to" { print $2 }' "$work/probe_$label.txt")
   /usr/bin/time -v "$bin" retrieve --kb "$kb" --volume "$volume" --method fused --from "$from" --to "$to" \
     >/dev/null 2>"$work/rss_$label.txt"
+  # SOI recall through the index and by the exact scan, cached with the KB (a rebuilt KB drops
+  # them) and kept only for the same cbrtf binary: at 10^6 rays the exact scan of 960 queries
+  # takes a quarter of an hour.
+  binary=$(sha256sum "$bin" | cut -d' ' -f1)
   for mode in index exact; do
     flag=; [ "$mode" = exact ] && flag=--exact-images
+    eval=$work/eval_${label}_$mode
+    [ -f "$eval/evaluation.json" ] && [ "$(cat "$eval/binary.sha256" 2>/dev/null)" = "$binary" ] && continue
     "$bin" evaluate --kb "$kb" --queries "$work/queries.sqlite" --methods fused --extractors "$extractor" $flag \
-      --force --out "$work/eval_${label}_$mode" >/dev/null
+      --force --out "$eval" >/dev/null
+    echo "$binary" >"$eval/binary.sha256"
   done
   rows+=("$label $phantoms $n $kb")
 done
