@@ -111,8 +111,8 @@ ShadeTable shadeTable(const Material& m, const std::vector<float>& powTable, Vec
 // terraces. The blend weights each voxel by its trilinear weight times its gradient's
 // magnitude, as interpolating the gradients themselves would: a voxel at the faint edge of a
 // boundary has a direction of little meaning, which equal weights would let darken the
-// boundary in lines. Blending terms (not normals) keeps the cost to three loads and a
-// lookup per corner.
+// boundary in lines. Blending terms (not normals) keeps the cost per corner to four loads:
+// the voxel's code and level, and their entries in the frame's tables.
 struct NormalTerms {
     const std::uint16_t* codes = nullptr;  // the NormalMap's; null: smooth normals
     const std::uint8_t* levels = nullptr;  // its gradient levels, where an axis blends

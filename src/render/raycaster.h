@@ -33,13 +33,14 @@ struct RenderOptions {
     bool shading = true;             // Phong with a headlight, normals from the nearest voxel's NormalMap
     // Shade with the gradient interpolated at each sample (the voxels' central differences
     // blended with its trilinear weights) instead: smooth across coarse voxels, about twice
-    // the cost of an unshaded frame where the nearest voxel's normal adds about a tenth.
+    // the cost of an unshaded frame where the normal map's shading adds 0.3-0.4 of it.
     bool smoothNormals = false;
     // With the normal map's normals, a voxel's normal holds over the whole voxel, so where a
     // voxel spans a few pixels its shading steps from voxel to voxel in terraces; along each
     // axis whose voxels span more than this many pixels, a sample blends the shading of the
-    // voxels either side with its trilinear weights instead (a coarse 3 mm series at 512^2).
-    // Infinity: always the nearest voxel's.
+    // voxels either side instead, weighted by its trilinear weights times their gradient
+    // magnitudes (a 3 mm series at 512^2 blends along every axis). Infinity: always the
+    // nearest voxel's.
     double coarseVoxelPixels = 1.5;
     Material material;
     double earlyTermination = 0.99;  // stop a ray once its accumulated opacity reaches this (0..1]
