@@ -91,6 +91,12 @@ int maxChannelDifference(const RgbImage& a, const RgbImage& b) {
     return d;
 }
 
+double meanChannelDifference(const RgbImage& a, const RgbImage& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i) sum += std::abs(int(a.rgb[i]) - int(b.rgb[i]));
+    return sum / double(a.rgb.size());
+}
+
 bool isColour(const RgbImage& im, int x, int y, std::array<std::uint8_t, 3> c) {
     const auto* p = im.pixel(x, y);
     return p[0] == c[0] && p[1] == c[1] && p[2] == c[2];
@@ -748,9 +754,7 @@ TEST(RenderDvr, NearestVoxelNormalsShadeLikeSmoothOnes) {
     RenderOptions nearest, smooth;
     smooth.smoothNormals = true;
     const RgbImage a = renderDvr(ct, lut, cam, nearest), b = renderDvr(ct, lut, cam, smooth);
-    double sum = 0;
-    for (std::size_t i = 0; i < a.rgb.size(); ++i) sum += std::abs(int(a.rgb[i]) - int(b.rgb[i]));
-    EXPECT_LT(sum / double(a.rgb.size()), 2.0);
+    EXPECT_LT(meanChannelDifference(a, b), 2.0);
     EXPECT_LE(maxChannelDifference(a, b), 40);
     EXPECT_GT(maxChannelDifference(a, b), 0) << "they are different normals";
     const RenderCache cache = buildRenderCache(ct, 2);
@@ -779,11 +783,6 @@ TEST(RenderDvr, NormalMapShadingBlendsAcrossVoxelsCoarseOnScreen) {
     smooth.smoothNormals = true;
     const RgbImage a = renderDvr(ct, lut, cam, blended), b = renderDvr(ct, lut, cam, nearest),
                    reference = renderDvr(ct, lut, cam, smooth);
-    auto meanDifference = [&](const RgbImage& x) {
-        double sum = 0;
-        for (std::size_t i = 0; i < x.rgb.size(); ++i) sum += std::abs(int(x.rgb[i]) - int(reference.rgb[i]));
-        return sum / double(x.rgb.size());
-    };
     auto steps = [&](const RgbImage& x) {  // RMS of vertical pixel-to-pixel changes
         double sum = 0;
         for (int j = 1; j < x.height; ++j)
@@ -793,11 +792,11 @@ TEST(RenderDvr, NormalMapShadingBlendsAcrossVoxelsCoarseOnScreen) {
             }
         return std::sqrt(sum / (x.width * (x.height - 1)));
     };
-    std::printf("mean difference from smooth normals (0..255): nearest %.2f, blended %.2f\n", meanDifference(b),
-                meanDifference(a));
+    std::printf("mean difference from smooth normals (0..255): nearest %.2f, blended %.2f\n", meanChannelDifference(b, reference),
+                meanChannelDifference(a, reference));
     std::printf("RMS of vertical pixel steps: nearest %.2f, blended %.2f, smooth %.2f\n", steps(b), steps(a),
                 steps(reference));
-    EXPECT_LT(meanDifference(a), 0.6 * meanDifference(b));
+    EXPECT_LT(meanChannelDifference(a, reference), 0.6 * meanChannelDifference(b, reference));
     EXPECT_LT(std::abs(steps(a) - steps(reference)), 0.5 * std::abs(steps(b) - steps(reference))) << "no terraces";
     RenderOptions unskipped = blended, oneThread = blended;
     unskipped.emptySpaceSkipping = false;

@@ -250,8 +250,10 @@ struct VoxelSampler {
     std::size_t nearestVoxel(Float4 p) const {
         Float4 f;
         const Int4 c = cell(p, f);  // before `f` is read
-        return offset(c - (f >= Float4{0.5f, 0.5f, 0.5f, 0.5f}));
+        return nearestVoxel(c, f);
     }
+    // The same from p's cell and fraction, as cell() gives them.
+    std::size_t nearestVoxel(Int4 c, Float4 f) const { return offset(c - (f >= Float4{0.5f, 0.5f, 0.5f, 0.5f})); }
     // The same for four samples' cells.
     UInt4 nearestVoxels(const FourCells& at) const {
         const Float4 half{0.5f, 0.5f, 0.5f, 0.5f};

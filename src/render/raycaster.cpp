@@ -117,11 +117,11 @@ struct NormalTerms {
     const std::uint16_t* codes = nullptr;  // the NormalMap's; null: smooth normals
     const std::uint8_t* levels = nullptr;  // its gradient levels, where an axis blends
     const ShadeTable* table = nullptr;
+    const float* magnitude = nullptr;      // HU/mm per gradient level (levelMagnitudes)
     int blended = 0;                       // how many axes blend
     std::array<int, 3> axis{0, 0, 0};      // which, the first `blended`
     std::array<unsigned, 3> snap{0, 0, 0};  // per axis, the stride to the upper voxel where it snaps to the nearest (0 where it blends)
     std::array<unsigned, 8> corner{};       // per blended corner (bit j: upper along axis[j]), its offset from the lower one
-    std::array<float, kGradientLevels> magnitude{};  // HU/mm per level; level 0 (flat) a little above 0
 
     // The terms of four samples in cells with lower-corner voxel indices `offset` and
     // fractions (fx, fy, fz): lane for lane, the same arithmetic for one sample as for four.
@@ -181,13 +181,23 @@ struct NormalTerms {
     }
 };
 
+// HU/mm per gradient level, the blend's weights; level 0 (flat) a little above 0, so that a
+// cell of flat voxels still has weights.
+const float* levelMagnitudes() {
+    static const std::array<float, kGradientLevels> table = [] {
+        std::array<float, kGradientLevels> t{};
+        t[0] = 1e-3f;  // buildNormalMap's flat
+        for (int level = 1; level < kGradientLevels; ++level) t[std::size_t(level)] = float(levelGradient(level));
+        return t;
+    }();
+    return table.data();
+}
+
 // Which axes blend their terms (NormalTerms) for this view of `volume`: those whose voxels
 // span more than `coarsePixels` pixels (at the view's centre for a perspective camera).
 NormalTerms normalTerms(const Geometry& volume, const Camera& camera, double coarsePixels, const NormalMap* map,
                         const ShadeTable* table) {
-    NormalTerms n{map ? map->code.get() : nullptr, map ? map->level.get() : nullptr, table};
-    n.magnitude[0] = 1e-3f;  // buildNormalMap's flat
-    for (int level = 1; level < kGradientLevels; ++level) n.magnitude[std::size_t(level)] = float(levelGradient(level));
+    NormalTerms n{map ? map->code.get() : nullptr, map ? map->level.get() : nullptr, table, levelMagnitudes()};
     const double pixelMm = camera.projection == Projection::orthographic
                                ? camera.pixelSize
                                : camera.pixelSize * norm(camera.target - camera.eye);
@@ -240,15 +250,16 @@ struct PixelRay {
     }
     bool operator()(float hu, Float4 p) {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
+        // The sample's cell, where its gradient row or its normal-map shading is read.
+        Float4 fr{0, 0, 0, 0};
+        const Int4 c = kGradient || (kShade && f->normals.codes) ? f->sampler.cell(p, fr) : Int4{0, 0, 0, 0};
         int b = f->bin(hu);
-        if constexpr (kGradient) b += int(f->rows(f->sampler.nearestVoxel(p)));
+        if constexpr (kGradient) b += int(f->rows(f->sampler.nearestVoxel(c, fr)));
         const Float4 e = f->table[b];
         if constexpr (kShade) {
             if (e[3] == 1) return true;
             Float4 lit, spec;
             if (f->normals.codes) {
-                Float4 fr;
-                const Int4 c = f->sampler.cell(p, fr);  // before `fr` is read
                 const Float4 zero{0, 0, 0, 0};
                 f->normals.four(UInt4{0, 0, 0, 0} + unsigned(f->sampler.offset(c)), zero + fr[0], zero + fr[1],
                                 zero + fr[2], lit, spec);
