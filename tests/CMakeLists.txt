@@ -23,14 +23,17 @@ add_executable(cbrtf_tests
   tf_design_test.cpp
   tf_test.cpp
   tf_exchange_test.cpp
+  tf_exchange_paraview2d_test.cpp
   server_test.cpp
   hardening_test.cpp
   image_index_test.cpp
   ${PROJECT_SOURCE_DIR}/tests/support/synthetic_profiles.cpp
 )
-# The tests reach into SQLite (to corrupt KBs), httplib (as the server's client) and OpenCV
-# (to check preprocessing) themselves: no module passes them on.
-target_link_libraries(cbrtf_tests PRIVATE cbrtf_app GTest::gtest_main SQLite::SQLite3 PkgConfig::HTTPLIB ${OpenCV_LIBS})
+# The tests reach into SQLite (to corrupt KBs), httplib (as the server's client), OpenCV
+# (to check preprocessing) and expat (to read a ParaView state back) themselves: no module
+# passes them on.
+target_link_libraries(cbrtf_tests PRIVATE cbrtf_app GTest::gtest_main SQLite::SQLite3 PkgConfig::HTTPLIB ${OpenCV_LIBS}
+  EXPAT::EXPAT)
 target_include_directories(cbrtf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(TEST_OPENCV_ISYSTEM "")
 foreach(dir ${OpenCV_INCLUDE_DIRS})

@@ -454,6 +454,9 @@ ApiResponse ServerApi::exportTf(const std::string& body) const {
             case TfFormat::paraview: r.body = toParaViewJson(tf), file = "tf-paraview.json"; break;
             case TfFormat::cbrtf: r.body = formatTransferFunctionJson(tf), file = "tf.json"; break;
             case TfFormat::slicerPresets: throw Error("cbrtf does not write Slicer presets files", "format");
+            case TfFormat::paraview2d:
+                throw Error("a ParaView 2D TF is made for one volume's ranges: write it with cbrtf tf export --volume",
+                            "format");
         }
         r.headers = {{"Content-Disposition", "attachment; filename=\"" + file + "\""}};
         // What the file could not hold (a 2D TF in a 1D format), for the page to say.

@@ -1,6 +1,7 @@
 // `cbrtf render` (a DVR PNG of a volume with a TF), `cbrtf tf optimise` (visibility tuning
 // of any TF), `cbrtf tf export` (Slicer / ParaView files) and `cbrtf tf presets` (the
 // presets of a Slicer presets file).
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -108,9 +109,34 @@ void runTfPresets(const fs::path& file) {
 
 struct TfExportOptions {
     fs::path tf, out;
-    std::string format;  // slicer-vp, slicer-vp-json, paraview, cbrtf; empty: from the file name
+    std::string format;  // slicer-vp, slicer-vp-json, paraview, paraview-2d, cbrtf; empty: from the file name
+    fs::path volume;     // paraview-2d only: the volume the 2D TF is made for
+    std::string array = ParaViewVolume{}.array;
     bool force = false;
 };
+
+// What ParaView maps a 2D TF over and how it samples it (tf_exchange.h, "ParaView 2D").
+ParaViewVolume paraViewVolumeOf(const CtVolume& ct, const std::string& array) {
+    const auto [lo, hi] = std::minmax_element(ct.voxels.begin(), ct.voxels.end());
+    const Vec3& s = ct.geom.spacing;
+    return {array, *lo, *hi, (s.x + s.y + s.z) / 3, paraViewSampleDistance({s.x, s.y, s.z}, ct.geom.dims)};
+}
+
+void runTfExport(const TfExportOptions& o) {
+    const TfFormat format = o.format.empty() ? tfFormatForPath(o.out) : parseTfFormat(o.format);
+    if ((format == TfFormat::paraview2d) != !o.volume.empty())
+        throw Error(o.volume.empty() ? "the paraview-2d format is made for one volume: give it with --volume"
+                                     : "--volume is for the paraview-2d format only",
+                    "--volume");
+    const TransferFunction tf = importTransferFunction(o.tf);
+    if (format == TfFormat::paraview2d) {
+        requireNewOutput(o.out, o.force);  // before reading the volume
+        exportParaView2d(tf, paraViewVolumeOf(readCtVolume(o.volume), o.array), o.out, o.force);
+        return;
+    }
+    if (const auto warning = exportTransferFunction(tf, o.out, format, o.force))
+        warn(*warning + " (" + o.out.string() + ")");
+}
 
 constexpr const char* kTfHelp =
     "TF file: cbrtf JSON, Slicer .vp / .vp.json, a Slicer presets file as presets.xml#NAME, or ParaView JSON";
@@ -123,7 +149,8 @@ void addTfCommands(CLI::App& app) {
     render->add_option("--volume", rc->volume, "the CT")->required();
     render->add_option("--tf", rc->tf, kTfHelp)->required();
     render->add_option("--tf-format", rc->tfFormat,
-                       "cbrtf, slicer-vp, slicer-vp-json, slicer-presets or paraview (default: detected)");
+                       "cbrtf, slicer-vp, slicer-vp-json, slicer-presets or paraview (default: detected; paraview-2d "
+                       "states are written only)");
     render->add_option("--azimuth", rc->camera.azimuthDeg,
                        "degrees about the superior axis (90: from the patient's left; default: the body's default "
                        "view, anterior or, for a thin slab, from below)")
@@ -158,17 +185,20 @@ void addTfCommands(CLI::App& app) {
     auto* tf = app.add_subcommand("tf", "transfer-function files");
     tf->require_subcommand(1);
     auto te = std::make_shared<TfExportOptions>();
-    auto* exportCmd = tf->add_subcommand("export", "convert a TF to 3D Slicer (.vp, .vp.json) or ParaView JSON");
+    auto* exportCmd = tf->add_subcommand(
+        "export", "convert a TF to 3D Slicer (.vp, .vp.json), ParaView JSON or a ParaView 2D TF state (.pvsm)");
     exportCmd->add_option("--tf", te->tf, kTfHelp)->required();
     exportCmd->add_option("--out", te->out, "file to write")->required();
-    exportCmd->add_option("--format", te->format, "slicer-vp, slicer-vp-json, paraview or cbrtf (default: from --out's name)");
+    exportCmd->add_option("--format", te->format,
+                          "slicer-vp, slicer-vp-json, paraview, paraview-2d or cbrtf (default: from --out's name; "
+                          ".pvsm is paraview-2d)");
+    exportCmd->add_option("--volume", te->volume,
+                          "paraview-2d: the volume ParaView will render (the file is made for its range of "
+                          "values, spacing and size)");
+    exportCmd->add_option("--array", te->array, "paraview-2d: the name ParaView gives the volume's array")
+        ->capture_default_str();
     exportCmd->add_flag("--force", te->force, "replace an existing file");
-    exportCmd->callback([te] {
-        const auto warning =
-            exportTransferFunction(importTransferFunction(te->tf), te->out,
-                                   te->format.empty() ? tfFormatForPath(te->out) : parseTfFormat(te->format), te->force);
-        if (warning) warn(*warning + " (" + te->out.string() + ")");
-    });
+    exportCmd->callback([te] { runTfExport(*te); });
     auto to = std::make_shared<TfOptimiseOptions>();
     auto* optimise = tf->add_subcommand("optimise", "tune a TF's apex opacities to visibility targets (anterior view)");
     optimise->add_option("--volume", to->volume, "the CT")->required();

@@ -538,29 +538,35 @@ std::string tfFormatName(TfFormat f) {
         case TfFormat::slicerVpJson: return "slicer-vp-json";
         case TfFormat::slicerPresets: return "slicer-presets";
         case TfFormat::paraview: return "paraview";
+        case TfFormat::paraview2d: return "paraview-2d";
     }
     return "cbrtf";
 }
 
 TfFormat parseTfFormat(const std::string& name) {
-    for (const TfFormat f :
-         {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::slicerPresets, TfFormat::paraview})
+    for (const TfFormat f : {TfFormat::cbrtf, TfFormat::slicerVp, TfFormat::slicerVpJson, TfFormat::slicerPresets,
+                             TfFormat::paraview, TfFormat::paraview2d})
         if (tfFormatName(f) == name) return f;
-    throw Error("unknown TF format '" + name + "' (cbrtf, slicer-vp, slicer-vp-json, slicer-presets, paraview)");
+    throw Error("unknown TF format '" + name +
+                "' (cbrtf, slicer-vp, slicer-vp-json, slicer-presets, paraview, paraview-2d)");
 }
 
 TfFormat tfFormatForPath(const fs::path& path) {
     const std::string name = lower(path.filename().string());
     if (endsWith(name, ".vp") || endsWith(name, ".txt")) return TfFormat::slicerVp;
     if (endsWith(name, ".vp.json")) return TfFormat::slicerVpJson;
+    if (endsWith(name, ".pvsm")) return TfFormat::paraview2d;
     return TfFormat::cbrtf;
 }
 
 TfFormat detectTfFormat(const fs::path& path, const std::string& text) {
     if (const TfFormat byName = tfFormatForPath(path); byName != TfFormat::cbrtf) return byName;
     const auto first = text.find_first_not_of(" \t\r\n");
-    if (endsWith(lower(path.filename().string()), ".xml") || (first != std::string::npos && text[first] == '<'))
-        return TfFormat::slicerPresets;
+    const bool xml = first != std::string::npos && text[first] == '<';
+    if (xml && (text.find("<GenericParaViewApplication") != std::string::npos ||
+                text.find("<ServerManagerState") != std::string::npos))
+        return TfFormat::paraview2d;
+    if (endsWith(lower(path.filename().string()), ".xml") || xml) return TfFormat::slicerPresets;
     const json j = json::parse(text, nullptr, false);
     if (j.is_array() || (j.is_object() && j.contains("RGBPoints"))) return TfFormat::paraview;
     if (j.is_object() && j.contains("volumeProperties")) return TfFormat::slicerVpJson;
@@ -732,6 +738,160 @@ TransferFunction fromParaViewJson(const std::string& text, const std::string& wh
     return fromCurves(std::move(c), name, where);
 }
 
+namespace {
+
+// vtkPVTransferFunction2DBox draws a box into a 128-texel square, alpha Gaussian about the
+// middle with sigma = GaussianSigmaFactor (30) / 100 of the texture's size.
+constexpr double kBoxSigma = 0.3;
+// A band over every gradient reaches this many image heights beyond either edge.
+constexpr double kFlatReach = 10;
+
+// The mean of the box's Gaussian factor over [lo, hi] (the part of the box inside the
+// image), the box spanning [boxLo, boxHi] along the same axis.
+double gaussianMean(double boxLo, double boxHi, double lo, double hi) {
+    const double size = boxHi - boxLo, centre = (boxLo + boxHi) / 2;
+    const double u0 = (lo - centre) / size, u1 = (hi - centre) / size, k = 1 / (kBoxSigma * std::sqrt(2.0));
+    return kBoxSigma * std::sqrt(std::acos(-1.0) / 2) * (std::erf(u1 * k) - std::erf(u0 * k)) / (u1 - u0);
+}
+
+void validateParaViewVolume(const ParaViewVolume& v, const std::string& where) {
+    if (v.array.empty()) throw Error("the ParaView array name is empty", where);
+    const bool finite = std::isfinite(v.huMin) && std::isfinite(v.huMax) && std::isfinite(v.meanSpacingMm) &&
+                        std::isfinite(v.sampleDistanceMm);
+    if (!finite || !(v.huMax > v.huMin))
+        throw Error("the volume's range of values (" + num(v.huMin) + " .. " + num(v.huMax) + ") is empty", where);
+    if (!(v.meanSpacingMm > 0) || !(v.sampleDistanceMm > 0))
+        throw Error("the volume's spacing or sample distance is not > 0", where);
+}
+
+// tf's 1D union at gradient g: each component restricted to the HU intervals it owns at g
+// (dropped where it owns none there), its opacities times its gradient factor at g.
+std::optional<TransferFunction> sliceAtGradient(const TransferFunction& tf, double g) {
+    TransferFunction slice;
+    for (const TfComponent& c : tf.components) {
+        TfComponent s = c;
+        s.owned.clear();
+        for (const OwnedRegion& o : c.owned)
+            if (o.gradientLo <= g && g < o.gradientHi) s.owned.push_back({o.lo, o.hi});
+        if (!c.owned.empty() && s.owned.empty()) continue;
+        const double factor = gradientFactor(c, g);
+        for (TfPoint& p : s.points) p.opacity *= factor;
+        s.gradientOpacity.clear();
+        slice.components.push_back(std::move(s));
+    }
+    if (slice.components.empty()) return std::nullopt;
+    return slice;
+}
+
+// The gradients (HU/mm) where tf's gradient dimension changes its rule, from 0 to `top`.
+std::vector<double> bandEdges(const TransferFunction& tf, double top) {
+    std::vector<double> edges{0, top};
+    for (const TfComponent& c : tf.components) {
+        for (const OwnedRegion& o : c.owned)
+            for (const double g : {o.gradientLo, o.gradientHi}) edges.push_back(g);
+        for (const GradientOpacityPoint& p : c.gradientOpacity) edges.push_back(p.gradient);
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::remove_if(edges.begin(), edges.end(), [top](double g) { return !(g >= 0 && g <= top); }),
+                edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    return edges;
+}
+
+std::string xmlAttribute(const std::string& s) {
+    std::string out;
+    for (const char c : s) {
+        switch (c) {
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            default: out += c;
+        }
+    }
+    return out;
+}
+
+// One ServerManagerState property of numbers, as ParaView writes them.
+std::string stateProperty(const std::string& name, const std::vector<double>& values) {
+    std::string s = "      <Property name=\"" + name + "\" id=\"1." + name + "\" number_of_elements=\"" +
+                    std::to_string(values.size()) + "\">\n";
+    for (std::size_t i = 0; i < values.size(); ++i)
+        s += "        <Element index=\"" + std::to_string(i) + "\" value=\"" + num(values[i]) + "\"/>\n";
+    return s + "      </Property>\n";
+}
+
+}  // namespace
+
+double paraViewGradientTop(const ParaViewVolume& v) { return 0.25 * (v.huMax - v.huMin) / v.meanSpacingMm; }
+
+double paraViewSampleDistance(const std::array<double, 3>& spacingMm, const std::array<int, 3>& dims) {
+    const double cells = double(dims[0] - 1) * double(dims[1] - 1) * double(dims[2] - 1);
+    const double perAxis = std::pow(cells, 0.333);  // VTK's own 0.333
+    const double half = (spacingMm[0] + spacingMm[1] + spacingMm[2]) / 6;
+    return perAxis < 100 ? half * (0.01 + 0.99 * perAxis / 100) : half;
+}
+
+std::vector<ParaViewBox> paraView2dBoxes(const TransferFunction& tf, const ParaViewVolume& v, const std::string& where) {
+    validateTransferFunction(tf, where);
+    validateParaViewVolume(v, where);
+    const double top = paraViewGradientTop(v);
+    const double column = (v.huMax - v.huMin) / kParaView2dImage[0];
+    const std::vector<double> edges = bandEdges(tf, top);
+    std::vector<ParaViewBox> boxes;
+    for (std::size_t b = 0; b + 1 < edges.size(); ++b) {
+        const double g0 = edges[b], g1 = edges[b + 1];
+        const auto slice = sliceAtGradient(tf, (g0 + g1) / 2);
+        if (!slice) continue;
+        // Mirrored at an edge of the image, so the Gaussian peaks there (see the header).
+        const bool fromZero = g0 == 0, toTop = g1 == top;
+        const double boxLo = fromZero && toTop ? -kFlatReach * top : fromZero ? -g1 : g0;
+        const double boxHi = fromZero && toTop ? (kFlatReach + 1) * top : toTop ? 2 * top - g0 : g1;
+        const double yMean = gaussianMean(boxLo, boxHi, g0, g1);
+        const std::vector<TfCurvePoint> curve = unionCurve(*slice);
+        for (std::size_t i = 0; i + 1 < curve.size(); ++i) {
+            const TfCurvePoint &p = curve[i], &q = curve[i + 1];
+            const double a = p.value.opacity, c = q.value.opacity;
+            // ParaView draws nothing of a box narrower than a column.
+            if (a + c == 0 || q.hu - p.hu < column || q.hu <= v.huMin || p.hu >= v.huMax) continue;
+            const double xMean = gaussianMean(p.hu, q.hu, std::max(p.hu, v.huMin), std::min(q.hu, v.huMax));
+            const double perSample = 1 - std::pow(1 - (a + c) / 2, v.sampleDistanceMm);  // cbrtf's is per mm
+            ParaViewBox box{p.hu, boxLo, q.hu - p.hu, boxHi - boxLo, {}, std::min(1.0, perSample / (xMean * yMean))};
+            // Linear colour and opacity: the colour's mean weighted by the opacity.
+            for (int k = 0; k < 3; ++k)
+                box.colour[k] = (p.value.colour[k] * (2 * a + c) + q.value.colour[k] * (a + 2 * c)) / (3 * (a + c));
+            boxes.push_back(box);
+        }
+    }
+    return boxes;
+}
+
+std::string toParaView2dState(const TransferFunction& tf, const ParaViewVolume& v, const std::string& where) {
+    std::vector<double> values;
+    for (const ParaViewBox& b : paraView2dBoxes(tf, v, where))
+        values.insert(values.end(),
+                      {b.hu, b.gradient, b.width, b.height, b.colour[0], b.colour[1], b.colour[2], b.alpha});
+    std::string s = "<GenericParaViewApplication>\n  <ServerManagerState version=\"5.11.0\">\n";
+    // No TF name here: a comment cannot hold every name ("--").
+    s += "    <!-- cbrtf's 2D TF for a volume of values " + num(v.huMin) + " .. " + num(v.huMax) + ", mean spacing " +
+         num(v.meanSpacingMm) + " mm, sampled every " + num(v.sampleDistanceMm) + " mm -->\n";
+    s += "    <Proxy group=\"transfer_2d_functions\" type=\"TransferFunction2D\" id=\"1\" servers=\"21\">\n";
+    s += stateProperty("AutomaticRescaleRangeMode", {-1});  // "Never": the boxes are in the volume's units
+    s += stateProperty("Boxes", values);
+    s += stateProperty("OutputDimensions", {double(kParaView2dImage[0]), double(kParaView2dImage[1])});
+    s += stateProperty("Range", {v.huMin, v.huMax, 0, paraViewGradientTop(v)});
+    s += stateProperty("ScalarRangeInitialized", {1});
+    s += "    </Proxy>\n    <ProxyCollection name=\"transfer_2d_functions\">\n";
+    s += "      <Item id=\"1\" name=\"" + xmlAttribute(v.array) + ".TransferFunction2D\" logname=\"tf2d-for-" +
+         xmlAttribute(v.array) + "\"/>\n";
+    s += "    </ProxyCollection>\n  </ServerManagerState>\n</GenericParaViewApplication>\n";
+    return s;
+}
+
+void exportParaView2d(const TransferFunction& tf, const ParaViewVolume& v, const fs::path& path, bool force) {
+    writeTextFileAtomically(path, toParaView2dState(tf, v, path.string()), force);
+}
+
 std::optional<std::string> exportWarning(const TransferFunction& tf, TfFormat format) {
     validateTransferFunction(tf);
     const std::string written = ": the file holds the TF projected to 1D, with gradient opacity 1";
@@ -746,6 +906,7 @@ std::optional<std::string> exportWarning(const TransferFunction& tf, TfFormat fo
         case TfFormat::paraview:
             if (hasGradientDimension(tf)) return "ParaView's colour-map JSON has no gradient dimension" + written;
             break;
+        case TfFormat::paraview2d: break;
     }
     return std::nullopt;
 }
@@ -761,6 +922,8 @@ std::optional<std::string> exportTransferFunction(const TransferFunction& tf, co
             throw Error("cbrtf does not write Slicer presets files; write a .vp (slicer-vp), which Slicer loads",
                         path.string());
         case TfFormat::paraview: text = toParaViewJson(tf); break;
+        case TfFormat::paraview2d:
+            throw Error("a ParaView 2D TF is made for one volume's ranges: give the volume (--volume)", path.string());
     }
     writeTextFileAtomically(path, text, force);
     return exportWarning(tf, format);
@@ -791,6 +954,8 @@ TransferFunction transferFunctionOf(const LoadedFile& f) {
             return tf;
         }
         case TfFormat::paraview: return fromParaViewJson(f.text, f.where);
+        case TfFormat::paraview2d:
+            throw Error("cbrtf writes ParaView state files (paraview-2d) but does not read them", f.where);
     }
     throw Error("unknown TF format", f.where);
 }
