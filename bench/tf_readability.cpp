@@ -11,7 +11,9 @@
 // Writes DIR/README.md and, for each volume's first line, DIR/<volume>_<style>.png and the
 // whole design as DIR/<volume>_<style>.json (design_json.h, as `query --report` writes it).
 //   tf_readability KB OUT_DIR LINES_PER_VOLUME DATA...
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -27,6 +29,7 @@
 #include "design/view.h"
 #include "render/normal_map.h"
 #include "render/raycaster.h"
+#include "rays/profile_sampling.h"
 #include "retrieval/line_evaluation.h"
 #include "volume/dataset.h"
 #include "volume/structures.h"
@@ -50,6 +53,10 @@ struct Variant {
 const std::vector<Variant> kVariants{{"paper", TentStyle::paper, false},
                                      {"readable", TentStyle::readable, false},
                                      {"2D", TentStyle::readable, true}};
+const char* const kMeasures[] = {"own colour", "purity", "focused share"};
+// Own colour and purity of two references beside the variants (their tallies follow the
+// variants'): the readable TF from the line's true labels, and the volume's histograms.
+const char* const kReferences[] = {"true labels", "volume's histograms"};
 
 struct VariantTally {
     std::map<std::string, Tally> perSoi;
@@ -91,6 +98,76 @@ void score(const TransferFunction& tf, const LabelledVolume& v, const std::uint8
     }
 }
 
+// Each label's voxel counts per 1 HU bin of one volume, for the reference ownership below.
+struct LabelHistograms {
+    static constexpr int kLo = -1100, kBins = 4200;
+    std::vector<std::vector<std::uint64_t>> counts;  // [label][bin]
+    std::vector<std::uint64_t> totals;               // [label]
+};
+
+LabelHistograms labelHistograms(const LabelledVolume& v, std::size_t labels) {
+    LabelHistograms h{std::vector<std::vector<std::uint64_t>>(labels, std::vector<std::uint64_t>(LabelHistograms::kBins)),
+                      std::vector<std::uint64_t>(labels)};
+    for (std::size_t i = 0; i < v.ct.voxels.size(); ++i) {
+        const std::size_t label = v.labels.voxels[i];
+        if (label >= labels) continue;
+        const int bin = std::clamp(int(std::floor(v.ct.voxels[i])) - LabelHistograms::kLo, 0, LabelHistograms::kBins - 1);
+        ++h.counts[label][std::size_t(bin)];
+        ++h.totals[label];
+    }
+    return h;
+}
+
+// The ownership rule of the readable style with this volume's own label histograms in place
+// of the tents: each intensity goes to the SOI of `tf` (or the rival `other`) whose
+// normalised histogram is highest there, and is drawn when an SOI owns it. What the rule
+// reaches with perfect knowledge of the volume's intensities: the ceiling that overlap
+// leaves to any 1D TF drawn this way.
+void scoreReference(const TransferFunction& tf, const LabelHistograms& h, const SoiVocabulary& vocab, VariantTally& tally) {
+    std::vector<std::size_t> rivals;  // the TF's SOIs, then `other`
+    for (const TfComponent& c : tf.components)
+        if (const auto l = vocab.find(c.name); l && h.totals[*l] > 0) rivals.push_back(*l);
+    const std::size_t sois = rivals.size();
+    if (h.totals[SoiVocabulary::kOther] > 0) rivals.push_back(SoiVocabulary::kOther);
+    std::vector<std::uint64_t> own(sois, 0), drawn(sois, 0);
+    for (int bin = 0; bin < LabelHistograms::kBins; ++bin) {
+        std::size_t best = rivals.size();
+        double density = 0;
+        for (std::size_t r = 0; r < rivals.size(); ++r) {
+            const double d = double(h.counts[rivals[r]][std::size_t(bin)]) / double(h.totals[rivals[r]]);
+            if (d > density) density = d, best = r;
+        }
+        if (best >= sois) continue;
+        own[best] += h.counts[rivals[best]][std::size_t(bin)];
+        for (const auto& label : h.counts) drawn[best] += label[std::size_t(bin)];
+    }
+    for (std::size_t r = 0; r < sois; ++r) {
+        Tally& t = tally.perSoi[vocab.names[rivals[r]]];
+        t.ownColour += double(own[r]) / double(h.totals[rivals[r]]);
+        t.purity += drawn[r] ? double(own[r]) / double(drawn[r]) : 0;
+        ++t.tfs;
+    }
+}
+
+// The readable style's initial TF for the same SOIs from the line's own labels (the
+// volume's, at each sample's nearest voxel) instead of those label transfer gave it: what
+// the tents would be with a perfect label transfer. Its opacities are all positive where
+// its tents are, as the optimised TF's are (the optimiser keeps targets visible).
+TransferFunction trueLabelTf(const QueryContext& c, const LabelledVolume& v, const TfDesign& d) {
+    const RayProfile& ray = d.query.ray.profile;
+    const std::size_t n = ray.intensity.size();
+    std::vector<std::uint8_t> labels(n);
+    for (std::size_t k = 0; k < n; ++k) {
+        const double t = n > 1 ? double(k) / double(n - 1) : 0;
+        labels[k] = sampleNearest(v.labels, ray.entryVoxel + (ray.exitVoxel - ray.entryVoxel) * t);
+    }
+    const SoiVocabulary& vocab = c.retriever->kb().vocab;
+    const std::vector<Tent> tents = tentsFromLabelledSamples(ray.intensity, labels, d.query.sois, vocab, c.kbStats);
+    const std::optional<Tent> tissue =
+        tissueTent(ray.intensity, labels, SoiVocabulary::kOther, vocab.names[SoiVocabulary::kOther], c.kbStats, {});
+    return styledTentTf(tents, tissue, TentStyle::readable);
+}
+
 std::string reasonKind(const std::string& reason) {
     for (const char* k : {"inside", "drawn as", "no voxel", "at most", "fills", "compete", "evaluation"})
         if (reason.find(k) != std::string::npos) return k;
@@ -117,10 +194,11 @@ int main(int argc, char** argv) {
         for (int a = 4; a < argc; ++a) {
             const fs::path data = argv[a];
             std::vector<VariantTally>& tallies = byData[data.filename().string()];
-            tallies.resize(kVariants.size());
+            tallies.resize(kVariants.size() + 2);  // and the two references
             for (const CaseSpec& spec : discoverCases(data)) {
                 const LabelledVolume v = loadCase(spec, vocab, StructureTable::defaults());
                 const NormalMap gradients = buildNormalMap(v.ct);
+                const LabelHistograms histograms = labelHistograms(v, vocab.size());
                 const std::vector<UserLine> drawn = userLines(v.labels, vocab, lines, 1);
                 std::fprintf(stderr, "tf_readability: %s, %zu lines\n", v.name.c_str(), drawn.size());
                 pictures += "| " + v.name;
@@ -142,6 +220,11 @@ int main(int argc, char** argv) {
                             continue;
                         }
                         score(d.optimised.tf, v, gradients.level.get(), vocab, tally);
+                        if (variant.style == TentStyle::readable && !variant.gradient) {
+                            score(trueLabelTf(context, v, d), v, gradients.level.get(), vocab,
+                                  tallies[kVariants.size()]);
+                            scoreReference(d.optimised.tf, histograms, vocab, tallies[kVariants.size() + 1]);
+                        }
                         tally.targets += d.optimised.outcomes.size();
                         for (const TargetOutcome& t : d.optimised.outcomes)
                             if (!t.met) ++tally.missed, ++tally.reasons[reasonKind(t.reason)];
@@ -190,19 +273,29 @@ int main(int argc, char** argv) {
               "towards the KB where samples are few or narrow, coloured feet, overlaps resolved by intensity. "
               "*2D*: the readable tents with overlaps resolved by intensity and gradient magnitude (`query "
               "--tf-2d`). *Focused*: the same initial TF optimised again with each of its SOIs in turn at a "
-              "target of 0.8 (the others sharing 0.2); the mean share that SOI reaches.\n\n";
+              "target of 0.8 (the others sharing 0.2); the mean share that SOI reaches. Two references for "
+              "the readable TF, each over the same SOIs: *true labels*, its tents from the line's own labels "
+              "(the volume's, at each sample) instead of label transfer's, so what a perfect label transfer "
+              "would give; *volume's histograms*, its ownership rule with the volume's own label histograms "
+              "(1 HU bins) in place of the tents, so each intensity goes to the SOI (or `other`) whose voxels "
+              "are likeliest there: what overlap leaves to a 1D TF drawn by that rule.\n\n";
         auto mean = [](double v, std::size_t n) { return n ? v / double(n) : 0.0; };
         for (const auto& [data, perVariant] : byData) {
             md << "## " << data << "\n\n| SOI | TFs |";
-            for (const char* what : {"own colour", "purity", "focused share"})
-                for (const Variant& var : kVariants) md << " " << what << ", " << var.name << " |";
+            // own colour and purity also for the references; focused shares per variant only
+            auto columns = [&](std::size_t what) { return kVariants.size() + (what < 2 ? 2 : 0); };
+            for (std::size_t what = 0; what < 3; ++what)
+                for (std::size_t k = 0; k < columns(what); ++k)
+                    md << " " << kMeasures[what] << ", "
+                       << (k < kVariants.size() ? kVariants[k].name.c_str() : kReferences[k - kVariants.size()]) << " |";
             md << "\n|---|---|";
-            for (std::size_t c = 0; c < 3 * kVariants.size(); ++c) md << "---|";
+            for (std::size_t what = 0; what < 3; ++what)
+                for (std::size_t k = 0; k < columns(what); ++k) md << "---|";
             md << "\n";
             std::map<std::string, int> names;
             for (const VariantTally& t : perVariant)
                 for (const auto& [name, unused] : t.perSoi) names[name] = 1;
-            std::vector<double> sums(3 * kVariants.size(), 0);
+            std::vector<double> sums(3 * kVariants.size() + 4, 0);  // per column
             int counted = 0;
             char cell[64];
             for (const auto& [name, unused] : names) {
@@ -212,8 +305,9 @@ int main(int argc, char** argv) {
                     md << (k ? " / " : "") << (it == perVariant[k].perSoi.end() ? 0 : it->second.tfs);
                 }
                 md << " |";
+                std::size_t column = 0;
                 for (std::size_t what = 0; what < 3; ++what)
-                    for (std::size_t k = 0; k < kVariants.size(); ++k) {
+                    for (std::size_t k = 0; k < columns(what); ++k) {
                         double v = 0;
                         if (what < 2) {
                             const auto it = perVariant[k].perSoi.find(name);
@@ -223,7 +317,7 @@ int main(int argc, char** argv) {
                             const auto it = perVariant[k].focused.find(name);
                             if (it != perVariant[k].focused.end()) v = mean(it->second.first, it->second.second);
                         }
-                        sums[what * kVariants.size() + k] += v;
+                        sums[column++] += v;
                         std::snprintf(cell, sizeof cell, " %.3f |", v);
                         md << cell;
                     }
