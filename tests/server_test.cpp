@@ -472,6 +472,8 @@ TEST_F(ServerTest, ExportGivesAnAttachment) {
         EXPECT_FALSE(r->body.empty());
     }
     expectError(post("/api/export", {{"tf", tf}, {"format", "blender"}}), 400, "format");
+    // A ParaView 2D state is made for one volume, which an export request does not name.
+    expectError(post("/api/export", {{"tf", tf}, {"format", "paraview-2d"}}), 400, "cbrtf tf export --volume");
 }
 
 // Each exported file read back by /api/import gives a TF that exports to the same bytes
