@@ -58,10 +58,12 @@ void BM_DtwPruned(benchmark::State& state) {
         sum.valueBound += s.valueBound;
         sum.abandoned += s.abandoned;
         sum.computed += s.computed;
+        sum.staircases += s.staircases;
     }
     state.counters["valueBound"] = benchmark::Counter(double(sum.valueBound), benchmark::Counter::kAvgIterations);
     state.counters["abandoned"] = benchmark::Counter(double(sum.abandoned), benchmark::Counter::kAvgIterations);
     state.counters["computed"] = benchmark::Counter(double(sum.computed), benchmark::Counter::kAvgIterations);
+    state.counters["staircases"] = benchmark::Counter(double(sum.staircases), benchmark::Counter::kAvgIterations);
 }
 
 void BM_Ed(benchmark::State& state) {

@@ -87,6 +87,7 @@ void BM_ExhaustiveDtwBaseline(benchmark::State& state) {
 
 // The pruned DTW search alone, on the query lines' profiles (sampled once), with where its
 // candidates went per query: the part of a DTW-only query that the KB's size drives.
+// Arguments: threads, and k (a query keeps kConfidenceMatches, 10).
 void BM_PrunedDtwSearch(benchmark::State& state) {
     Fixture* f = fixture();
     if (!f) {
@@ -100,20 +101,22 @@ void BM_PrunedDtwSearch(benchmark::State& state) {
     std::size_t i = 0;
     for (auto _ : state) {
         PruneStats s;
-        benchmark::DoNotOptimize(search.search(profiles[i++ % profiles.size()], 5, {}, &s));
+        benchmark::DoNotOptimize(search.search(profiles[i++ % profiles.size()], std::size_t(state.range(1)), {}, &s));
         total.abandoned += s.abandoned;
         total.computed += s.computed;
         total.valueBound += s.valueBound;
+        total.staircases += s.staircases;
     }
     const double n = double(state.iterations());
     state.counters["computed"] = double(total.computed) / n;
     state.counters["abandoned"] = double(total.abandoned) / n;
     state.counters["bounded"] = double(total.valueBound) / n;
+    state.counters["staircases"] = double(total.staircases) / n;
 }
 
 }  // namespace
 
-BENCHMARK(BM_PrunedDtwSearch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_PrunedDtwSearch)->Args({1, 5})->Args({2, 5})->Args({1, 10})->Args({2, 10})->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TwoStageQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_FusedQueryWithCnn)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_DtwQuery)->Unit(benchmark::kMillisecond)->Iterations(48)->Repetitions(5)->ReportAggregatesOnly(true);

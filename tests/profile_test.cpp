@@ -416,6 +416,56 @@ TEST(ProfileBounds, BoundsNeverExceedTheDistance) {
     }
 }
 
+// Stretched and noisy copies, the way an oblique line samples the tissues of an
+// axis-aligned KB ray over a longer or shorter length.
+std::vector<Profile> obliqueLike(const std::vector<Profile>& from, std::uint64_t seed) {
+    std::mt19937 rng{std::uint32_t(seed)};
+    std::uniform_real_distribution<double> stretch(0.6, 1.7);
+    std::normal_distribution<float> noise(0, 15);
+    std::vector<Profile> out;
+    for (const Profile& p : from) {
+        Profile q = resampleLinear(p, std::max<std::size_t>(2, std::size_t(double(p.size()) * stretch(rng))));
+        for (float& v : q) v += noise(rng);
+        out.push_back(q);
+    }
+    return out;
+}
+
+TEST(ProfileBounds, StaircaseIsAnUpperBoundToTheBit) {
+    std::mt19937 rng(21);
+    std::vector<Profile> p = ctProfiles(40, 22, 20, 260);
+    const std::vector<Profile> oblique = obliqueLike(p, 23);
+    p.insert(p.end(), oblique.begin(), oblique.end());
+    for (int k = 0; k < 16; ++k) p.push_back(k % 2 ? randomProfile(rng, 1 + k) : levelProfile(rng, 1 + 3 * k));
+    for (int radius : {-1, 8}) {
+        const DtwOptions options{DtwObjective::exact, radius};
+        for (std::size_t k = 0; k < p.size(); ++k) {
+            const Profile& q = p[k];
+            const Profile& c = p[(k * 11 + 5) % p.size()];
+            const std::string what = "pair " + std::to_string(k) + " radius " + std::to_string(radius);
+            const double d = dtwDistance(q, c, options);
+            const StaircasePath staircase = dtwStaircase(q, c, options);
+            EXPECT_GE(staircase.distance, d) << what;
+            EXPECT_EQ(dtwDistance(q, c, options, staircase), d) << what;
+            EXPECT_EQ(dtwDistance(q, c, options, {kInf, kInf}), d) << what;
+            CellFloors floors;
+            cellFloors(sortProfile(q), sortProfile(c), floors);
+            // Exactly the staircase path below tau, nothing at or above it.
+            for (double f : {0.5, 0.99, 0.999999, 1.0, 1.000001, 1.01, 2.0}) {
+                const StaircasePath below = staircaseBelow(q, c, floors, staircase.distance * f, options);
+                if (below.distance < kInf) {
+                    EXPECT_EQ(below.cost, staircase.cost) << what << " tau factor " << f;
+                    EXPECT_EQ(below.distance, staircase.distance) << what << " tau factor " << f;
+                    EXPECT_LE(below.distance, staircase.distance * f * (1 + 1e-12)) << what << " tau factor " << f;
+                } else {
+                    EXPECT_LE(f, 1.0) << what << " lost below tau factor " << f;
+                }
+            }
+            EXPECT_EQ(staircaseBelow(q, c, floors, kInf, options).cost, staircase.cost) << what;
+        }
+    }
+}
+
 TEST(ProfileBounds, FloorsAreTheRowAndColumnMinima) {
     std::mt19937 rng(11);
     for (int trial = 0; trial < 20; ++trial) {
@@ -531,6 +581,33 @@ TEST(ProfileSearch, PrunedEqualsExhaustiveOnMixedLengths) {
                 for (const IdFilter& filter : {IdFilter{}, even})
                     ASSERT_EQ(pruned.searchKnn(queries[qi], k, filter), exhaustive.searchKnn(queries[qi], k, filter))
                         << "query " << qi << " k " << k << " radius " << radius;
+    }
+}
+
+TEST(ProfileSearch, PrunedEqualsExhaustiveOnObliqueLikeQueries) {
+    // Queries with no close neighbour in the KB, where tau falls slowly and most candidates
+    // reach the staircase round; k as a query keeps (10) and beyond.
+    std::vector<Profile> kb = ctProfiles(300, 41, 60, 320);
+    kb.push_back(kb[7]);
+    const ProfileStore store = storeOf(kb);
+    std::vector<Profile> queries = obliqueLike(ctProfiles(10, 42, 60, 320), 43);
+    const std::vector<Profile> stretchedKb = obliqueLike({kb[7], kb[150]}, 44);
+    queries.insert(queries.end(), stretchedKb.begin(), stretchedKb.end());
+    for (int radius : {-1, 20}) {
+        const DtwOptions options{DtwObjective::exact, radius};
+        for (int threads : {1, 2}) {
+            const ExhaustiveSearch exhaustive(store, {ProfileMetric::dtw, options, 0}, threads);
+            const PrunedDtwSearch pruned(store, options, threads);
+            for (std::size_t qi = 0; qi < queries.size(); ++qi)
+                for (std::size_t k : {std::size_t(1), std::size_t(10), std::size_t(40)}) {
+                    PruneStats stats;
+                    ASSERT_EQ(pruned.search(queries[qi], k, {}, &stats), exhaustive.searchKnn(queries[qi], k))
+                        << "query " << qi << " k " << k << " radius " << radius << " threads " << threads;
+                    EXPECT_EQ(stats.valueBound + stats.abandoned + stats.computed, stats.allowed);
+                    EXPECT_GE(stats.computed, std::min(k, kb.size()));
+                    EXPECT_LE(stats.computed, stats.staircases);
+                }
+        }
     }
 }
 

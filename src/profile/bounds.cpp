@@ -237,5 +237,13 @@ bool dtwExceeds(std::span<const float> query, std::span<const float> candidate, 
     return dtwkernel::penalisedMinExceeds(g, lambda, t * kLo * kLo + lambda * dLo, floors.row, floors.col);
 }
 
+StaircasePath staircaseBelow(std::span<const float> query, std::span<const float> candidate,
+                             const CellFloors& floors, double tau, const DtwOptions& options) {
+    const dtwkernel::Grid g = dtwkernel::makeGrid(query, candidate, options.bandRadius);
+    const double k = g.longestPath(), least = tau * k;
+    const double cost = dtwkernel::leastStaircaseBelow(g, least * least, floors.row, floors.col);
+    return {cost, cost < kInf ? std::sqrt(cost) / k : kInf};  // as distances.cpp divides
+}
+
 }  // namespace cbr
 

@@ -72,4 +72,9 @@ double leastDistance(const ValueBound& bound);
 bool dtwExceeds(std::span<const float> query, std::span<const float> candidate, const CellFloors& floors, double tau,
                 const DtwOptions& options);
 
+// dtwStaircase(query, candidate, options) to the bit when its distance is below tau, else
+// a path of infinite cost and distance; abandons as soon as it can.
+StaircasePath staircaseBelow(std::span<const float> query, std::span<const float> candidate,
+                             const CellFloors& floors, double tau, const DtwOptions& options);
+
 }  // namespace cbr

@@ -69,9 +69,10 @@ double ratioDistance(const PathSummary& p, int longestPath) {
 
 class ExactSearch {
 public:
-    ExactSearch(const Grid& g, const ValueBound& bound, const CellFloors& floors)
+    // `staircase`: dtwkernel::leastStaircase(g).
+    ExactSearch(const Grid& g, const ValueBound& bound, const CellFloors& floors, double staircase)
         : g_(g), bound_(bound), floors_(floors), longest_(g.longestPath()) {
-        best_ = {{0, dtwkernel::leastStaircase(g)}, kStaircase, kStaircase};
+        best_ = {{0, staircase}, kStaircase, kStaircase};
         bestDistance_ = ratioDistance(best_.path, longest_);
         hull_.push_back(best_);
         settled_.push_back(false);
@@ -231,6 +232,24 @@ double edDistance(std::span<const float> query, std::span<const float> candidate
     return std::sqrt(sum);
 }
 
+StaircasePath dtwStaircase(std::span<const float> query, std::span<const float> candidate,
+                           const DtwOptions& options) {
+    const Grid g = dtwkernel::makeGrid(query, candidate, options.bandRadius);
+    const double cost = dtwkernel::leastStaircase(g);
+    return {cost, ratioDistance({0, cost}, g.longestPath())};
+}
+
+double dtwDistance(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
+                   const StaircasePath& staircase) {
+    if (options.objective != DtwObjective::exact) return dtwDistance(query, candidate, options);
+    const Grid g = dtwkernel::makeGrid(query, candidate, options.bandRadius);
+    CellFloors floors;
+    cellFloors(sortProfile(query), sortProfile(candidate), floors);
+    const double cost = staircase.cost < kStaircase ? staircase.cost : dtwkernel::leastStaircase(g);
+    const Vertex v = ExactSearch(g, valueBound(query, candidate, floors), floors, cost).run();
+    return ratioDistance(v.path, g.longestPath());
+}
+
 DtwResult dtw(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
               bool withPath) {
     const Grid g = dtwkernel::makeGrid(query, candidate, options.bandRadius);
@@ -239,7 +258,7 @@ DtwResult dtw(std::span<const float> query, std::span<const float> candidate, co
     Vertex v{};
     if (options.objective == DtwObjective::exact) {
         cellFloors(sortProfile(query), sortProfile(candidate), floors);
-        v = ExactSearch(g, valueBound(query, candidate, floors), floors).run();
+        v = ExactSearch(g, valueBound(query, candidate, floors), floors, dtwkernel::leastStaircase(g)).run();
     } else {
         v = {dtwkernel::penalisedMinBelow(g, 0, kStaircase, {}, {}, moves)->path, 0, kStaircase};
     }

@@ -52,4 +52,21 @@ inline double dtwDistance(std::span<const float> query, std::span<const float> c
     return dtw(query, candidate, options).distance;
 }
 
+// A least-cost staircase path (no diagonal steps) within the band: its cost S, summed as
+// the exact search sums it, and sqrt(S)/K. The exact search starts from this path and only
+// ever improves on it, so `distance` is never below the exact objective's dtwDistance with
+// the same band, to the bit; on CT-like pairs it is within about 1% of it.
+struct StaircasePath {
+    double cost = 0, distance = 0;
+};
+
+StaircasePath dtwStaircase(std::span<const float> query, std::span<const float> candidate,
+                           const DtwOptions& options = {});
+
+// The exact objective's dtwDistance, to the bit, given the pair's staircase path
+// (dtwStaircase, or staircaseBelow of bounds.h), which the exact search would otherwise
+// compute first; one of infinite cost stands for "not known".
+double dtwDistance(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
+                   const StaircasePath& staircase);
+
 }  // namespace cbr

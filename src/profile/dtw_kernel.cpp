@@ -265,6 +265,18 @@ bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::sp
 
 double leastStaircase(const Grid& g) { return pass<false, false>(g, kInf, kInf, {}, {}, nullptr); }
 
+// Equal to the bit: every value is a float sum along one path, in path order, as in
+// leastStaircase, and dropping cells only removes paths, so the result is never below
+// leastStaircase's. A least staircase path of a cost below `threshold` has, at each of its
+// cells, a value plus rest of at most its cost (the floors bound the rest of its cells; a
+// staircase path pays one cell per row and column entered) up to rounding of a relative
+// 1e-13 or so, which the margin covers, so it stays live and the result is its cost.
+double leastStaircaseBelow(const Grid& g, double threshold, std::span<const double> rowFloor,
+                           std::span<const double> colFloor) {
+    const double value = pass<false, true>(g, kInf, threshold * (1 + 1e-9), rowFloor, colFloor, nullptr);
+    return value < threshold ? value : kInf;
+}
+
 std::vector<std::pair<int, int>> pathFromMoves(const Grid& g, const std::vector<std::uint8_t>& moves) {
     const int m = g.cols();
     std::vector<std::pair<int, int>> path;

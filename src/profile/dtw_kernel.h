@@ -61,6 +61,11 @@ bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::sp
 // recording moves.
 double leastStaircase(const Grid& g);
 
+// leastStaircase(g) when that is below `threshold`, else infinity, dropping cells as
+// penalisedMinBelow does (lambda infinity) against threshold (1 + 1e-9).
+double leastStaircaseBelow(const Grid& g, double threshold, std::span<const double> rowFloor,
+                           std::span<const double> colFloor);
+
 std::vector<std::pair<int, int>> pathFromMoves(const Grid& g, const std::vector<std::uint8_t>& moves);
 
 }  // namespace cbr::dtwkernel

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <limits>
+#include <mutex>
 #include <string>
 #include <utility>
 
@@ -72,11 +73,33 @@ void checkSetup(const ProfileStore& store) {
         if (store[id].empty()) throw Error("profile " + std::to_string(id) + " is empty", "ProfileStore");
 }
 
-void lowerTo(std::atomic<double>& shared, double value) {
-    double seen = shared.load(std::memory_order_relaxed);
-    while (value < seen && !shared.compare_exchange_weak(seen, value, std::memory_order_relaxed)) {
+// One query's state shared by the threads: the k least exact distances and the k least
+// upper bounds found so far, each list one entry per id. Either list's k-th value, once it
+// has k entries, is at least the k-th distance of the collection (k candidates are no
+// farther), and so is tau, the smaller of the two: a candidate proven farther than tau is
+// not among the k nearest, and one at tau or nearer is never pruned.
+class Progress {
+public:
+    explicit Progress(std::size_t k) : exact_(k), upper_(k) {}
+    double tau() const { return tau_.load(std::memory_order_relaxed); }
+    void offerUpper(const Neighbour& n) { offer(upper_, n); }
+    void offerExact(const Neighbour& n) { offer(exact_, n); }
+    std::vector<Neighbour> nearest() const {
+        std::vector<Neighbour> all = exact_.items();
+        std::sort(all.begin(), all.end(), nearer);
+        return all;
     }
-}
+
+private:
+    void offer(TopK& list, const Neighbour& n) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        list.offer(n);
+        tau_.store(std::min(exact_.kth(), upper_.kth()), std::memory_order_relaxed);
+    }
+    std::mutex mutex_;
+    TopK exact_, upper_;
+    std::atomic<double> tau_{kInf};
+};
 
 }  // namespace
 
@@ -131,11 +154,13 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
                                                PruneStats* stats) const {
     checkQuery(query);
     const std::vector<std::size_t> ids = allowedIds(store_.size(), allow);
+    if (stats) *stats = {ids.size(), ids.size(), 0, 0, 0};
+    if (k == 0) return {};
     const SortedProfile sortedQuery = sortProfile(query);
     const ValueHistogram queryBins = valueHistogram(query, binning_);
 
     // Histogram bounds first, so that the scan meets the likely neighbours early and can
-    // stop at the first bound beyond the k-th distance.
+    // stop at the first bound beyond tau.
     std::vector<std::pair<double, std::size_t>> order(ids.size());
     parallelFor(threads_, threads_, [&](std::size_t t) {
         for (std::size_t p = t; p < ids.size(); p += threads_) {
@@ -145,39 +170,70 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
     });
     std::sort(order.begin(), order.end());
 
-    std::vector<TopK> parts(threads_, TopK(k));
+    Progress progress(k);
     std::vector<PruneStats> counts(threads_);
-    std::atomic<double> kth{k == 0 ? -kInf : kInf};
+    struct Left {
+        StaircasePath staircase;
+        std::size_t id;
+        bool operator<(const Left& o) const {
+            return staircase.distance < o.staircase.distance || (staircase.distance == o.staircase.distance && id < o.id);
+        }
+    };
+    std::vector<std::vector<Left>> found(threads_);
+    // Proven farther than tau: the candidate cannot be among the k nearest.
+    auto farther = [&](std::size_t id, double tau, CellFloors& floors) {
+        cellFloors(sortedQuery, sorted_[id], floors);
+        return dtwExceeds(query, store_[id], floors, tau, options_);
+    };
+    // Scan: the staircase path of each candidate that the bounds leave, an upper bound that
+    // tightens tau almost as the exact distance would, for a fraction of its cost.
     std::atomic<std::size_t> next{0};
     parallelFor(threads_, threads_, [&](std::size_t t) {
         CellFloors floors;
         for (std::size_t p; (p = next.fetch_add(1, std::memory_order_relaxed)) < order.size();) {
             const auto [bound, id] = order[p];
-            const double tau = kth.load(std::memory_order_relaxed);
+            const double tau = progress.tau();
             if (bound > tau * kBoundSlack) break;  // and so are all later bounds
-            const std::span<const float> candidate = store_[id];
-            if (tau < kInf) {
-                cellFloors(sortedQuery, sorted_[id], floors);
-                if (dtwExceeds(query, candidate, floors, tau, options_)) {
-                    ++counts[t].abandoned;
-                    continue;
-                }
+            if (tau < kInf && farther(id, tau, floors)) {
+                ++counts[t].abandoned;
+                continue;
             }
-            parts[t].offer({id, dtwDistance(query, candidate, options_)});
+            // Only one below tau tightens it; an infinite one means "not known" below.
+            const StaircasePath staircase = tau < kInf ? staircaseBelow(query, store_[id], floors, tau, options_)
+                                                       : dtwStaircase(query, store_[id], options_);
+            if (staircase.distance < kInf) progress.offerUpper({id, staircase.distance});
+            found[t].push_back({staircase, id});
+        }
+    });
+    // The candidates left, nearest upper bound first, against the final tau of the scan,
+    // lowered further by each exact distance. One whose upper bound is at most tau cannot
+    // be proven farther, so it goes straight to the exact search.
+    std::vector<Left> left;
+    for (const auto& f : found) left.insert(left.end(), f.begin(), f.end());
+    std::sort(left.begin(), left.end());
+    next = 0;
+    parallelFor(threads_, threads_, [&](std::size_t t) {
+        CellFloors floors;
+        for (std::size_t p; (p = next.fetch_add(1, std::memory_order_relaxed)) < left.size();) {
+            const auto& [staircase, id] = left[p];
+            const double tau = progress.tau();
+            if (staircase.distance > tau && farther(id, tau, floors)) {
+                ++counts[t].abandoned;
+                continue;
+            }
+            progress.offerExact({id, dtwDistance(query, store_[id], options_, staircase)});
             ++counts[t].computed;
-            lowerTo(kth, parts[t].kth());
         }
     });
     if (stats) {
-        *stats = {};
-        stats->allowed = ids.size();
         for (const PruneStats& c : counts) {
             stats->abandoned += c.abandoned;
             stats->computed += c.computed;
         }
+        stats->staircases = left.size();
         stats->valueBound = ids.size() - stats->abandoned - stats->computed;
     }
-    return merged(parts, k);
+    return progress.nearest();
 }
 
 }  // namespace cbr

@@ -73,15 +73,20 @@ private:
 // Where the pruned search's candidates went.
 struct PruneStats {
     std::size_t allowed = 0;
-    std::size_t valueBound = 0;  // never looked at again: their value bound exceeded the k-th distance
+    std::size_t valueBound = 0;  // never looked at again: their value bound exceeded tau
     std::size_t abandoned = 0;   // the penalised programme proved them farther
     std::size_t computed = 0;    // full exact distance
+    std::size_t staircases = 0;  // upper bounds computed (not a fate: abandoned or computed later)
 };
 
-// Exact DTW (DtwObjective::exact, any band) with the bounds of bounds.h: candidates go in
-// ascending order of their histogram value bound, the scan stops at the first bound above
-// the k-th distance found, and the abandoning test runs before each full distance. Threads
-// share the k-th distance, which only ever prunes candidates proven farther than k others.
+// Exact DTW (DtwObjective::exact, any band) with the bounds of bounds.h, in two rounds
+// around tau, the k-th least of the upper bounds and exact distances found so far (which k
+// candidates are no farther than). First candidates go in ascending order of their
+// histogram value bound, the scan stops at the first bound above tau, the abandoning test
+// drops those proven farther, and each one left gets its staircase distance, an upper bound
+// within about 1% of its distance that costs one dynamic programme instead of several.
+// Then the ones left, nearest upper bound first, meet the abandoning test again with the
+// final tau, which leaves few more than k for the full exact distance. Threads share tau.
 // Keeps sorted samples and a value histogram per candidate (about 9 bytes a sample).
 class PrunedDtwSearch final : public ProfileSearch {
 public:
