@@ -593,6 +593,7 @@ TEST(ProfileSearch, PrunedEqualsExhaustiveOnObliqueLikeQueries) {
     std::vector<Profile> queries = obliqueLike(ctProfiles(10, 42, 60, 320), 43);
     const std::vector<Profile> stretchedKb = obliqueLike({kb[7], kb[150]}, 44);
     queries.insert(queries.end(), stretchedKb.begin(), stretchedKb.end());
+    std::size_t staircaseRounds = 0, exactRounds = 0;
     for (int radius : {-1, 20}) {
         const DtwOptions options{DtwObjective::exact, radius};
         for (int threads : {1, 2}) {
@@ -605,10 +606,15 @@ TEST(ProfileSearch, PrunedEqualsExhaustiveOnObliqueLikeQueries) {
                         << "query " << qi << " k " << k << " radius " << radius << " threads " << threads;
                     EXPECT_EQ(stats.valueBound + stats.abandoned + stats.computed, stats.allowed);
                     EXPECT_GE(stats.computed, std::min(k, kb.size()));
-                    EXPECT_LE(stats.computed, stats.staircases);
+                    if (stats.staircases > 0) {  // the first candidate, and some of the staircase round's
+                        EXPECT_LE(stats.computed, stats.staircases + 1);
+                    }
+                    ++(stats.staircases > 0 ? staircaseRounds : exactRounds);
                 }
         }
     }
+    EXPECT_GT(staircaseRounds, 0u);  // both kinds of scan ran
+    EXPECT_GT(exactRounds, 0u);
 }
 
 TEST(ProfileSearch, BandedPrunedEqualsBandedExhaustive) {

@@ -20,6 +20,12 @@ constexpr double kBoundSlack = 1 + 1e-9;
 // Enough bins that tissue classes fall apart (about 32 HU over a CT's range), few enough
 // that a histogram bound costs a fraction of a microsecond.
 constexpr int kValueBins = 128;
+// How close the first candidate's staircase distance must be to its distance for the
+// staircase round: a staircase path costs about a third of an exact search, but the looser
+// tau costs the abandoning tests more. Oblique lines against the 3840-ray KB mostly give
+// 1.00-1.09 (a few 1.2-1.7), the synthetic near neighbours of profile_bench 2.4-5.3 and one
+// 1.097, whose staircase round ran 20% more instructions than the exact one.
+constexpr double kCloseStaircase = 1.05;
 
 bool nearer(const Neighbour& a, const Neighbour& b) {
     return a.distance < b.distance || (a.distance == b.distance && a.id < b.id);
@@ -185,9 +191,24 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
         cellFloors(sortedQuery, sorted_[id], floors);
         return dtwExceeds(query, store_[id], floors, tau, options_);
     };
-    // Scan: the staircase path of each candidate that the bounds leave, an upper bound that
-    // tightens tau almost as the exact distance would, for a fraction of its cost.
-    std::atomic<std::size_t> next{0};
+    // Scan: each candidate that the bounds leave gets its staircase path, an upper bound
+    // that tightens tau almost as the exact distance would for a fraction of its cost, when
+    // staircase paths are close to the distances: far neighbours, as oblique lines have
+    // among axis-aligned rays. Near neighbours' best paths take many diagonal steps, their
+    // staircase paths are far longer and costlier, and tau must come from exact distances.
+    // The first candidate, computed both ways, tells which kind the query has.
+    bool byStaircase = false;
+    std::size_t start = 0;
+    if (!order.empty()) {
+        const std::size_t id = order[0].second;
+        const StaircasePath staircase = dtwStaircase(query, store_[id], options_);
+        const double distance = dtwDistance(query, store_[id], options_, staircase);
+        progress.offerExact({id, distance});
+        ++counts[0].computed;
+        byStaircase = staircase.distance <= distance * kCloseStaircase;
+        start = 1;
+    }
+    std::atomic<std::size_t> next{start};
     parallelFor(threads_, threads_, [&](std::size_t t) {
         CellFloors floors;
         for (std::size_t p; (p = next.fetch_add(1, std::memory_order_relaxed)) < order.size();) {
@@ -196,6 +217,11 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
             if (bound > tau * kBoundSlack) break;  // and so are all later bounds
             if (tau < kInf && farther(id, tau, floors)) {
                 ++counts[t].abandoned;
+                continue;
+            }
+            if (!byStaircase) {
+                progress.offerExact({id, dtwDistance(query, store_[id], options_)});
+                ++counts[t].computed;
                 continue;
             }
             // Only one below tau tightens it; an infinite one means "not known" below.

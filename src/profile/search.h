@@ -84,9 +84,10 @@ struct PruneStats {
 // candidates are no farther than). First candidates go in ascending order of their
 // histogram value bound, the scan stops at the first bound above tau, the abandoning test
 // drops those proven farther, and each one left gets its staircase distance, an upper bound
-// within about 1% of its distance that costs one dynamic programme instead of several.
-// Then the ones left, nearest upper bound first, meet the abandoning test again with the
-// final tau, which leaves few more than k for the full exact distance. Threads share tau.
+// that costs one dynamic programme instead of several (when the first candidate's is within
+// 5% of its distance, as with far neighbours; otherwise its exact distance at once). Then
+// the ones left, nearest upper bound first, meet the abandoning test again with the final
+// tau, which leaves few more than k for the full exact distance. Threads share tau.
 // Keeps sorted samples and a value histogram per candidate (about 9 bytes a sample).
 class PrunedDtwSearch final : public ProfileSearch {
 public:
