@@ -32,20 +32,6 @@ const CtVolume& cubeVolume() {
     return v;
 }
 
-// The bench TF's LUT in the 16 gradient rows of a 2D LUT: the 1D frame's image, at the
-// cost of finding each sample's row.
-TransferLut sameInEveryRow(const TransferLut& flat) {
-    TransferLut lut = flat;
-    lut.gradientRows = kLutGradientRows;
-    lut.rgba.clear();
-    lut.component.clear();
-    for (std::size_t r = 0; r < lut.gradientRows; ++r) {
-        lut.rgba.insert(lut.rgba.end(), flat.rgba.begin(), flat.rgba.end());
-        lut.component.insert(lut.component.end(), flat.component.begin(), flat.component.end());
-    }
-    return lut;
-}
-
 // The bench TF with a gradient opacity on every tent (a third of its opacity inside
 // tissue, all of it from 40 HU/mm on, at borders): a 2D TF as a user would make one.
 TransferLut gradientLut() {

@@ -47,6 +47,18 @@ TransferFunction tentTf(const std::vector<BenchTent>& tents) {
 
 TransferLut tentLut(const std::vector<BenchTent>& tents) { return toLut(tentTf(tents)); }
 
+TransferLut sameInEveryRow(const TransferLut& flat) {
+    TransferLut lut = flat;
+    lut.gradientRows = kLutGradientRows;
+    lut.rgba.clear();
+    lut.component.clear();
+    for (std::size_t r = 0; r < lut.gradientRows; ++r) {
+        lut.rgba.insert(lut.rgba.end(), flat.rgba.begin(), flat.rgba.end());
+        lut.component.insert(lut.component.end(), flat.component.begin(), flat.component.end());
+    }
+    return lut;
+}
+
 CameraSpec benchCameraSpec(int size) {
     CameraSpec s;
     s.width = s.height = size;

@@ -28,6 +28,9 @@ std::vector<BenchTent> benchTents(float apexScale = 1);
 // -1024..3071, each bin owned by the tent with the larger opacity there.
 TransferFunction tentTf(const std::vector<BenchTent>& tents);
 TransferLut tentLut(const std::vector<BenchTent>& tents);
+// A 1D LUT repeated in every one of the 16 gradient rows of a 2D LUT: the 1D frame's image,
+// at the cost of finding each sample's row.
+TransferLut sameInEveryRow(const TransferLut& flat);
 
 // Anterior orthographic view zoomed so the volume's width fills the image.
 CameraSpec benchCameraSpec(int size);

@@ -11,6 +11,13 @@
 //                                  median wall-clock milliseconds with and without a prebuilt
 //                                  RenderCache (unshaded), with it (shaded), the median CPU
 //                                  time of all threads with it, and the cache's build time
+//   render_frame once DIR KIND     one frame of KIND (unshaded, shaded, own or smooth: as in
+//                                  `render`; rows: unshaded, the TF in every row of a 2D
+//                                  LUT, render_bench's Dvr2DSameRows) with a prebuilt
+//                                  RenderCache, inside
+//                                  renderOnce() and on one thread (callgrind's toggle counts
+//                                  the thread that enters it), for instruction counts:
+//                                  valgrind --tool=callgrind --toggle-collect='*renderOnce*'
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -143,6 +150,28 @@ void renderFrame(const fs::path& dir, int runs) {
                 medianMs(ownMs), medianMs(ownCpu), medianMs(smoothMs), medianMs(smoothCpu), cacheMs, o.stepMm, runs);
 }
 
+// Kept out of line so that callgrind can count this frame alone.
+[[gnu::noinline]] RgbImage renderOnce(const CtVolume& ct, const RenderCache& cache, const TransferLut& lut,
+                                      const Camera& cam, const RenderOptions& o) {
+    return renderDvr(ct, cache, lut, cam, o);
+}
+
+void renderOneFrame(const fs::path& dir, const std::string& kind) {
+    RenderOptions o;
+    o.stepMm = stepOf(dir / "camera.txt");
+    o.shading = kind != "unshaded" && kind != "rows";
+    o.threads = 1;
+    if (kind == "own") o.coarseVoxelPixels = INFINITY;
+    if (kind == "smooth") o.smoothNormals = true;
+    if (kind != "unshaded" && kind != "shaded" && kind != "own" && kind != "smooth" && kind != "rows")
+        throw std::runtime_error("KIND must be unshaded, shaded, own, smooth or rows, not " + kind);
+    const CtVolume ct = readCtVolume(dir / "volume.mhd");
+    const RenderCache cache = buildRenderCache(ct);
+    const TransferLut lut = kind == "rows" ? sameInEveryRow(tentLut(benchTents())) : tentLut(benchTents());
+    const RgbImage im = renderOnce(ct, cache, lut, makeCamera(ct.geom, benchCameraSpec(kSize)), o);
+    writePng(im, dir / ("once_" + kind + ".png"));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -150,6 +179,10 @@ int main(int argc, char** argv) {
     try {
         if (mode == "write" && (argc == 3 || argc == 4)) {
             writeFrameInputs(argv[2], argc == 4 ? std::stod(argv[3]) : 0);
+            return 0;
+        }
+        if (mode == "once" && argc == 4) {
+            renderOneFrame(argv[2], argv[3]);
             return 0;
         }
         if (mode == "render" && argc == 4) {
@@ -160,6 +193,6 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "render_frame: error: %s\n", e.what());
         return 1;
     }
-    std::fprintf(stderr, "usage: render_frame write DIR [STEP_MM] | render_frame render DIR RUNS\n");
+    std::fprintf(stderr, "usage: render_frame write DIR [STEP_MM] | render DIR RUNS | once DIR KIND\n");
     return 2;
 }

@@ -762,52 +762,59 @@ TEST(RenderDvr, NearestVoxelNormalsShadeLikeSmoothOnes) {
 }
 
 TEST(RenderDvr, NormalMapShadingBlendsAcrossVoxelsCoarseOnScreen) {
-    // The lit sphere's smooth edge stored in 3 mm slices, each spanning about 6 pixels: the
-    // nearest voxel's normal shades it in bands a slice tall; blending the shading of the
-    // slices either side follows the gradient interpolated at each sample far more closely.
-    CtVolume ct(makeGeometry({80, 80, 14}, {0.5, 0.5, 3}), -1000);
-    for (int k = 0; k < 14; ++k)
-        for (int j = 0; j < 80; ++j)
-            for (int i = 0; i < 80; ++i) {
-                const double r = norm(Vec3{0.5 * (i - 39.5), 0.5 * (j - 39.5), 3 * (k - 6.5)});
-                ct.at(i, j, k) = float(300 - 1300 * std::clamp((r - 12) / 4, 0.0, 1.0));
-            }
-    CameraSpec s;
-    s.width = s.height = 64;
-    const Camera cam = makeCamera(ct.geom, s);
-    ASSERT_GT(3 / cam.pixelSize, 4);
-    ASSERT_LT(0.5 / cam.pixelSize, 1.5) << "only the slices are coarse on screen";
-    const TransferLut lut = boxLut(0, 700, 0.9f, {0.4f, 0.4f, 0.4f});
-    RenderOptions blended, nearest, smooth;
-    nearest.coarseVoxelPixels = INFINITY;
-    smooth.smoothNormals = true;
-    const RgbImage a = renderDvr(ct, lut, cam, blended), b = renderDvr(ct, lut, cam, nearest),
-                   reference = renderDvr(ct, lut, cam, smooth);
-    auto steps = [&](const RgbImage& x) {  // RMS of vertical pixel-to-pixel changes
-        double sum = 0;
-        for (int j = 1; j < x.height; ++j)
-            for (int i = 0; i < x.width; ++i) {
-                const double d = double(x.pixel(i, j)[0]) - x.pixel(i, j - 1)[0];
-                sum += d * d;
-            }
-        return std::sqrt(sum / (x.width * (x.height - 1)));
-    };
-    std::printf("mean difference from smooth normals (0..255): nearest %.2f, blended %.2f\n", meanChannelDifference(b, reference),
-                meanChannelDifference(a, reference));
-    std::printf("RMS of vertical pixel steps: nearest %.2f, blended %.2f, smooth %.2f\n", steps(b), steps(a),
-                steps(reference));
-    EXPECT_LT(meanChannelDifference(a, reference), 0.6 * meanChannelDifference(b, reference));
-    EXPECT_LT(std::abs(steps(a) - steps(reference)), 0.5 * std::abs(steps(b) - steps(reference))) << "no terraces";
-    RenderOptions unskipped = blended, oneThread = blended;
-    unskipped.emptySpaceSkipping = false;
-    oneThread.threads = 1;
-    EXPECT_EQ(renderDvr(ct, lut, cam, unskipped).rgb, a.rgb) << "a sample blends alone as in a group of four";
-    EXPECT_EQ(renderDvr(ct, lut, cam, oneThread).rgb, a.rgb);
-    // Seen small, no voxel spans 1.5 pixels, and the default is the nearest voxel's shading.
-    s.width = s.height = 16;
-    const Camera small = makeCamera(ct.geom, s);
-    ASSERT_LT(3 / small.pixelSize, 1.5);
-    EXPECT_EQ(renderDvr(ct, lut, small, blended).rgb, renderDvr(ct, lut, small, nearest).rgb);
+    // The lit sphere's smooth edge stored in 3 mm voxels along some axes, each spanning about
+    // 6 pixels: the nearest voxel's normal shades it in bands a voxel wide; blending the
+    // shading of the voxels either side follows the gradient interpolated at each sample far
+    // more closely. Slices alone (the renderer's fast path), then columns (x, seen across the
+    // front view), then both.
+    for (const Vec3 spacing : {Vec3{0.5, 0.5, 3}, Vec3{3, 0.5, 0.5}, Vec3{3, 0.5, 3}}) {
+        SCOPED_TRACE(::testing::Message() << "spacing " << spacing.x << " x " << spacing.y << " x " << spacing.z);
+        const std::array<int, 3> dims{int(40 / spacing.x), int(40 / spacing.y), int(40 / spacing.z)};
+        CtVolume ct(makeGeometry(dims, spacing), -1000);
+        for (int k = 0; k < dims[2]; ++k)
+            for (int j = 0; j < dims[1]; ++j)
+                for (int i = 0; i < dims[0]; ++i) {
+                    const Vec3 p{spacing.x * (i - 0.5 * (dims[0] - 1)), spacing.y * (j - 0.5 * (dims[1] - 1)),
+                                 spacing.z * (k - 0.5 * (dims[2] - 1))};
+                    ct.at(i, j, k) = float(300 - 1300 * std::clamp((norm(p) - 12) / 4, 0.0, 1.0));
+                }
+        CameraSpec s;
+        s.width = s.height = 64;
+        const Camera cam = makeCamera(ct.geom, s);
+        ASSERT_GT(3 / cam.pixelSize, 4);
+        ASSERT_LT(0.5 / cam.pixelSize, 1.5) << "only the 3 mm axes are coarse on screen";
+        const TransferLut lut = boxLut(0, 700, 0.9f, {0.4f, 0.4f, 0.4f});
+        RenderOptions blended, nearest, smooth;
+        nearest.coarseVoxelPixels = INFINITY;
+        smooth.smoothNormals = true;
+        const RgbImage a = renderDvr(ct, lut, cam, blended), b = renderDvr(ct, lut, cam, nearest),
+                       reference = renderDvr(ct, lut, cam, smooth);
+        auto steps = [&](const RgbImage& x) {  // RMS of pixel-to-pixel changes, across and down
+            double sum = 0;
+            for (int j = 1; j < x.height; ++j)
+                for (int i = 1; i < x.width; ++i) {
+                    const double down = double(x.pixel(i, j)[0]) - x.pixel(i, j - 1)[0];
+                    const double across = double(x.pixel(i, j)[0]) - x.pixel(i - 1, j)[0];
+                    sum += down * down + across * across;
+                }
+            return std::sqrt(sum / (2.0 * (x.width - 1) * (x.height - 1)));
+        };
+        std::printf("mean difference from smooth normals (0..255): nearest %.2f, blended %.2f\n",
+                    meanChannelDifference(b, reference), meanChannelDifference(a, reference));
+        std::printf("RMS of pixel steps: nearest %.2f, blended %.2f, smooth %.2f\n", steps(b), steps(a), steps(reference));
+        EXPECT_LT(meanChannelDifference(a, reference), 0.6 * meanChannelDifference(b, reference));
+        EXPECT_LT(std::abs(steps(a) - steps(reference)), 0.5 * std::abs(steps(b) - steps(reference))) << "no terraces";
+        RenderOptions unskipped = blended, oneThread = blended;
+        unskipped.emptySpaceSkipping = false;
+        oneThread.threads = 1;
+        EXPECT_EQ(renderDvr(ct, lut, cam, unskipped).rgb, a.rgb) << "a sample blends alone as in a group of four";
+        EXPECT_EQ(renderDvr(ct, lut, cam, oneThread).rgb, a.rgb);
+        // Seen small, no voxel spans 1.5 pixels, and the default is the nearest voxel's shading.
+        s.width = s.height = 16;
+        const Camera small = makeCamera(ct.geom, s);
+        ASSERT_LT(3 / small.pixelSize, 1.5);
+        EXPECT_EQ(renderDvr(ct, lut, small, blended).rgb, renderDvr(ct, lut, small, nearest).rgb);
+    }
 }
 
 TEST(RenderSampler, GradientIsCentralDifferencesOfTheInterpolant) {

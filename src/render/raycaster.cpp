@@ -40,6 +40,17 @@ std::vector<Float4> premultipliedTable(const TransferLut& lut, double stepMm) {
     return t;
 }
 
+using Bytes16 = std::uint8_t __attribute__((vector_size(16)));
+
+// a > b ? a : b per lane, in one instruction where the compiler would not find it.
+inline Float4 maxLanes(Float4 a, Float4 b) {
+#if defined(__x86_64__)
+    return Float4(_mm_max_ps(__m128(a), __m128(b)));
+#else
+    return a > b ? a : b;
+#endif
+}
+
 // Headlight shading: the Phong factors of samples from their gradients. Gradient and light
 // are taken into physical space (index components over the spacing; the index axes are
 // orthonormal there); where the field is flat and no normal exists, |cos| is 1.
@@ -111,22 +122,43 @@ ShadeTable shadeTable(const Material& m, const std::vector<float>& powTable, Vec
 // terraces. The blend weights each voxel by its trilinear weight times its gradient's
 // magnitude, as interpolating the gradients themselves would: a voxel at the faint edge of a
 // boundary has a direction of little meaning, which equal weights would let darken the
-// boundary in lines. Blending terms (not normals) keeps the cost per corner to four loads:
-// the voxel's code and level, and their entries in the frame's tables.
+// boundary in lines. Blending terms (not normals) keeps the cost per corner to three loads:
+// the voxel's code and level, and the code's entry in the frame's table.
 struct NormalTerms {
-    const std::uint16_t* codes = nullptr;  // the NormalMap's; null: smooth normals
+    const std::uint16_t* codes = nullptr;  // the NormalMap's
     const std::uint8_t* levels = nullptr;  // its gradient levels, where an axis blends
     const ShadeTable* table = nullptr;
-    const float* magnitude = nullptr;      // HU/mm per gradient level (levelMagnitudes)
     int blended = 0;                       // how many axes blend
     std::array<int, 3> axis{0, 0, 0};      // which, the first `blended`
-    std::array<unsigned, 3> snap{0, 0, 0};  // per axis, the stride to the upper voxel where it snaps to the nearest (0 where it blends)
+    bool slicesOnly = false;               // only z blends: the usual case, slices coarser than rows
+    // per axis, the stride to the upper voxel where it snaps to the nearest (0 where it
+    // blends), in every lane: one operand, not a load and a broadcast per use
+    std::array<UInt4, 3> snap{};
     std::array<unsigned, 8> corner{};       // per blended corner (bit j: upper along axis[j]), its offset from the lower one
 
     // The terms of four samples in cells with lower-corner voxel indices `offset` and
     // fractions (fx, fy, fz): lane for lane, the same arithmetic for one sample as for four.
     void four(UInt4 offset, Float4 fx, Float4 fy, Float4 fz, Float4& lit, Float4& spec) const {
         const Float4 half{0.5f, 0.5f, 0.5f, 0.5f}, one{1, 1, 1, 1};
+        if (slicesOnly) {  // two voxels a slice apart, the axes fixed so that nothing goes through memory
+            const UInt4 base = offset + (UInt4(fx >= half) & snap[0]) + (UInt4(fy >= half) & snap[1]);
+            UInt4 s0, s1;
+            Bytes16 l0{}, l1{};  // each level in the low byte of its lane: an insert from memory
+            for (int k = 0; k < 4; ++k) {  // each lane's index taken out of its register once
+                const std::size_t v0 = base[k], v1 = v0 + corner[1];
+                s0[k] = table->terms[codes[v0]];
+                s1[k] = table->terms[codes[v1]];
+                l0[4 * k] = levels[v0];
+                l1[4 * k] = levels[v1];
+            }
+            const Float4 w0 = (one - fz) * weights(Int4(l0)), w1 = fz * weights(Int4(l1));
+            const Float4 inverse = one / (w0 + w1);
+            lit = (w0 * __builtin_convertvector(Int4(s0 & 0xFFFF), Float4) +
+                   w1 * __builtin_convertvector(Int4(s1 & 0xFFFF), Float4)) * inverse * table->scale[0];
+            spec = (w0 * __builtin_convertvector(Int4(s0 >> 16), Float4) +
+                    w1 * __builtin_convertvector(Int4(s1 >> 16), Float4)) * inverse * table->scale[1];
+            return;
+        }
         const UInt4 base = offset + (UInt4(fx >= half) & snap[0]) + (UInt4(fy >= half) & snap[1]) +
                            (UInt4(fz >= half) & snap[2]);
         if (blended == 0) {
@@ -136,28 +168,12 @@ struct NormalTerms {
             return;
         }
         const std::array<Float4, 3> f{fx, fy, fz};
-        if (blended == 1) {  // the usual case, slices coarser than rows: two voxels, without the loops
-            UInt4 s0, s1;
-            Float4 m0, m1;
-            for (int k = 0; k < 4; ++k) {  // each lane's index taken out of its register once
-                const std::size_t v0 = base[k], v1 = v0 + corner[1];
-                s0[k] = table->terms[codes[v0]];
-                s1[k] = table->terms[codes[v1]];
-                m0[k] = magnitude[levels[v0]];
-                m1[k] = magnitude[levels[v1]];
-            }
-            const Float4 hi = f[std::size_t(axis[0])], w0 = (one - hi) * m0, w1 = hi * m1;
-            const Float4 inverse = one / (w0 + w1);
-            lit = (w0 * __builtin_convertvector(Int4(s0 & 0xFFFF), Float4) +
-                   w1 * __builtin_convertvector(Int4(s1 & 0xFFFF), Float4)) * inverse * table->scale[0];
-            spec = (w0 * __builtin_convertvector(Int4(s0 >> 16), Float4) +
-                    w1 * __builtin_convertvector(Int4(s1 >> 16), Float4)) * inverse * table->scale[1];
-            return;
-        }
         Float4 sumWeight{0, 0, 0, 0}, sumLit{0, 0, 0, 0}, sumSpec{0, 0, 0, 0};
         for (int c = 0; c < 1 << blended; ++c) {
             const UInt4 voxel = base + corner[std::size_t(c)];
-            Float4 w = magnitudes(voxel);
+            Int4 l;
+            for (int k = 0; k < 4; ++k) l[k] = levels[voxel[k]];
+            Float4 w = weights(l);
             for (int j = 0; j < blended; ++j) {
                 const Float4 fa = f[std::size_t(axis[std::size_t(j)])];
                 w *= (c >> j & 1) ? fa : one - fa;
@@ -170,9 +186,15 @@ struct NormalTerms {
         lit = sumLit / sumWeight * table->scale[0];
         spec = sumSpec / sumWeight * table->scale[1];
     }
-    Float4 magnitudes(UInt4 voxel) const {
-        return Float4{magnitude[levels[voxel[0]]], magnitude[levels[voxel[1]]], magnitude[levels[voxel[2]]],
-                      magnitude[levels[voxel[3]]]};
+    // The blend's weight of gradient levels l: their magnitudes up to a common factor, which
+    // the blend divides out (levelGradient: level l stands for a magnitude in proportion to
+    // l^2), computed in the lanes rather than looked up per voxel. A flat voxel (level 0)
+    // weighs what buildNormalMap's flat 1e-3 HU/mm would, so that a cell of flat voxels
+    // still has weights.
+    static Float4 weights(Int4 l) {
+        static constexpr float kFlat = float(1e-3 / levelGradient(1));
+        const Float4 x = __builtin_convertvector(l, Float4);
+        return maxLanes(x * x, Float4{kFlat, kFlat, kFlat, kFlat});
     }
     UInt4 gather(UInt4 voxel) const {
         UInt4 s;
@@ -181,23 +203,11 @@ struct NormalTerms {
     }
 };
 
-// HU/mm per gradient level, the blend's weights; level 0 (flat) a little above 0, so that a
-// cell of flat voxels still has weights.
-const float* levelMagnitudes() {
-    static const std::array<float, kGradientLevels> table = [] {
-        std::array<float, kGradientLevels> t{};
-        t[0] = 1e-3f;  // buildNormalMap's flat
-        for (int level = 1; level < kGradientLevels; ++level) t[std::size_t(level)] = float(levelGradient(level));
-        return t;
-    }();
-    return table.data();
-}
-
 // Which axes blend their terms (NormalTerms) for this view of `volume`: those whose voxels
 // span more than `coarsePixels` pixels (at the view's centre for a perspective camera).
 NormalTerms normalTerms(const Geometry& volume, const Camera& camera, double coarsePixels, const NormalMap* map,
                         const ShadeTable* table) {
-    NormalTerms n{map ? map->code.get() : nullptr, map ? map->level.get() : nullptr, table, levelMagnitudes()};
+    NormalTerms n{map ? map->code.get() : nullptr, map ? map->level.get() : nullptr, table};
     const double pixelMm = camera.projection == Projection::orthographic
                                ? camera.pixelSize
                                : camera.pixelSize * norm(camera.target - camera.eye);
@@ -206,13 +216,19 @@ NormalTerms normalTerms(const Geometry& volume, const Camera& camera, double coa
         if (volume.spacing[a] > coarsePixels * pixelMm)
             n.axis[std::size_t(n.blended++)] = a;
         else
-            n.snap[std::size_t(a)] = stride[std::size_t(a)];
+            n.snap[std::size_t(a)] = UInt4{0, 0, 0, 0} + stride[std::size_t(a)];
     }
     for (int c = 0; c < 1 << n.blended; ++c)
         for (int j = 0; j < n.blended; ++j)
             if (c >> j & 1) n.corner[std::size_t(c)] += stride[std::size_t(n.axis[std::size_t(j)])];
+    n.slicesOnly = n.blended == 1 && n.axis[0] == 2;
     return n;
 }
+
+// How a frame shades its samples: not at all, from the normal map (NormalTerms), or from
+// gradients interpolated per sample (smooth normals). A compile-time choice, so that each
+// kind's inner loop computes only what it reads.
+enum class Shading { none, normalMap, smooth };
 
 struct Frame {
     const CtVolume* ct;
@@ -222,7 +238,8 @@ struct Frame {
     BinIndex bin;
     GradientRows rows;  // a 2D LUT's rows; levels null for a 1D one
     Shader shader;
-    NormalTerms normals;  // codes null: smooth normals
+    NormalTerms normals;
+    Shading shading;
     const Camera* camera;
     double stepMm;
     bool jitter;
@@ -231,10 +248,20 @@ struct Frame {
     RgbImage* image;
 };
 
+// Whether every lane of comparison result m is true.
+inline bool allLanes(Int4 m) {
+#if defined(__x86_64__)
+    return _mm_movemask_ps(_mm_castsi128_ps(__m128i(m))) == 0xF;
+#else
+    return m[0] && m[1] && m[2] && m[3];
+#endif
+}
+
 // One pixel's ray: its segment, the light direction and the compositing state; called on
 // each sample as ray_march.h's visitor. kGradient: the LUT has gradient rows.
-template <bool kShade, bool kGradient>
+template <Shading kShading, bool kGradient>
 struct PixelRay {
+    static constexpr bool kShade = kShading != Shading::none;
     const Frame* f = nullptr;
     RaySegment seg;
     Float4 light{0, 0, 0, 0};  // towards the eye, in index-axis components (the normal's frame)
@@ -252,14 +279,14 @@ struct PixelRay {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
         // The sample's cell, where its gradient row or its normal-map shading is read.
         Float4 fr{0, 0, 0, 0};
-        const Int4 c = kGradient || (kShade && f->normals.codes) ? f->sampler.cell(p, fr) : Int4{0, 0, 0, 0};
+        const Int4 c = kGradient || kShading == Shading::normalMap ? f->sampler.cell(p, fr) : Int4{0, 0, 0, 0};
         int b = f->bin(hu);
         if constexpr (kGradient) b += int(f->rows(f->sampler.nearestVoxel(c, fr)));
         const Float4 e = f->table[b];
         if constexpr (kShade) {
             if (e[3] == 1) return true;
             Float4 lit, spec;
-            if (f->normals.codes) {
+            if constexpr (kShading == Shading::normalMap) {
                 const Float4 zero{0, 0, 0, 0};
                 f->normals.four(UInt4{0, 0, 0, 0} + unsigned(f->sampler.offset(c)), zero + fr[0], zero + fr[1],
                                 zero + fr[2], lit, spec);
@@ -278,20 +305,20 @@ struct PixelRay {
     // lit by wLit = w * lit and a specular highlight wSpec = w * spec * opacity, the sums in
     // the same order for one sample and for four.
     static Float4 shaded(Float4 c, Float4 e, float wLit, float wSpec) { return c + e * wLit + wSpec; }
-    // Four samples, as four calls would composite them, without a branch per sample: the
-    // transmittance before each is a product of the ones before, and a sample counts while
-    // that is above the stop threshold (as it falls, the counted ones are a prefix), so the
-    // decision is taken off the chain of multiplications that links the samples. `lit` and
-    // `spec` are the samples' shading terms (1 and 0 unshaded).
-    bool composite(const std::array<Float4, 4>& e, Float4 lit, Float4 spec) {
+    // Four samples with entries e and transmittances tr (e's fourth lanes), as four calls
+    // would composite them, without a branch per sample: the transmittance before each is a
+    // product of the ones before, and a sample counts while that is above the stop threshold
+    // (as it falls, the counted ones are a prefix), so the decision is taken off the chain of
+    // multiplications that links the samples. `lit` and `spec` are the samples' shading terms
+    // (1 and 0 unshaded).
+    bool composite(const std::array<Float4, 4>& e, Float4 tr, Float4 lit, Float4 spec) {
         const float t1 = t * e[0][3], t2 = t1 * e[1][3], t3 = t2 * e[2][3], t4 = t3 * e[3][3];
         const Float4 before{t, t1, t2, t3}, zero{0, 0, 0, 0};
         const Int4 counts = before > zero + f->stopTransmittance;
         const Float4 w = counts ? before : zero;
         Float4 c = colour;
         if constexpr (kShade) {
-            const Float4 alpha = 1 - Float4{e[0][3], e[1][3], e[2][3], e[3][3]};
-            const Float4 wl = w * lit, ws = w * spec * alpha;
+            const Float4 wl = w * lit, ws = w * spec * (1 - tr);
             for (int k = 0; k < 4; ++k) c = shaded(c, e[k], wl[k], ws[k]);
         } else {
             for (int k = 0; k < 4; ++k) c += w[k] * e[k];
@@ -300,6 +327,7 @@ struct PixelRay {
         t = counts[3] ? t4 : counts[2] ? t3 : counts[1] ? t2 : t1;  // counts[0]: the ray is live
         return t > f->stopTransmittance;
     }
+    static Float4 transmittances(const std::array<Float4, 4>& e) { return Float4{e[0][3], e[1][3], e[2][3], e[3][3]}; }
     // The entries of four samples; with gradient rows, those of their nearest voxels' rows.
     std::array<Float4, 4> entries(Float4 hu, const UInt4& nearest) const {
         Int4 b = f->bin.four(hu);
@@ -310,12 +338,14 @@ struct PixelRay {
     bool four(Float4 hu)
         requires(!kShade && !kGradient)
     {
-        return composite(entries(hu, UInt4{}), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+        const std::array<Float4, 4> e = entries(hu, UInt4{});
+        return composite(e, transmittances(e), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
     bool four(Float4 hu, const FourCells& at)
         requires(!kShade && kGradient)
     {
-        return composite(entries(hu, f->sampler.nearestVoxels(at)), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+        const std::array<Float4, 4> e = entries(hu, f->sampler.nearestVoxels(at));
+        return composite(e, transmittances(e), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
     // Shaded: four clear samples (most of empty and unclassified tissue) change nothing;
     // otherwise all four are shaded, a clear one adding exactly 0.
@@ -323,21 +353,22 @@ struct PixelRay {
         requires kShade
     {
         const std::array<Float4, 4> e = entries(hu, kGradient ? f->sampler.nearestVoxels(at) : UInt4{});
-        if (e[0][3] == 1 && e[1][3] == 1 && e[2][3] == 1 && e[3][3] == 1) return true;
+        const Float4 tr = transmittances(e);
+        if (allLanes(tr == Float4{1, 1, 1, 1})) return true;
         Float4 lit, spec;
-        if (f->normals.codes) {
+        if constexpr (kShading == Shading::normalMap) {
             f->normals.four(at.offset, at.fx, at.fy, at.fz, lit, spec);
-            return composite(e, lit, spec);
+        } else {
+            std::array<Float4, 4> g;
+            VoxelSampler::CellDifferences d = f->sampler.differences(at.cell(0));
+            g[0] = f->sampler.gradient(d, at.cell(0), at.fraction(0));
+            for (int k = 1; k < 4; ++k) {
+                if (at.offset[k] != at.offset[k - 1]) d = f->sampler.differences(at.cell(k));
+                g[k] = f->sampler.gradient(d, at.cell(k), at.fraction(k));
+            }
+            f->shader.terms(g, light, lit, spec);
         }
-        std::array<Float4, 4> g;
-        VoxelSampler::CellDifferences d = f->sampler.differences(at.cell(0));
-        g[0] = f->sampler.gradient(d, at.cell(0), at.fraction(0));
-        for (int k = 1; k < 4; ++k) {
-            if (at.offset[k] != at.offset[k - 1]) d = f->sampler.differences(at.cell(k));
-            g[k] = f->sampler.gradient(d, at.cell(k), at.fraction(k));
-        }
-        f->shader.terms(g, light, lit, spec);
-        return composite(e, lit, spec);
+        return composite(e, tr, lit, spec);
     }
     void write(int i, int j) const {
         std::uint8_t* px = f->image->pixel(i, j);
@@ -348,17 +379,17 @@ struct PixelRay {
 
 // Rays are marched kRays at a time, neighbours along a row taking turns (see marchRays); a
 // group cut short by the image edge leaves its last rays empty.
-template <bool kShade, bool kGradient>
+template <Shading kShading, bool kGradient>
 void renderTile(const Frame& f, int tx, int ty) {
     constexpr int kRays = 8;
     const int x1 = std::min(tx + kTile, f.image->width);
     for (int j = ty; j < std::min(ty + kTile, f.image->height); ++j)
         for (int i = tx; i < x1; i += kRays) {
             const int n = std::min(kRays, x1 - i);
-            std::array<PixelRay<kShade, kGradient>, kRays> pixels;
+            std::array<PixelRay<kShading, kGradient>, kRays> pixels;
             std::array<RayMarch, kRays> marches;
             for (int r = 0; r < n; ++r) {
-                pixels[r] = PixelRay<kShade, kGradient>(f, i + r, j);
+                pixels[r] = PixelRay<kShading, kGradient>(f, i + r, j);
                 marches[r] = RayMarch(pixels[r].seg, f.sampler);
             }
             marchRays(f.sampler, f.skip, marches, pixels);
@@ -366,17 +397,33 @@ void renderTile(const Frame& f, int tx, int ty) {
         }
 }
 
-// One tile, compiled twice with everything it calls inlined: for x86-64-v3 (AVX2, FMA),
-// picked at load time where the CPU has it, and for the baseline x86-64 (SSE2).
+// A tile of each kind of shading, compiled twice with everything it calls inlined: for
+// x86-64-v3 (AVX2, FMA), picked at load time where the CPU has it, and for the baseline
+// x86-64 (SSE2). One function per kind: flattened into one, the kinds' loops cost each other
+// registers (the unshaded one ran 9% more instructions so).
 #if defined(__x86_64__) && !defined(__clang__)
-__attribute__((flatten, target_clones("arch=x86-64-v3", "default")))
+#define CBRTF_TILE_CLONES __attribute__((flatten, target_clones("arch=x86-64-v3", "default")))
+#else
+#define CBRTF_TILE_CLONES
 #endif
-void renderTileOf(const Frame& f, int tx, int ty, bool shade) {
+CBRTF_TILE_CLONES void unshadedTile(const Frame& f, int tx, int ty, bool gradient) {
+    gradient ? renderTile<Shading::none, true>(f, tx, ty) : renderTile<Shading::none, false>(f, tx, ty);
+}
+CBRTF_TILE_CLONES void normalMapTile(const Frame& f, int tx, int ty, bool gradient) {
+    gradient ? renderTile<Shading::normalMap, true>(f, tx, ty) : renderTile<Shading::normalMap, false>(f, tx, ty);
+}
+CBRTF_TILE_CLONES void smoothTile(const Frame& f, int tx, int ty, bool gradient) {
+    gradient ? renderTile<Shading::smooth, true>(f, tx, ty) : renderTile<Shading::smooth, false>(f, tx, ty);
+}
+#undef CBRTF_TILE_CLONES
+
+void renderTileOf(const Frame& f, int tx, int ty) {
     const bool gradient = f.rows.levels != nullptr;
-    if (shade)
-        gradient ? renderTile<true, true>(f, tx, ty) : renderTile<true, false>(f, tx, ty);
-    else
-        gradient ? renderTile<false, true>(f, tx, ty) : renderTile<false, false>(f, tx, ty);
+    switch (f.shading) {
+        case Shading::none: return unshadedTile(f, tx, ty, gradient);
+        case Shading::normalMap: return normalMapTile(f, tx, ty, gradient);
+        case Shading::smooth: return smoothTile(f, tx, ty, gradient);
+    }
 }
 
 // Whether a frame reads the volume's NormalMap: to shade from its normals, or for a 2D LUT's
@@ -443,6 +490,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                   Shader{float(m.ambient), float(m.diffuse), float(m.specular), powTable.data(),
                          Float4{float(1 / g.spacing.x), float(1 / g.spacing.y), float(1 / g.spacing.z), 0}},
                   normalTerms(g, camera, options.coarseVoxelPixels, nearest ? &normals : nullptr, &shade),
+                  !options.shading ? Shading::none : nearest ? Shading::normalMap : Shading::smooth,
                   &camera,
                   step,
                   options.jitter,
@@ -451,7 +499,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                   &image};
     const int tilesX = (camera.width + kTile - 1) / kTile, tilesY = (camera.height + kTile - 1) / kTile;
     parallelFor(std::size_t(tilesX) * tilesY, options.threads, [&](std::size_t tile) {
-        renderTileOf(f, int(tile % tilesX) * kTile, int(tile / tilesX) * kTile, options.shading);
+        renderTileOf(f, int(tile % tilesX) * kTile, int(tile / tilesX) * kTile);
     });
     return image;
 }

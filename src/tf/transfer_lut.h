@@ -27,7 +27,7 @@ inline std::uint8_t gradientLevel(double huPerMm) {
     return std::uint8_t(std::min(255.0, std::round(255 * std::sqrt(huPerMm / kGradientAtTopLevel))));
 }
 // The gradient of a (fractional) level; levels -0.5 and 254.5 .. are the edges of 0 and 255.
-inline double levelGradient(double level) {
+constexpr double levelGradient(double level) {
     const double l = std::max(0.0, level) / 255;
     return kGradientAtTopLevel * l * l;
 }
