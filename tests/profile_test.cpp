@@ -446,10 +446,10 @@ TEST(ProfileBounds, StaircaseIsAnUpperBoundToTheBit) {
             const double d = dtwDistance(q, c, options);
             const StaircasePath staircase = dtwStaircase(q, c, options);
             EXPECT_GE(staircase.distance, d) << what;
-            EXPECT_EQ(dtwDistance(q, c, options, staircase), d) << what;
-            EXPECT_EQ(dtwDistance(q, c, options, {kInf, kInf}), d) << what;
             CellFloors floors;
             cellFloors(sortProfile(q), sortProfile(c), floors);
+            EXPECT_EQ(dtwDistance(q, c, options, floors, staircase), d) << what;
+            EXPECT_EQ(dtwDistance(q, c, options, floors, {kInf, kInf}), d) << what;
             // Exactly the staircase path below tau, nothing at or above it.
             for (double f : {0.5, 0.99, 0.999999, 1.0, 1.000001, 1.01, 2.0}) {
                 const StaircasePath below = staircaseBelow(q, c, floors, staircase.distance * f, options);

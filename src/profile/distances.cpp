@@ -240,11 +240,9 @@ StaircasePath dtwStaircase(std::span<const float> query, std::span<const float> 
 }
 
 double dtwDistance(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
-                   const StaircasePath& staircase) {
+                   const CellFloors& floors, const StaircasePath& staircase) {
     if (options.objective != DtwObjective::exact) return dtwDistance(query, candidate, options);
     const Grid g = dtwkernel::makeGrid(query, candidate, options.bandRadius);
-    CellFloors floors;
-    cellFloors(sortProfile(query), sortProfile(candidate), floors);
     const double cost = staircase.cost < kStaircase ? staircase.cost : dtwkernel::leastStaircase(g);
     const Vertex v = ExactSearch(g, valueBound(query, candidate, floors), floors, cost).run();
     return ratioDistance(v.path, g.longestPath());

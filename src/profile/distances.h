@@ -63,10 +63,13 @@ struct StaircasePath {
 StaircasePath dtwStaircase(std::span<const float> query, std::span<const float> candidate,
                            const DtwOptions& options = {});
 
-// The exact objective's dtwDistance, to the bit, given the pair's staircase path
-// (dtwStaircase, or staircaseBelow of bounds.h), which the exact search would otherwise
-// compute first; one of infinite cost stands for "not known".
+struct CellFloors;  // bounds.h
+
+// The exact objective's dtwDistance, to the bit, given what a search already has for the
+// pair and the exact search would otherwise compute first: its cell floors (cellFloors of
+// bounds.h) and its staircase path (dtwStaircase, or staircaseBelow of bounds.h), one of
+// infinite cost standing for "not known".
 double dtwDistance(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
-                   const StaircasePath& staircase);
+                   const CellFloors& floors, const StaircasePath& staircase);
 
 }  // namespace cbr

@@ -186,9 +186,10 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
         }
     };
     std::vector<std::vector<Left>> found(threads_);
+    // Every test and distance below takes the candidate's floors, computed once per round.
+    auto floorsOf = [&](std::size_t id, CellFloors& floors) { cellFloors(sortedQuery, sorted_[id], floors); };
     // Proven farther than tau: the candidate cannot be among the k nearest.
-    auto farther = [&](std::size_t id, double tau, CellFloors& floors) {
-        cellFloors(sortedQuery, sorted_[id], floors);
+    auto farther = [&](std::size_t id, double tau, const CellFloors& floors) {
         return dtwExceeds(query, store_[id], floors, tau, options_);
     };
     // Scan: each candidate that the bounds leave gets its staircase path, an upper bound
@@ -201,8 +202,10 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
     std::size_t start = 0;
     if (!order.empty()) {
         const std::size_t id = order[0].second;
+        CellFloors floors;
+        floorsOf(id, floors);
         const StaircasePath staircase = dtwStaircase(query, store_[id], options_);
-        const double distance = dtwDistance(query, store_[id], options_, staircase);
+        const double distance = dtwDistance(query, store_[id], options_, floors, staircase);
         progress.offerExact({id, distance});
         ++counts[0].computed;
         byStaircase = staircase.distance <= distance * kCloseStaircase;
@@ -215,12 +218,13 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
             const auto [bound, id] = order[p];
             const double tau = progress.tau();
             if (bound > tau * kBoundSlack) break;  // and so are all later bounds
+            floorsOf(id, floors);
             if (tau < kInf && farther(id, tau, floors)) {
                 ++counts[t].abandoned;
                 continue;
             }
             if (!byStaircase) {
-                progress.offerExact({id, dtwDistance(query, store_[id], options_)});
+                progress.offerExact({id, dtwDistance(query, store_[id], options_, floors, {kInf, kInf})});
                 ++counts[t].computed;
                 continue;
             }
@@ -243,11 +247,12 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
         for (std::size_t p; (p = next.fetch_add(1, std::memory_order_relaxed)) < left.size();) {
             const auto& [staircase, id] = left[p];
             const double tau = progress.tau();
+            floorsOf(id, floors);
             if (staircase.distance > tau && farther(id, tau, floors)) {
                 ++counts[t].abandoned;
                 continue;
             }
-            progress.offerExact({id, dtwDistance(query, store_[id], options_, staircase)});
+            progress.offerExact({id, dtwDistance(query, store_[id], options_, floors, staircase)});
             ++counts[t].computed;
         }
     });
