@@ -234,8 +234,15 @@ TEST(ProfileDtw, PenalisedProgrammeMatchesEveryPath) {
         for (double threshold : {kInf, least * 1.01 + 1, least, least * 0.99}) {
             const std::string what = "trial " + std::to_string(trial) + " threshold " + std::to_string(threshold);
             const auto found = dtwkernel::penalisedMinBelow(g, lambda, threshold, floors.row, floors.col, moves);
+            // Single precision: proven only when true, and always beyond its margin.
             const bool exceeds = dtwkernel::penalisedMinExceeds(g, lambda, threshold, floors.row, floors.col);
-            EXPECT_EQ(exceeds, !found.has_value()) << what;
+            if (exceeds) {
+                EXPECT_FALSE(found.has_value()) << what;
+            }
+            const double margin = dtwkernel::exceedsMargin(g);
+            if (threshold * margin * margin <= least) {
+                EXPECT_TRUE(exceeds) << what;
+            }
             if (threshold > least * (1 + 1e-12)) {
                 ASSERT_TRUE(found.has_value()) << what;
                 expectNearRel(found->value, least, 1e-12, what);
@@ -284,6 +291,7 @@ TEST(ProfileDtw, PenalisedProgrammeMatchesPlainProgrammeOnLongProfiles) {
                     const std::span<const double> rows = withFloors ? floors.row : std::span<const double>{};
                     const std::span<const double> cols = withFloors ? floors.col : std::span<const double>{};
                     const double above = least * (1 + 1e-9) + 1e-9, below = least * (1 - 1e-9);
+                    const double margin = dtwkernel::exceedsMargin(g), farBelow = least / (margin * margin);
                     const auto found = dtwkernel::penalisedMinBelow(g, lambda, above, rows, cols, moves);
                     ASSERT_TRUE(found.has_value()) << what;
                     expectNearRel(found->value, least, 1e-12, what);
@@ -291,7 +299,46 @@ TEST(ProfileDtw, PenalisedProgrammeMatchesPlainProgrammeOnLongProfiles) {
                     EXPECT_FALSE(dtwkernel::penalisedMinExceeds(g, lambda, above, rows, cols)) << what;
                     if (least > 0) {
                         EXPECT_FALSE(dtwkernel::penalisedMinBelow(g, lambda, below, rows, cols, moves)) << what;
-                        EXPECT_TRUE(dtwkernel::penalisedMinExceeds(g, lambda, below, rows, cols)) << what;
+                        EXPECT_TRUE(dtwkernel::penalisedMinExceeds(g, lambda, farBelow, rows, cols)) << what;
+                    }
+                }
+            }
+        }
+    }
+}
+
+TEST(ProfileDtw, SinglePrecisionAbandoningIsSound) {
+    // Values in the thousands a fraction apart, so that float costs and sums round at
+    // every cell, near copies, long paths, bands, floors or none: the single-precision test
+    // never claims that no path is below a threshold above the double minimum, and always
+    // does once the threshold is beyond its margin.
+    std::mt19937 rng(51);
+    const std::vector<Profile> ct = ctProfiles(12, 52, 150, 420);
+    for (int trial = 0; trial < 48; ++trial) {
+        const float offset = 1000.0f * float(trial % 5), spread = trial % 3 == 0 ? 0.01f : trial % 3 == 1 ? 1.0f : 30.0f;
+        std::uniform_real_distribution<float> noise(-spread, spread);
+        Profile q = ct[trial % ct.size()];
+        Profile c = resampleLinear(q, std::max<std::size_t>(1, q.size() * (7 + trial % 6) / 9));
+        for (float& v : q) v += offset;
+        for (float& v : c) v += offset + noise(rng);
+        if (trial % 8 == 7) c.resize(1);
+        CellFloors floors;
+        cellFloors(sortProfile(q), sortProfile(c), floors);
+        for (int radius : {-1, 6}) {
+            const dtwkernel::Grid g = dtwkernel::makeGrid(q, c, radius);
+            const double margin = dtwkernel::exceedsMargin(g);
+            for (double lambda : {0.0, double(spread) * spread * (1 + trial), kInf}) {
+                const double least = plainPenalised(q, c, lambda, radius);
+                for (const bool withFloors : {false, true}) {
+                    const std::span<const double> rows = withFloors ? floors.row : std::span<const double>{};
+                    const std::span<const double> cols = withFloors ? floors.col : std::span<const double>{};
+                    const std::string what = "trial " + std::to_string(trial) + " radius " + std::to_string(radius) +
+                                             " lambda " + std::to_string(lambda) + " floors " + std::to_string(withFloors);
+                    for (double f : {1.0, 1 + 1e-7, 1 + 1e-5, 1 + 1e-3})
+                        EXPECT_FALSE(dtwkernel::penalisedMinExceeds(g, lambda, least * f * (1 + 1e-12) + 1e-30, rows, cols))
+                            << what << " factor " << f;
+                    if (least > 0) {
+                        EXPECT_TRUE(dtwkernel::penalisedMinExceeds(g, lambda, least / (margin * margin), rows, cols)) << what;
                     }
                 }
             }
@@ -615,6 +662,37 @@ TEST(ProfileSearch, PrunedEqualsExhaustiveOnObliqueLikeQueries) {
     }
     EXPECT_GT(staircaseRounds, 0u);  // both kinds of scan ran
     EXPECT_GT(exactRounds, 0u);
+}
+
+TEST(ProfileSearch, PrunedEqualsExhaustiveOnNearTies) {
+    // Forty copies of each profile a few ulps apart around a thousand or more: the
+    // candidates' distances differ by less than single precision resolves, right at tau,
+    // where only the abandoning test's margin keeps one of the k nearest from being pruned.
+    std::mt19937 rng(61);
+    std::vector<Profile> kb;
+    for (Profile p : ctProfiles(6, 62, 80, 240)) {
+        for (float& v : p) v += 2000;
+        for (int copy = 0; copy < 40; ++copy) {
+            Profile c = p;
+            for (float& v : c)
+                for (int s = int(rng() % 4); s > 0; --s) v = std::nextafter(v, rng() % 2 ? 1e9f : -1e9f);
+            kb.push_back(c);
+        }
+    }
+    const ProfileStore store = storeOf(kb);
+    std::vector<Profile> queries{kb[3], kb[85], kb[200]};
+    const std::vector<Profile> oblique = obliqueLike({kb[10], kb[130]}, 63);
+    queries.insert(queries.end(), oblique.begin(), oblique.end());
+    const ExhaustiveSearch exhaustive(store, {}, 2);
+    for (std::size_t qi = 0; qi < queries.size(); ++qi) {
+        const std::vector<Neighbour> all = exhaustive.searchKnn(queries[qi], kb.size());
+        for (int threads : {1, 2}) {
+            const PrunedDtwSearch pruned(store, {}, threads);
+            for (std::size_t k : {std::size_t(1), std::size_t(10), std::size_t(40)})
+                ASSERT_EQ(pruned.searchKnn(queries[qi], k), std::vector<Neighbour>(all.begin(), all.begin() + k))
+                    << "query " << qi << " k " << k << " threads " << threads;
+        }
+    }
 }
 
 TEST(ProfileSearch, BandedPrunedEqualsBandedExhaustive) {

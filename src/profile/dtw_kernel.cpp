@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 #if defined(__x86_64__)
 #include <emmintrin.h>
@@ -83,21 +85,62 @@ std::size_t movesSize(int n, int m) {
     return std::size_t(m) + std::size_t((n - 1 + kStrip - 1) / kStrip) * (m + kStrip - 1) * kStrip;
 }
 
-// Per column j, what a step reads, reversed and padded so that the columns t, t - 1,
-// t - 2, t - 3 of step t are four ascending doubles from index base - t.
+// Per column j, what a step of a strip of kRows rows reads, reversed and padded so that
+// the columns t, t - 1, ..., t - kRows + 1 of step t are ascending from index base - t:
+// the sample and the two terms of the rest after the column that `rest(cols[j + 1])` gives.
+template <typename T, int kRows>
 struct ColumnLanes {
-    std::vector<double> c, restSum, restExcess;
+    std::vector<T> c, restSum, restOther;
     int base = 0;
-    ColumnLanes(const Grid& g, const std::vector<RestEntry>& cols) : base(g.cols() + kStrip - 2) {
-        const std::size_t size = std::size_t(base) + kStrip + 1;
+    template <typename Rest>
+    ColumnLanes(const Grid& g, const std::vector<RestEntry>& cols, Rest rest) : base(g.cols() + kRows - 2) {
+        const std::size_t size = std::size_t(base) + kRows + 1;
         c.assign(size, 0);
         restSum.assign(size, 0);
-        restExcess.assign(size, 0);
+        restOther.assign(size, 0);
         for (int j = 0; j < g.cols(); ++j) {
             c[base - j] = g.c[j];
-            restSum[base - j] = cols[j + 1].sum;
-            restExcess[base - j] = cols[j + 1].excess;
+            std::tie(restSum[base - j], restOther[base - j]) = rest(cols[j + 1]);
         }
+    }
+};
+
+// The window of columns a pass computes, strip by strip: the first and last live column
+// of the row above the strip, how far `above` holds values, and what the strip's last row
+// makes of them.
+struct Window {
+    int first = 0, last = -1, written = -1;
+    int lastLane = 0, newFirst = -1, newLast = -1, seen = 0, lastBits = 0;
+
+    void startStrip(int lane) {
+        lastLane = lane;
+        newFirst = newLast = -1;
+        seen = lastBits = 0;
+    }
+    // Step t's live lanes (bit r: row r of the strip); false when nothing of the strip can
+    // be live any more: nothing above is live beyond `last`, and a cell can only be live
+    // next to a live one.
+    bool step(int t, int bits, bool drop) {
+        if (bits >> lastLane & 1) {
+            newFirst = newFirst < 0 ? t - lastLane : newFirst;
+            newLast = t - lastLane;
+        }
+        seen |= bits;
+        const bool more = !(drop && t > last && (bits | lastBits) == 0);
+        lastBits = bits;
+        return more;
+    }
+    // After a strip of `rows` rows stopped at step t (of `stop`): clears `above` beyond
+    // what the strip's last row wrote; false when that row has no live cell.
+    template <typename T>
+    bool endStrip(T* above, int t, int stop, int rows, T infinity) {
+        const int top = std::min(t, stop) - (rows - 1);
+        for (int j = std::max(top + 1, 0); j <= written; ++j) above[j] = infinity;
+        written = top;
+        if (!(seen >> lastLane & 1)) return false;
+        first = newFirst;
+        last = newLast;
+        return true;
     }
 };
 
@@ -119,7 +162,7 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
     // The row above a strip: column j at index j + kStrip.
     std::vector<double> above(std::size_t(m) + 2 * kStrip, kInf);
     double* const prv = above.data() + kStrip;
-    int first = 0, last = -1;
+    Window w;
     {
         double sum = 0;
         for (int j = 0; j <= g.hi[0]; ++j) {
@@ -127,14 +170,13 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             if (kDrop && sum + restAfter(rows[1], cols[j + 1]) >= threshold) break;
             prv[j] = sum;
             if constexpr (kRecordMoves) moves[j] = kLeft;
-            last = j;
+            w.last = w.written = j;
         }
-        if (last < 0) return kInf;
+        if (w.last < 0) return kInf;
     }
-    if (n == 1) return last == m - 1 ? prv[m - 1] : kInf;
-    const ColumnLanes lanes(g, cols);
+    if (n == 1) return w.last == m - 1 ? prv[m - 1] : kInf;
+    const ColumnLanes<double, kStrip> lanes(g, cols, [](const RestEntry& e) { return std::pair(e.sum, e.excess); });
     const Pair lambdas = Pair{} + lambda, thresholds = Pair{} + threshold, infinities = Pair{} + kInf;
-    int written = last;  // the last column of `above` that may hold a value
     double end = kInf;
     for (int i = 1; i < n; i += kStrip) {
         const int valid = std::min(kStrip, n - i), lastLane = valid - 1;
@@ -150,13 +192,14 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
         const Pair q01 = load(q), q23 = load(q + 2), sum01 = load(rowSum), sum23 = load(rowSum + 2);
         const Pair excess01 = load(rowExcess), excess23 = load(rowExcess + 2);
         const Pair lo01 = load(lo), lo23 = load(lo + 2), hi01 = load(hi), hi23 = load(hi + 2);
-        const int start = std::max(first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
+        const int start = std::max(w.first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
         // Steps where every lane is a row inside its band need no masks.
         const int inside = valid == kStrip ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
         const bool endStrip = i + lastLane == n - 1;
         std::uint8_t* const stripMoves = kRecordMoves ? moves + moveIndex(i, 0, m) : nullptr;
         Pair prev01 = infinities, prev23 = infinities, prevPrev01 = infinities, prevPrev23 = infinities;
-        int newFirst = -1, newLast = -1, seen = 0, lastBits = 0, t = start;
+        w.startStrip(lastLane);
+        int t = start;
         // One step; false when nothing of the strip can be live any more.
         auto step = [&]<bool kEdge>() {
             const int x = lanes.base - t;
@@ -178,9 +221,9 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             }
             if constexpr (kDrop) {
                 const Pair rest01 = (sum01 + load(lanes.restSum.data() + x)) -
-                                    minOf(excess01, load(lanes.restExcess.data() + x));
+                                    minOf(excess01, load(lanes.restOther.data() + x));
                 const Pair rest23 = (sum23 + load(lanes.restSum.data() + x + 2)) -
-                                    minOf(excess23, load(lanes.restExcess.data() + x + 2));
+                                    minOf(excess23, load(lanes.restOther.data() + x + 2));
                 bits = bitsOf(v01 + rest01 < thresholds) | bitsOf(v23 + rest23 < thresholds) << 2;
             }
             if constexpr (kRecordMoves) {
@@ -192,43 +235,170 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             }
             prv[t - (kStrip - 1)] = v23[1];
             if (endStrip && t - lastLane == m - 1) end = lastLane < 2 ? v01[lastLane] : v23[lastLane - 2];
-            if (bits >> lastLane & 1) {
-                newFirst = newFirst < 0 ? t - lastLane : newFirst;
-                newLast = t - lastLane;
-            }
-            seen |= bits;
             prevPrev01 = prev01;
             prevPrev23 = prev23;
             prev01 = v01;
             prev23 = v23;
-            // Nothing above is live beyond `last`, and a cell can only be live next to a
-            // live one.
-            const bool more = !(kDrop && t > last && (bits | lastBits) == 0);
-            lastBits = bits;
-            return more;
+            return w.step(t, bits, kDrop);
         };
         for (; t <= stop; ++t) {
             const bool more = t >= inside && t <= insideEnd ? step.template operator()<false>()
                                                             : step.template operator()<true>();
             if (!more) break;
         }
-        const int top = std::min(t, stop) - (kStrip - 1);  // `above` now holds row i + 3 up to here
-        for (int j = std::max(top + 1, 0); j <= written; ++j) prv[j] = kInf;
-        written = top;
-        if (!(seen >> lastLane & 1)) return kInf;
-        first = newFirst;
-        last = newLast;
+        if (!w.endStrip(prv, t, stop, kStrip, kInf)) return kInf;
     }
-    return last == m - 1 ? end : kInf;
+    return w.last == m - 1 ? end : kInf;
+}
+
+// The abandoning test in single precision: strips of eight rows as two quads of floats,
+// so that a step computes eight cells where a double step computes four. Exact for its
+// purpose: with u = 2^-24, the cost of two float samples comes out at most (1 + u)^3
+// times (q - c)^2, and a cell adds at most three more roundings (lambda, the diagonal's
+// sum, the cell's sum), so by induction along a path of k cells its end cell's value is at
+// most (1 + u)^(4k) times the path's S + lambda d. The rest is the larger of two sums of
+// non-negative terms rounded down to float (no cancellation), at most (1 + u) times its
+// double value once added, and liveness adds once more: every cell of a path below the
+// threshold stays below threshold (1 + u)^(4K + 2), K the longest path, which the float
+// threshold exceeds (exceedsMargin, rounded up). So every path below the threshold stays
+// live, the window keeps it as in `pass`, and the end value stays below the float
+// threshold: "exceeds" is proven. Conversely, values are at least (1 - u)^(4K) times
+// the paths', so none below threshold * margin^2 means "exceeds".
+using Quad = float __attribute__((vector_size(16)));
+using QuadMask = int __attribute__((vector_size(16)));
+// Strips of two quads: sixteen rows (four quads) ran no fewer instructions, what a step
+// saved being lost to the wider stagger and later abandoning.
+constexpr int kQuads = 2, kFloatRows = 4 * kQuads;
+constexpr float kInfF = std::numeric_limits<float>::infinity();
+
+Quad minOf(Quad a, Quad b) { return b < a ? b : a; }
+Quad maxOf(Quad a, Quad b) { return b > a ? b : a; }
+Quad loadQuad(const float* p) {
+    Quad v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+int bitsOf(QuadMask live) {
+#if defined(__x86_64__)
+    return _mm_movemask_ps(reinterpret_cast<__m128>(live));
+#else
+    return (live[0] ? 1 : 0) | (live[1] ? 2 : 0) | (live[2] ? 4 : 0) | (live[3] ? 8 : 0);
+#endif
+}
+// One row down the strip: {in, v[0], v[1], v[2]}, `in` being the last lane of the quad
+// above; SSE2 has no lane rotation, but a byte shift and a lane move make one.
+Quad shiftIn(Quad v, Quad above) {
+#if defined(__x86_64__)
+    const __m128 down = _mm_castsi128_ps(_mm_slli_si128(_mm_castps_si128(__m128(v)), 4));
+    return Quad(_mm_move_ss(down, _mm_castsi128_ps(_mm_srli_si128(_mm_castps_si128(__m128(above)), 12))));
+#else
+    return Quad{above[3], v[0], v[1], v[2]};
+#endif
+}
+Quad shiftIn(Quad v, float in) { return shiftIn(v, Quad{0, 0, 0, in}); }
+
+// A float at most x (at least x): rounding to nearest moves a normal float by at most a
+// relative 2^-24, less than the factor; 2^-100 keeps clear of subnormals. A floor sum
+// below zero is rounding, its true value being at least 0.
+float floatBelow(double x) { return x > 0x1p-100 ? float(x * (1 - 0x1p-22)) : 0.0f; }
+float floatAbove(double x) { return std::max(float(x * (1 + 0x1p-22)), 0x1p-100f); }
+
+// The rest after a cell, restAfter's max(row.sum - row.excess + col.sum, row.sum + col.sum -
+// col.excess), from two terms per row and per column.
+std::pair<float, float> floatRest(const RestEntry& e) { return {floatBelow(e.sum), floatBelow(e.sum - e.excess)}; }
+
+bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
+                    std::span<const double> colFloor) {
+    const int n = g.rows(), m = g.cols();
+    const std::vector<RestEntry> rows = restsOf(rowFloor, n, lambda), cols = restsOf(colFloor, m, lambda);
+    const float limit = floatAbove(threshold * exceedsMargin(g));
+    std::vector<float> above(std::size_t(m) + 2 * kFloatRows, kInfF);
+    float* const prv = above.data() + kFloatRows;
+    Window w;
+    {
+        const auto [sum0, less0] = floatRest(rows[1]);
+        float sum = 0;
+        for (int j = 0; j <= g.hi[0]; ++j) {
+            const float gap = g.q[0] - g.c[j];
+            sum += gap * gap;
+            const auto [sum1, less1] = floatRest(cols[j + 1]);
+            if (!(sum + std::max(less0 + sum1, sum0 + less1) < limit)) break;
+            prv[j] = sum;
+            w.last = w.written = j;
+        }
+        if (w.last < 0) return true;
+    }
+    if (n == 1) return !(w.last == m - 1 && prv[m - 1] < limit);
+    const ColumnLanes<float, kFloatRows> lanes(g, cols, floatRest);
+    const Quad lambdas = Quad{} + float(lambda), limits = Quad{} + limit, infinities = Quad{} + kInfF;
+    float end = kInfF;
+    for (int i = 1; i < n; i += kFloatRows) {
+        const int valid = std::min(kFloatRows, n - i), lastLane = valid - 1;
+        // Per lane r (row i + r): sample, rest terms, band in steps (lane r's column is t - r).
+        float q[kFloatRows], rowSum[kFloatRows], rowLess[kFloatRows], lo[kFloatRows], hi[kFloatRows];
+        for (int r = 0; r < kFloatRows; ++r) {
+            const bool row = r < valid;
+            q[r] = row ? g.q[i + r] : 0;
+            std::tie(rowSum[r], rowLess[r]) = row ? floatRest(rows[i + r + 1]) : std::pair(0.0f, 0.0f);
+            lo[r] = row ? float(g.lo[i + r] + r) : kInfF;
+            hi[r] = row ? float(g.hi[i + r] + r) : -kInfF;
+        }
+        Quad qs[kQuads], sums[kQuads], lesses[kQuads], los[kQuads], his[kQuads];
+        Quad prev[kQuads], prevPrev[kQuads];
+        for (int k = 0; k < kQuads; ++k) {
+            qs[k] = loadQuad(q + 4 * k);
+            sums[k] = loadQuad(rowSum + 4 * k);
+            lesses[k] = loadQuad(rowLess + 4 * k);
+            los[k] = loadQuad(lo + 4 * k);
+            his[k] = loadQuad(hi + 4 * k);
+            prev[k] = prevPrev[k] = infinities;
+        }
+        const int start = std::max(w.first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
+        const int inside = valid == kFloatRows ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
+        const bool endStrip = i + lastLane == n - 1;
+        w.startStrip(lastLane);
+        int t = start;
+        auto step = [&]<bool kEdge>() {
+            const int x = lanes.base - t;
+            Quad v[kQuads];
+            int bits = 0;
+            for (int k = 0; k < kQuads; ++k) {
+                const Quad gap = qs[k] - loadQuad(lanes.c.data() + x + 4 * k);
+                const Quad up = k == 0 ? shiftIn(prev[0], prv[t]) : shiftIn(prev[k], prev[k - 1]);
+                const Quad diagonal =
+                    (k == 0 ? shiftIn(prevPrev[0], prv[t - 1]) : shiftIn(prevPrev[k], prevPrev[k - 1])) + lambdas;
+                v[k] = minOf(minOf(up, diagonal), prev[k]) + gap * gap;
+                if constexpr (kEdge) {
+                    const Quad at = Quad{} + float(t);
+                    v[k] = (at >= los[k]) & (at <= his[k]) ? v[k] : infinities;
+                }
+                const Quad rest = maxOf(lesses[k] + loadQuad(lanes.restSum.data() + x + 4 * k),
+                                        sums[k] + loadQuad(lanes.restOther.data() + x + 4 * k));
+                bits |= bitsOf(v[k] + rest < limits) << 4 * k;
+            }
+            prv[t - (kFloatRows - 1)] = v[kQuads - 1][3];
+            if (endStrip && t - lastLane == m - 1) end = v[lastLane / 4][lastLane % 4];
+            for (int k = 0; k < kQuads; ++k) {
+                prevPrev[k] = prev[k];
+                prev[k] = v[k];
+            }
+            return w.step(t, bits, true);
+        };
+        for (; t <= stop; ++t) {
+            const bool more = t >= inside && t <= insideEnd ? step.template operator()<false>()
+                                                            : step.template operator()<true>();
+            if (!more) break;
+        }
+        if (!w.endStrip(prv, t, stop, kFloatRows, kInfF)) return true;
+    }
+    return !(w.last == m - 1 && end < limit);
 }
 
 }  // namespace
 
 Grid makeGrid(std::span<const float> q, std::span<const float> c, int bandRadius) {
     if (q.empty() || c.empty()) throw Error("DTW needs two non-empty profiles", "dtw");
-    Grid g;
-    g.q.assign(q.begin(), q.end());
-    g.c.assign(c.begin(), c.end());
+    Grid g{q, c, {}, {}};
     const int n = g.rows(), m = g.cols();
     g.lo.assign(n, 0);
     g.hi.assign(n, m - 1);
@@ -260,8 +430,12 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
 
 bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
                          std::span<const double> colFloor) {
-    return !(pass<false, true>(g, lambda, threshold, rowFloor, colFloor, nullptr) < threshold);
+    return exceedsInFloat(g, lambda, threshold, rowFloor, colFloor);
 }
+
+// (1 + u)^(4K + 2) <= 1 + (8K + 4) u while (4K + 2) u <= 1 (profiles of up to a million
+// samples); 12 u more cover the double rounding of the threshold and the floor sums.
+double exceedsMargin(const Grid& g) { return 1 + (8.0 * g.longestPath() + 16) * 0x1p-24; }
 
 double leastStaircase(const Grid& g) { return pass<false, false>(g, kInf, kInf, {}, {}, nullptr); }
 

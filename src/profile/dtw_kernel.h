@@ -14,9 +14,10 @@
 
 namespace cbr::dtwkernel {
 
-// The matrix's shape: samples as doubles and, per row, the allowed column range.
+// The matrix's shape: the two profiles (which must outlive it) and, per row, the allowed
+// column range. Costs are computed in double from the float samples, exactly converted.
 struct Grid {
-    std::vector<double> q, c;
+    std::span<const float> q, c;
     std::vector<int> lo, hi;  // row i may use columns lo[i]..hi[i]
     int rows() const { return int(q.size()); }
     int cols() const { return int(c.size()); }
@@ -51,10 +52,15 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
                                               std::span<const double> rowFloor, std::span<const double> colFloor,
                                               std::vector<std::uint8_t>& moves);
 
-// Whether no path has S + lambda * d below `threshold`: the same programme without moves,
-// returning as soon as a whole row is dropped.
+// True only if no path has S + lambda * d below `threshold`; true whenever none is below
+// threshold * exceedsMargin(g)^2. The same programme without moves, in single precision
+// (dtw_kernel.cpp bounds its rounding), returning as soon as a whole row is dropped.
 bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
                          std::span<const double> colFloor);
+
+// How far above the threshold penalisedMinExceeds keeps cells (a relative 5e-7 per cell
+// of the longest path).
+double exceedsMargin(const Grid& g);
 
 // The least S over staircase paths (lambda infinity), summed in the order in which
 // penalisedMinBelow sums its minimiser's cost, so equal to that cost to the bit, without
