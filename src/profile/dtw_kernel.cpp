@@ -51,8 +51,11 @@ using PairMask = long long __attribute__((vector_size(16)));
 constexpr int kStrip = 4;
 
 Pair minOf(Pair a, Pair b) { return b < a ? b : a; }  // std::min per lane
-Pair load(const double* p) {
-    Pair v;
+// The lanes of a vector V from consecutive elements at p (any alignment): double Pairs
+// here, float Quads for the single-precision test below.
+template <class V = Pair, class T>
+V load(const T* p) {
+    V v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
@@ -273,11 +276,6 @@ constexpr float kInfF = std::numeric_limits<float>::infinity();
 
 Quad minOf(Quad a, Quad b) { return b < a ? b : a; }
 Quad maxOf(Quad a, Quad b) { return b > a ? b : a; }
-Quad loadQuad(const float* p) {
-    Quad v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-}
 int bitsOf(QuadMask live) {
 #if defined(__x86_64__)
     return _mm_movemask_ps(reinterpret_cast<__m128>(live));
@@ -346,11 +344,11 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
         Quad qs[kQuads], sums[kQuads], lesses[kQuads], los[kQuads], his[kQuads];
         Quad prev[kQuads], prevPrev[kQuads];
         for (int k = 0; k < kQuads; ++k) {
-            qs[k] = loadQuad(q + 4 * k);
-            sums[k] = loadQuad(rowSum + 4 * k);
-            lesses[k] = loadQuad(rowLess + 4 * k);
-            los[k] = loadQuad(lo + 4 * k);
-            his[k] = loadQuad(hi + 4 * k);
+            qs[k] = load<Quad>(q + 4 * k);
+            sums[k] = load<Quad>(rowSum + 4 * k);
+            lesses[k] = load<Quad>(rowLess + 4 * k);
+            los[k] = load<Quad>(lo + 4 * k);
+            his[k] = load<Quad>(hi + 4 * k);
             prev[k] = prevPrev[k] = infinities;
         }
         const int start = std::max(w.first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
@@ -363,7 +361,7 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
             Quad v[kQuads];
             int bits = 0;
             for (int k = 0; k < kQuads; ++k) {
-                const Quad gap = qs[k] - loadQuad(lanes.c.data() + x + 4 * k);
+                const Quad gap = qs[k] - load<Quad>(lanes.c.data() + x + 4 * k);
                 const Quad up = k == 0 ? shiftIn(prev[0], prv[t]) : shiftIn(prev[k], prev[k - 1]);
                 const Quad diagonal =
                     (k == 0 ? shiftIn(prevPrev[0], prv[t - 1]) : shiftIn(prevPrev[k], prevPrev[k - 1])) + lambdas;
@@ -372,8 +370,8 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
                     const Quad at = Quad{} + float(t);
                     v[k] = (at >= los[k]) & (at <= his[k]) ? v[k] : infinities;
                 }
-                const Quad rest = maxOf(lesses[k] + loadQuad(lanes.restSum.data() + x + 4 * k),
-                                        sums[k] + loadQuad(lanes.restOther.data() + x + 4 * k));
+                const Quad rest = maxOf(lesses[k] + load<Quad>(lanes.restSum.data() + x + 4 * k),
+                                        sums[k] + load<Quad>(lanes.restOther.data() + x + 4 * k));
                 bits |= bitsOf(v[k] + rest < limits) << 4 * k;
             }
             prv[t - (kFloatRows - 1)] = v[kQuads - 1][3];

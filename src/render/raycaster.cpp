@@ -305,20 +305,20 @@ struct PixelRay {
     // lit by wLit = w * lit and a specular highlight wSpec = w * spec * opacity, the sums in
     // the same order for one sample and for four.
     static Float4 shaded(Float4 c, Float4 e, float wLit, float wSpec) { return c + e * wLit + wSpec; }
-    // Four samples with entries e and transmittances tr (e's fourth lanes), as four calls
-    // would composite them, without a branch per sample: the transmittance before each is a
-    // product of the ones before, and a sample counts while that is above the stop threshold
-    // (as it falls, the counted ones are a prefix), so the decision is taken off the chain of
-    // multiplications that links the samples. `lit` and `spec` are the samples' shading terms
+    // Four samples with entries e, as four calls would composite them, without a branch per
+    // sample: the transmittance before each is a product of the ones before, and a sample
+    // counts while that is above the stop threshold (as it falls, the counted ones are a
+    // prefix), so the decision is taken off the chain of multiplications that links the
+    // samples. `lit` and `spec` are the samples' shading terms
     // (1 and 0 unshaded).
-    bool composite(const std::array<Float4, 4>& e, Float4 tr, Float4 lit, Float4 spec) {
+    bool composite(const std::array<Float4, 4>& e, Float4 lit, Float4 spec) {
         const float t1 = t * e[0][3], t2 = t1 * e[1][3], t3 = t2 * e[2][3], t4 = t3 * e[3][3];
         const Float4 before{t, t1, t2, t3}, zero{0, 0, 0, 0};
         const Int4 counts = before > zero + f->stopTransmittance;
         const Float4 w = counts ? before : zero;
         Float4 c = colour;
         if constexpr (kShade) {
-            const Float4 wl = w * lit, ws = w * spec * (1 - tr);
+            const Float4 wl = w * lit, ws = w * spec * (1 - transmittances(e));
             for (int k = 0; k < 4; ++k) c = shaded(c, e[k], wl[k], ws[k]);
         } else {
             for (int k = 0; k < 4; ++k) c += w[k] * e[k];
@@ -339,13 +339,13 @@ struct PixelRay {
         requires(!kShade && !kGradient)
     {
         const std::array<Float4, 4> e = entries(hu, UInt4{});
-        return composite(e, transmittances(e), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+        return composite(e, Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
     bool four(Float4 hu, const FourCells& at)
         requires(!kShade && kGradient)
     {
         const std::array<Float4, 4> e = entries(hu, f->sampler.nearestVoxels(at));
-        return composite(e, transmittances(e), Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
+        return composite(e, Float4{1, 1, 1, 1}, Float4{0, 0, 0, 0});
     }
     // Shaded: four clear samples (most of empty and unclassified tissue) change nothing;
     // otherwise all four are shaded, a clear one adding exactly 0.
@@ -353,8 +353,7 @@ struct PixelRay {
         requires kShade
     {
         const std::array<Float4, 4> e = entries(hu, kGradient ? f->sampler.nearestVoxels(at) : UInt4{});
-        const Float4 tr = transmittances(e);
-        if (allLanes(tr == Float4{1, 1, 1, 1})) return true;
+        if (allLanes(transmittances(e) == Float4{1, 1, 1, 1})) return true;
         Float4 lit, spec;
         if constexpr (kShading == Shading::normalMap) {
             f->normals.four(at.offset, at.fx, at.fy, at.fz, lit, spec);
@@ -368,7 +367,7 @@ struct PixelRay {
             }
             f->shader.terms(g, light, lit, spec);
         }
-        return composite(e, tr, lit, spec);
+        return composite(e, lit, spec);
     }
     void write(int i, int j) const {
         std::uint8_t* px = f->image->pixel(i, j);
