@@ -14,7 +14,7 @@
 //   render_frame once DIR KIND     one frame of KIND (unshaded, shaded, own or smooth: as in
 //                                  `render`; rows: unshaded, the TF in every row of a 2D
 //                                  LUT, render_bench's Dvr2DSameRows) with a prebuilt
-//                                  RenderCache, inside
+//                                  RenderCache warmed by one frame, inside
 //                                  renderOnce() and on one thread (callgrind's toggle counts
 //                                  the thread that enters it), for instruction counts:
 //                                  valgrind --tool=callgrind --toggle-collect='*renderOnce*'
@@ -168,7 +168,9 @@ void renderOneFrame(const fs::path& dir, const std::string& kind) {
     const CtVolume ct = readCtVolume(dir / "volume.mhd");
     const RenderCache cache = buildRenderCache(ct);
     const TransferLut lut = kind == "rows" ? sameInEveryRow(tentLut(benchTents())) : tentLut(benchTents());
-    const RgbImage im = renderOnce(ct, cache, lut, makeCamera(ct.geom, benchCameraSpec(kSize)), o);
+    const Camera cam = makeCamera(ct.geom, benchCameraSpec(kSize));
+    renderDvr(ct, cache, lut, cam, o);  // the warm-up the timed frames have: the LUT's skip maps are cached
+    const RgbImage im = renderOnce(ct, cache, lut, cam, o);
     writePng(im, dir / ("once_" + kind + ".png"));
 }
 

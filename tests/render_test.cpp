@@ -440,6 +440,27 @@ TEST(RenderDvr, EmptySpaceSkippingIsExact) {
             }
 }
 
+TEST(RenderDvr, CachedSkipMapsFollowTheLut) {
+    // A cache keeps the last LUT's skip maps for the next frame: changing the LUT (its clear
+    // bins, or only its range) must rebuild them, and every frame equals an uncached one.
+    const CtVolume ct = blobVolume(11);
+    CameraSpec s;
+    s.width = s.height = 96;
+    const Camera cam = makeCamera(ct.geom, s);
+    const RenderCache cache = buildRenderCache(ct, 2);
+    TransferLut shifted = boxLut(300, 1200, 0.2f, {0.9f, 0.8f, 0.7f});
+    shifted.huMin -= 600;
+    shifted.huMax -= 600;
+    RenderOptions o;
+    o.shading = false;
+    for (const TransferLut& lut : {boxLut(300, 1200, 0.2f, {0.9f, 0.8f, 0.7f}), twoBandLut(300, 1200, 8),
+                                   boxLut(300, 1200, 0.2f, {0.9f, 0.8f, 0.7f}), shifted, shifted}) {
+        const RgbImage fresh = renderDvr(ct, lut, cam, o);
+        ASSERT_GT(std::count_if(fresh.rgb.begin(), fresh.rgb.end(), [](auto v) { return v > 0; }), 500);
+        EXPECT_EQ(renderDvr(ct, cache, lut, cam, o).rgb, fresh.rgb);
+    }
+}
+
 TEST(RenderDvr, EarlyTerminationChangesAtMostItsThreshold) {
     // Stopping at A >= 0.99 drops at most 1 - 0.99 of the pixel's colour (unshaded colours are
     // <= 1), i.e. 2.55 of 255, so after rounding no channel moves by more than 3.

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/cpu_clones.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "render/normal_map.h"
@@ -264,7 +265,7 @@ struct PixelRay {
     static constexpr bool kShade = kShading != Shading::none;
     const Frame* f = nullptr;
     RaySegment seg;
-    Float4 light{0, 0, 0, 0};  // towards the eye, in index-axis components (the normal's frame)
+    Float4 light{0, 0, 0, 0};  // towards the eye, in index-axis components (the normal's frame); smooth normals only
     Float4 colour{0, 0, 0, 0};
     float t = 1;
 
@@ -272,8 +273,10 @@ struct PixelRay {
     PixelRay(const Frame& frame, int i, int j) : f(&frame) {
         const Geometry& g = frame.ct->geom;
         seg = pixelSegment(g, *frame.camera, i, j, frame.stepMm, frame.jitter);
-        const Ray ray = pixelRay(*frame.camera, i + 0.5, j + 0.5);
-        for (int a = 0; a < 3; ++a) light[a] = float(-dot(ray.direction, g.axisDirection(a)));
+        if constexpr (kShading == Shading::smooth) {
+            const Ray ray = pixelRay(*frame.camera, i + 0.5, j + 0.5);
+            for (int a = 0; a < 3; ++a) light[a] = float(-dot(ray.direction, g.axisDirection(a)));
+        }
     }
     bool operator()(float hu, Float4 p) {
         // Only the colour lanes of `colour` are used: its fourth gathers terms of no meaning.
@@ -396,25 +399,18 @@ void renderTile(const Frame& f, int tx, int ty) {
         }
 }
 
-// A tile of each kind of shading, compiled twice with everything it calls inlined: for
-// x86-64-v3 (AVX2, FMA), picked at load time where the CPU has it, and for the baseline
-// x86-64 (SSE2). One function per kind: flattened into one, the kinds' loops cost each other
-// registers (the unshaded one ran 9% more instructions so).
-#if defined(__x86_64__) && !defined(__clang__)
-#define CBRTF_TILE_CLONES __attribute__((flatten, target_clones("arch=x86-64-v3", "default")))
-#else
-#define CBRTF_TILE_CLONES
-#endif
-CBRTF_TILE_CLONES void unshadedTile(const Frame& f, int tx, int ty, bool gradient) {
+// A tile of each kind of shading, cloned per CPU (core/cpu_clones.h). One function per kind:
+// flattened into one, the kinds' loops cost each other registers (the unshaded one ran 9%
+// more instructions so).
+CBRTF_CPU_CLONES void unshadedTile(const Frame& f, int tx, int ty, bool gradient) {
     gradient ? renderTile<Shading::none, true>(f, tx, ty) : renderTile<Shading::none, false>(f, tx, ty);
 }
-CBRTF_TILE_CLONES void normalMapTile(const Frame& f, int tx, int ty, bool gradient) {
+CBRTF_CPU_CLONES void normalMapTile(const Frame& f, int tx, int ty, bool gradient) {
     gradient ? renderTile<Shading::normalMap, true>(f, tx, ty) : renderTile<Shading::normalMap, false>(f, tx, ty);
 }
-CBRTF_TILE_CLONES void smoothTile(const Frame& f, int tx, int ty, bool gradient) {
+CBRTF_CPU_CLONES void smoothTile(const Frame& f, int tx, int ty, bool gradient) {
     gradient ? renderTile<Shading::smooth, true>(f, tx, ty) : renderTile<Shading::smooth, false>(f, tx, ty);
 }
-#undef CBRTF_TILE_CLONES
 
 void renderTileOf(const Frame& f, int tx, int ty) {
     const bool gradient = f.rows.levels != nullptr;
@@ -445,14 +441,26 @@ void checkOptions(const RenderOptions& o, const Camera& camera) {
         throw Error("image size must be 16..4096 pixels", "camera");
 }
 
-// The frame, with skipping over `bricks` (built for ct), and shading and a 2D LUT's gradient
-// levels from `normals` (built for ct; unused by a 1D LUT with smooth normals or without
-// shading).
-RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& normals, const TransferLut& lut,
-                const Camera& camera, const RenderOptions& options) {
+// The maps that let rays skip what `active` (one flag per LUT bin) leaves clear.
+SkipMaps skipMapsOf(const BrickMap& bricks, const TransferLut& lut, const std::vector<std::uint8_t>& active) {
+    SkipMaps s;
+    if (bricks.subLo.size() == 8 * bricks.lo.size()) {
+        s.subOccupied = subBrickOccupancy(bricks, lut, active);
+        s.distance = brickDistance(bricks, s.subOccupied);  // any nonzero mask counts as occupied
+    } else {
+        s.distance = brickDistance(bricks, brickOccupancy(bricks, lut, active));
+    }
+    return s;
+}
+
+// The frame, with skipping over `bricks` (built for ct), its maps from `memo` where given,
+// and shading and a 2D LUT's gradient levels from `normals` (built for ct; unused by a 1D
+// LUT with smooth normals or without shading).
+RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& normals, SkipMapMemo* memo,
+                const TransferLut& lut, const Camera& camera, const RenderOptions& options) {
     const double step = sampleStepMm(ct.geom, options.stepMm);
     const std::vector<Float4> table = premultipliedTable(lut, step);
-    std::vector<std::uint8_t> distance, subOccupied;
+    std::shared_ptr<const SkipMaps> skips;
     if (options.emptySpaceSkipping) {
         std::vector<std::uint8_t> active(table.size());
         const Float4 clear{0, 0, 0, 1};
@@ -460,12 +468,8 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
             const Int4 same = table[i] == clear;
             active[i] = !(same[0] && same[1] && same[2] && same[3]);
         }
-        if (bricks.subLo.size() == 8 * bricks.lo.size()) {
-            subOccupied = subBrickOccupancy(bricks, lut, active);
-            distance = brickDistance(bricks, subOccupied);  // any nonzero mask counts as occupied
-        } else {
-            distance = brickDistance(bricks, brickOccupancy(bricks, lut, active));
-        }
+        const auto make = [&] { return skipMapsOf(bricks, lut, active); };
+        skips = memo ? memo->get(lut, active, make) : std::make_shared<const SkipMaps>(make());
     }
     RgbImage image(camera.width, camera.height, options.background);
     const Material& m = options.material;
@@ -481,8 +485,8 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                 : ShadeTable{};
     const Frame f{&ct,
                   VoxelSampler(ct),
-                  SkipMap{options.emptySpaceSkipping ? distance.data() : nullptr, bricks.count, bricks.dims,
-                          subOccupied.empty() ? nullptr : subOccupied.data()},
+                  SkipMap{skips ? skips->distance.data() : nullptr, bricks.count, bricks.dims,
+                          !skips || skips->subOccupied.empty() ? nullptr : skips->subOccupied.data()},
                   table.data(),
                   BinIndex(lut),
                   GradientRows(lut, normals.level.get()),
@@ -515,7 +519,7 @@ RgbImage renderDvr(const CtVolume& ct, const RenderCache& cache, const TransferL
     checkOptions(options, camera);
     if (cache.bricks.dims != ct.geom.dims || cache.normals.dims != ct.geom.dims)
         throw Error("the render cache was built for another volume", "cache");
-    return render(ct, cache.bricks, cache.normals, lut, camera, options);
+    return render(ct, cache.bricks, cache.normals, cache.skips.get(), lut, camera, options);
 }
 
 RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& camera, const RenderOptions& options) {
@@ -526,7 +530,7 @@ RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& cam
     if (options.emptySpaceSkipping) bricks = buildBrickMap(ct, options.threads);
     NormalMap normals;
     if (usesNormalMap(options, lut)) normals = buildNormalMap(ct, options.threads);
-    return render(ct, bricks, normals, lut, camera, options);
+    return render(ct, bricks, normals, nullptr, lut, camera, options);
 }
 
 }  // namespace cbr

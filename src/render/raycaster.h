@@ -9,6 +9,9 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
 
 #include "render/camera.h"
 #include "render/normal_map.h"
@@ -56,9 +59,43 @@ RgbImage renderDvr(const CtVolume& ct, const TransferLut& lut, const Camera& cam
 
 // What a frame needs of a volume beyond its voxels, for interactive use where only the LUT
 // or the camera change between frames: built once per volume.
+// Which bricks a LUT leaves empty (their distances and sub-brick masks, SkipMap's data):
+// a function of the LUT's clear bins alone.
+struct SkipMaps {
+    std::vector<std::uint8_t> distance, subOccupied;
+};
+
+// The skip maps of the last LUT rendered, kept for the next frame when only the camera
+// moved (in one frame they cost about 4% of a frame's time, on one core).
+class SkipMapMemo {
+public:
+    // The maps for these LUT bins' activity (one flag per bin, with the LUT's range and
+    // rows), computed by `make` unless the last call had the same.
+    template <class Make>
+    std::shared_ptr<const SkipMaps> get(const TransferLut& lut, const std::vector<std::uint8_t>& active, Make&& make) {
+        std::lock_guard lock(mutex_);
+        if (!last_ || active != active_ || lut.huMin != huMin_ || lut.huMax != huMax_ || lut.gradientRows != rows_) {
+            last_ = std::make_shared<const SkipMaps>(make());
+            active_ = active;
+            huMin_ = lut.huMin;
+            huMax_ = lut.huMax;
+            rows_ = lut.gradientRows;
+        }
+        return last_;
+    }
+
+private:
+    std::mutex mutex_;
+    std::shared_ptr<const SkipMaps> last_;
+    std::vector<std::uint8_t> active_;
+    float huMin_ = 0, huMax_ = 0;
+    std::size_t rows_ = 0;
+};
+
 struct RenderCache {
     BrickMap bricks;
     NormalMap normals;
+    std::unique_ptr<SkipMapMemo> skips = std::make_unique<SkipMapMemo>();  // a pointer: the cache stays movable
 };
 RenderCache buildRenderCache(const CtVolume& ct, unsigned threads = 0);
 
