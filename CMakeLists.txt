@@ -75,6 +75,10 @@ cbrtf_module(volume
 cbrtf_module(profile
   SOURCES src/profile/bounds.cpp src/profile/distances.cpp src/profile/dtw_kernel.cpp src/profile/search.cpp
   PUBLIC cbrtf_core)
+# Distances must not depend on the CPU: no fused multiply-adds in the kernels' x86-64-v3 clones.
+# The 8-float helpers of the abandoning test are inlined into those clones, so no call passes
+# an AVX vector across the baseline ABI (-Wpsabi's warning).
+target_compile_options(cbrtf_profile PRIVATE -ffp-contract=off -Wno-psabi)
 cbrtf_module(report
   SOURCES src/report/bar_chart.cpp src/report/legend.cpp
   PUBLIC cbrtf_core

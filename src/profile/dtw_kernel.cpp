@@ -13,6 +13,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "core/cpu_clones.h"
 #include "core/error.h"
 
 namespace cbr::dtwkernel {
@@ -52,7 +53,7 @@ constexpr int kStrip = 4;
 
 Pair minOf(Pair a, Pair b) { return b < a ? b : a; }  // std::min per lane
 // The lanes of a vector V from consecutive elements at p (any alignment): double Pairs
-// here, float Quads for the single-precision test below.
+// here, float Lanes for the single-precision test below.
 template <class V = Pair, class T>
 V load(const T* p) {
     V v;
@@ -254,7 +255,7 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
     return w.last == m - 1 ? end : kInf;
 }
 
-// The abandoning test in single precision: strips of eight rows as two quads of floats,
+// The abandoning test in single precision: strips of eight rows in eight float lanes,
 // so that a step computes eight cells where a double step computes four. Exact for its
 // purpose: with u = 2^-24, the cost of two float samples comes out at most (1 + u)^3
 // times (q - c)^2, and a cell adds at most three more roundings (lambda, the diagonal's
@@ -267,33 +268,31 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
 // live, the window keeps it as in `pass`, and the end value stays below the float
 // threshold: "exceeds" is proven. Conversely, values are at least (1 - u)^(4K) times
 // the paths', so none below threshold * margin^2 means "exceeds".
-using Quad = float __attribute__((vector_size(16)));
-using QuadMask = int __attribute__((vector_size(16)));
-// Strips of two quads: sixteen rows (four quads) ran no fewer instructions, what a step
-// saved being lost to the wider stagger and later abandoning.
-constexpr int kQuads = 2, kFloatRows = 4 * kQuads;
+// Eight rows a step as one vector of eight floats: one AVX register in the x86-64-v3 clone
+// (core/cpu_clones.h), two SSE ones in the baseline. Sixteen rows (two such vectors) ran
+// no fewer instructions in SSE quads, what a step saved being lost to the wider stagger and
+// later abandoning.
+constexpr int kLanes = 8, kFloatRows = kLanes;
+using Lanes = float __attribute__((vector_size(4 * kLanes)));
+using LanesMask = int __attribute__((vector_size(4 * kLanes)));
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 
-Quad minOf(Quad a, Quad b) { return b < a ? b : a; }
-Quad maxOf(Quad a, Quad b) { return b > a ? b : a; }
-int bitsOf(QuadMask live) {
+Lanes minOf(Lanes a, Lanes b) { return b < a ? b : a; }
+Lanes maxOf(Lanes a, Lanes b) { return b > a ? b : a; }
+int bitsOf(LanesMask live) {
 #if defined(__x86_64__)
-    return _mm_movemask_ps(reinterpret_cast<__m128>(live));
+    using QuadMask = int __attribute__((vector_size(16)));
+    const QuadMask low = __builtin_shufflevector(live, live, 0, 1, 2, 3), high = __builtin_shufflevector(live, live, 4, 5, 6, 7);
+    return _mm_movemask_ps(reinterpret_cast<__m128>(low)) | _mm_movemask_ps(reinterpret_cast<__m128>(high)) << 4;
 #else
-    return (live[0] ? 1 : 0) | (live[1] ? 2 : 0) | (live[2] ? 4 : 0) | (live[3] ? 8 : 0);
+    int bits = 0;
+    for (int r = 0; r < kLanes; ++r) bits |= (live[r] ? 1 : 0) << r;
+    return bits;
 #endif
 }
-// One row down the strip: {in, v[0], v[1], v[2]}, `in` being the last lane of the quad
-// above; SSE2 has no lane rotation, but a byte shift and a lane move make one.
-Quad shiftIn(Quad v, Quad above) {
-#if defined(__x86_64__)
-    const __m128 down = _mm_castsi128_ps(_mm_slli_si128(_mm_castps_si128(__m128(v)), 4));
-    return Quad(_mm_move_ss(down, _mm_castsi128_ps(_mm_srli_si128(_mm_castps_si128(__m128(above)), 12))));
-#else
-    return Quad{above[3], v[0], v[1], v[2]};
-#endif
-}
-Quad shiftIn(Quad v, float in) { return shiftIn(v, Quad{0, 0, 0, in}); }
+// One row down the strip: {in, v[0], ..., v[6]}, `in` being the last lane of the vector above.
+Lanes shiftIn(Lanes v, Lanes above) { return __builtin_shufflevector(v, above, 15, 0, 1, 2, 3, 4, 5, 6); }
+Lanes shiftIn(Lanes v, float in) { return shiftIn(v, Lanes{} + in); }
 
 // A float at most x (at least x): rounding to nearest moves a normal float by at most a
 // relative 2^-24, less than the factor; 2^-100 keeps clear of subnormals. A floor sum
@@ -328,7 +327,7 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
     }
     if (n == 1) return !(w.last == m - 1 && prv[m - 1] < limit);
     const ColumnLanes<float, kFloatRows> lanes(g, cols, floatRest);
-    const Quad lambdas = Quad{} + float(lambda), limits = Quad{} + limit, infinities = Quad{} + kInfF;
+    const Lanes lambdas = Lanes{} + float(lambda), limits = Lanes{} + limit, infinities = Lanes{} + kInfF;
     float end = kInfF;
     for (int i = 1; i < n; i += kFloatRows) {
         const int valid = std::min(kFloatRows, n - i), lastLane = valid - 1;
@@ -341,16 +340,9 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
             lo[r] = row ? float(g.lo[i + r] + r) : kInfF;
             hi[r] = row ? float(g.hi[i + r] + r) : -kInfF;
         }
-        Quad qs[kQuads], sums[kQuads], lesses[kQuads], los[kQuads], his[kQuads];
-        Quad prev[kQuads], prevPrev[kQuads];
-        for (int k = 0; k < kQuads; ++k) {
-            qs[k] = load<Quad>(q + 4 * k);
-            sums[k] = load<Quad>(rowSum + 4 * k);
-            lesses[k] = load<Quad>(rowLess + 4 * k);
-            los[k] = load<Quad>(lo + 4 * k);
-            his[k] = load<Quad>(hi + 4 * k);
-            prev[k] = prevPrev[k] = infinities;
-        }
+        const Lanes qs = load<Lanes>(q), sums = load<Lanes>(rowSum), lesses = load<Lanes>(rowLess);
+        const Lanes los = load<Lanes>(lo), his = load<Lanes>(hi);
+        Lanes prev = infinities, prevPrev = infinities;
         const int start = std::max(w.first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
         const int inside = valid == kFloatRows ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
         const bool endStrip = i + lastLane == n - 1;
@@ -358,28 +350,19 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
         int t = start;
         auto step = [&]<bool kEdge>() {
             const int x = lanes.base - t;
-            Quad v[kQuads];
-            int bits = 0;
-            for (int k = 0; k < kQuads; ++k) {
-                const Quad gap = qs[k] - load<Quad>(lanes.c.data() + x + 4 * k);
-                const Quad up = k == 0 ? shiftIn(prev[0], prv[t]) : shiftIn(prev[k], prev[k - 1]);
-                const Quad diagonal =
-                    (k == 0 ? shiftIn(prevPrev[0], prv[t - 1]) : shiftIn(prevPrev[k], prevPrev[k - 1])) + lambdas;
-                v[k] = minOf(minOf(up, diagonal), prev[k]) + gap * gap;
-                if constexpr (kEdge) {
-                    const Quad at = Quad{} + float(t);
-                    v[k] = (at >= los[k]) & (at <= his[k]) ? v[k] : infinities;
-                }
-                const Quad rest = maxOf(lesses[k] + load<Quad>(lanes.restSum.data() + x + 4 * k),
-                                        sums[k] + load<Quad>(lanes.restOther.data() + x + 4 * k));
-                bits |= bitsOf(v[k] + rest < limits) << 4 * k;
+            const Lanes gap = qs - load<Lanes>(lanes.c.data() + x);
+            const Lanes up = shiftIn(prev, prv[t]), diagonal = shiftIn(prevPrev, prv[t - 1]) + lambdas;
+            Lanes v = minOf(minOf(up, diagonal), prev) + gap * gap;
+            if constexpr (kEdge) {
+                const Lanes at = Lanes{} + float(t);
+                v = (at >= los) & (at <= his) ? v : infinities;
             }
-            prv[t - (kFloatRows - 1)] = v[kQuads - 1][3];
-            if (endStrip && t - lastLane == m - 1) end = v[lastLane / 4][lastLane % 4];
-            for (int k = 0; k < kQuads; ++k) {
-                prevPrev[k] = prev[k];
-                prev[k] = v[k];
-            }
+            const Lanes rest = maxOf(lesses + load<Lanes>(lanes.restSum.data() + x), sums + load<Lanes>(lanes.restOther.data() + x));
+            const int bits = bitsOf(v + rest < limits);
+            prv[t - (kFloatRows - 1)] = v[kLanes - 1];
+            if (endStrip && t - lastLane == m - 1) end = v[lastLane];
+            prevPrev = prev;
+            prev = v;
             return w.step(t, bits, true);
         };
         for (; t <= stop; ++t) {
@@ -390,6 +373,22 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
         if (!w.endStrip(prv, t, stop, kFloatRows, kInfF)) return true;
     }
     return !(w.last == m - 1 && end < limit);
+}
+
+// The programmes as the public functions run them, each cloned per CPU.
+CBRTF_CPU_CLONES double passWithMoves(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
+                                      std::span<const double> colFloor, std::uint8_t* moves) {
+    return threshold == kInf ? pass<true, false>(g, lambda, threshold, {}, {}, moves)
+                             : pass<true, true>(g, lambda, threshold, rowFloor, colFloor, moves);
+}
+CBRTF_CPU_CLONES double staircasePass(const Grid& g, double threshold, std::span<const double> rowFloor,
+                                      std::span<const double> colFloor) {
+    return threshold == kInf ? pass<false, false>(g, kInf, kInf, {}, {}, nullptr)
+                             : pass<false, true>(g, kInf, threshold, rowFloor, colFloor, nullptr);
+}
+CBRTF_CPU_CLONES bool exceedsTest(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
+                                  std::span<const double> colFloor) {
+    return exceedsInFloat(g, lambda, threshold, rowFloor, colFloor);
 }
 
 }  // namespace
@@ -415,8 +414,7 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
                                               std::span<const double> rowFloor, std::span<const double> colFloor,
                                               std::vector<std::uint8_t>& moves) {
     moves.resize(movesSize(g.rows(), g.cols()));
-    const double value = threshold == kInf ? pass<true, false>(g, lambda, threshold, {}, {}, moves.data())
-                                           : pass<true, true>(g, lambda, threshold, rowFloor, colFloor, moves.data());
+    const double value = passWithMoves(g, lambda, threshold, rowFloor, colFloor, moves.data());
     if (!(value < threshold)) return std::nullopt;
     // The minimiser's diagonals and cost, summed from (0,0) as the path runs.
     PenalisedMin r{value, {}};
@@ -428,14 +426,14 @@ std::optional<PenalisedMin> penalisedMinBelow(const Grid& g, double lambda, doub
 
 bool penalisedMinExceeds(const Grid& g, double lambda, double threshold, std::span<const double> rowFloor,
                          std::span<const double> colFloor) {
-    return exceedsInFloat(g, lambda, threshold, rowFloor, colFloor);
+    return exceedsTest(g, lambda, threshold, rowFloor, colFloor);
 }
 
 // (1 + u)^(4K + 2) <= 1 + (8K + 4) u while (4K + 2) u <= 1 (profiles of up to a million
 // samples); 12 u more cover the double rounding of the threshold and the floor sums.
 double exceedsMargin(const Grid& g) { return 1 + (8.0 * g.longestPath() + 16) * 0x1p-24; }
 
-double leastStaircase(const Grid& g) { return pass<false, false>(g, kInf, kInf, {}, {}, nullptr); }
+double leastStaircase(const Grid& g) { return staircasePass(g, kInf, {}, {}); }
 
 // Equal to the bit: every value is a float sum along one path, in path order, as in
 // leastStaircase, and dropping cells only removes paths, so the result is never below
@@ -445,7 +443,7 @@ double leastStaircase(const Grid& g) { return pass<false, false>(g, kInf, kInf, 
 // 1e-13 or so, which the margin covers, so it stays live and the result is its cost.
 double leastStaircaseBelow(const Grid& g, double threshold, std::span<const double> rowFloor,
                            std::span<const double> colFloor) {
-    const double value = pass<false, true>(g, kInf, threshold * (1 + 1e-9), rowFloor, colFloor, nullptr);
+    const double value = staircasePass(g, threshold * (1 + 1e-9), rowFloor, colFloor);
     return value < threshold ? value : kInf;
 }
 
