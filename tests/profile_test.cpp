@@ -497,6 +497,12 @@ TEST(ProfileBounds, StaircaseIsAnUpperBoundToTheBit) {
             cellFloors(sortProfile(q), sortProfile(c), floors);
             EXPECT_EQ(dtwDistance(q, c, options, floors, staircase), d) << what;
             EXPECT_EQ(dtwDistance(q, c, options, floors, {kInf, kInf}), d) << what;
+            // Capped: exact below the cap, at least the cap otherwise.
+            for (double f : {0.5, 0.999999, 1.0, 1.000001, 2.0}) {
+                const double below = d * f, capped = dtwDistance(q, c, options, floors, staircase, below);
+                if (d < below) EXPECT_EQ(capped, d) << what << " cap factor " << f;
+                else EXPECT_GE(capped, below) << what << " cap factor " << f;
+            }
             // Exactly the staircase path below tau, nothing at or above it.
             for (double f : {0.5, 0.99, 0.999999, 1.0, 1.000001, 1.01, 2.0}) {
                 const StaircasePath below = staircaseBelow(q, c, floors, staircase.distance * f, options);

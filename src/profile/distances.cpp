@@ -69,11 +69,13 @@ double ratioDistance(const PathSummary& p, int longestPath) {
 
 class ExactSearch {
 public:
-    // `staircase`: dtwkernel::leastStaircase(g).
-    ExactSearch(const Grid& g, const ValueBound& bound, const CellFloors& floors, double staircase)
+    // `staircase`: dtwkernel::leastStaircase(g). Paths are only sought below `below` as well
+    // as below the best found: where none is, the staircase comes back.
+    ExactSearch(const Grid& g, const ValueBound& bound, const CellFloors& floors, double staircase,
+                double below = std::numeric_limits<double>::infinity())
         : g_(g), bound_(bound), floors_(floors), longest_(g.longestPath()) {
         best_ = {{0, staircase}, kStaircase, kStaircase};
-        bestDistance_ = ratioDistance(best_.path, longest_);
+        bestDistance_ = std::min(ratioDistance(best_.path, longest_), below);
         hull_.push_back(best_);
         settled_.push_back(false);
     }
@@ -240,11 +242,11 @@ StaircasePath dtwStaircase(std::span<const float> query, std::span<const float> 
 }
 
 double dtwDistance(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
-                   const CellFloors& floors, const StaircasePath& staircase) {
+                   const CellFloors& floors, const StaircasePath& staircase, double below) {
     if (options.objective != DtwObjective::exact) return dtwDistance(query, candidate, options);
     const Grid g = dtwkernel::makeGrid(query, candidate, options.bandRadius);
     const double cost = staircase.cost < kStaircase ? staircase.cost : dtwkernel::leastStaircase(g);
-    const Vertex v = ExactSearch(g, valueBound(query, candidate, floors), floors, cost).run();
+    const Vertex v = ExactSearch(g, valueBound(query, candidate, floors), floors, cost, below).run();
     return ratioDistance(v.path, g.longestPath());
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <utility>
 #include <vector>
@@ -68,8 +69,11 @@ struct CellFloors;  // bounds.h
 // The exact objective's dtwDistance, to the bit, given what a search already has for the
 // pair and the exact search would otherwise compute first: its cell floors (cellFloors of
 // bounds.h) and its staircase path (dtwStaircase, or staircaseBelow of bounds.h), one of
-// infinite cost standing for "not known".
+// infinite cost standing for "not known". Only where the distance is below `below`: at or
+// above it, some value at least `below` (a search's tau, which prunes the search over paths
+// as a distance found would).
 double dtwDistance(std::span<const float> query, std::span<const float> candidate, const DtwOptions& options,
-                   const CellFloors& floors, const StaircasePath& staircase);
+                   const CellFloors& floors, const StaircasePath& staircase,
+                   double below = std::numeric_limits<double>::infinity());
 
 }  // namespace cbr

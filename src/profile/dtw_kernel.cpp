@@ -45,29 +45,36 @@ double restAfter(const RestEntry& row, const RestEntry& col) {
 
 // Rows are computed four at a time, staggered by one column: in step t row i + r of the
 // strip takes column t - r, so the four cells of a step depend only on earlier steps and
-// run as two SIMD pairs, instead of one dependency chain through every cell of a row.
-// Two rows of a strip, a pair of SSE2 lanes.
-using Pair = double __attribute__((vector_size(16)));
-using PairMask = long long __attribute__((vector_size(16)));
+// run as one vector of four doubles (one AVX register in the x86-64-v3 clone of
+// core/cpu_clones.h, two SSE2 ones in the baseline), instead of one dependency chain
+// through every cell of a row.
 constexpr int kStrip = 4;
+using Doubles = double __attribute__((vector_size(8 * kStrip)));
+using DoublesMask = long long __attribute__((vector_size(8 * kStrip)));
 
-Pair minOf(Pair a, Pair b) { return b < a ? b : a; }  // std::min per lane
-// The lanes of a vector V from consecutive elements at p (any alignment): double Pairs
-// here, float Lanes for the single-precision test below.
-template <class V = Pair, class T>
+Doubles minOf(Doubles a, Doubles b) { return b < a ? b : a; }  // std::min per lane
+// The lanes of a vector V (Doubles here, Floats below) from consecutive elements at p
+// (any alignment).
+template <class V, class T>
 V load(const T* p) {
     V v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
 // Lane r's sign bit as bit r (a true comparison lane is all ones).
-int bitsOf(PairMask live) {
+int bitsOf(DoublesMask live) {
 #if defined(__x86_64__)
-    return _mm_movemask_pd(reinterpret_cast<__m128d>(live));
+    using PairMask = long long __attribute__((vector_size(16)));
+    const PairMask low = __builtin_shufflevector(live, live, 0, 1), high = __builtin_shufflevector(live, live, 2, 3);
+    return _mm_movemask_pd(reinterpret_cast<__m128d>(low)) | _mm_movemask_pd(reinterpret_cast<__m128d>(high)) << 2;
 #else
-    return (live[0] ? 1 : 0) | (live[1] ? 2 : 0);
+    int bits = 0;
+    for (int r = 0; r < kStrip; ++r) bits |= (live[r] ? 1 : 0) << r;
+    return bits;
 #endif
 }
+// One row down the strip: {in, v[0], v[1], v[2]}.
+Doubles shiftIn(Doubles v, double in) { return __builtin_shufflevector(v, Doubles{} + in, 4, 0, 1, 2); }
 
 // Byte r set to 1 for each bit r of the index: four lanes' flags as four move bytes.
 constexpr std::array<std::uint32_t, 16> kSpread = [] {
@@ -180,7 +187,7 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
     }
     if (n == 1) return w.last == m - 1 ? prv[m - 1] : kInf;
     const ColumnLanes<double, kStrip> lanes(g, cols, [](const RestEntry& e) { return std::pair(e.sum, e.excess); });
-    const Pair lambdas = Pair{} + lambda, thresholds = Pair{} + threshold, infinities = Pair{} + kInf;
+    const Doubles lambdas = Doubles{} + lambda, thresholds = Doubles{} + threshold, infinities = Doubles{} + kInf;
     double end = kInf;
     for (int i = 1; i < n; i += kStrip) {
         const int valid = std::min(kStrip, n - i), lastLane = valid - 1;
@@ -193,56 +200,45 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             lo[r] = row ? g.lo[i + r] + r : kInf;  // in steps t: lane r's column is t - r
             hi[r] = row ? g.hi[i + r] + r : -kInf;
         }
-        const Pair q01 = load(q), q23 = load(q + 2), sum01 = load(rowSum), sum23 = load(rowSum + 2);
-        const Pair excess01 = load(rowExcess), excess23 = load(rowExcess + 2);
-        const Pair lo01 = load(lo), lo23 = load(lo + 2), hi01 = load(hi), hi23 = load(hi + 2);
+        const Doubles qs = load<Doubles>(q), sums = load<Doubles>(rowSum), excesses = load<Doubles>(rowExcess);
+        const Doubles los = load<Doubles>(lo), his = load<Doubles>(hi);
         const int start = std::max(w.first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
         // Steps where every lane is a row inside its band need no masks.
         const int inside = valid == kStrip ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
         const bool endStrip = i + lastLane == n - 1;
         std::uint8_t* const stripMoves = kRecordMoves ? moves + moveIndex(i, 0, m) : nullptr;
-        Pair prev01 = infinities, prev23 = infinities, prevPrev01 = infinities, prevPrev23 = infinities;
+        Doubles prev = infinities, prevPrev = infinities;
         w.startStrip(lastLane);
         int t = start;
         // One step; false when nothing of the strip can be live any more.
         auto step = [&]<bool kEdge>() {
             const int x = lanes.base - t;
-            const Pair gap01 = q01 - load(lanes.c.data() + x), gap23 = q23 - load(lanes.c.data() + x + 2);
-            const Pair cost01 = gap01 * gap01, cost23 = gap23 * gap23;
-            const Pair up01{prv[t], prev01[0]}, up23{prev01[1], prev23[0]};
-            const Pair diagonal01 = Pair{prv[t - 1], prevPrev01[0]} + lambdas;
-            const Pair diagonal23 = Pair{prevPrev01[1], prevPrev23[0]} + lambdas;
-            const Pair viaAbove01 = minOf(up01, diagonal01) + cost01, viaLeft01 = prev01 + cost01;
-            const Pair viaAbove23 = minOf(up23, diagonal23) + cost23, viaLeft23 = prev23 + cost23;
-            Pair v01 = minOf(viaAbove01, viaLeft01), v23 = minOf(viaAbove23, viaLeft23);
+            const Doubles gap = qs - load<Doubles>(lanes.c.data() + x), cost = gap * gap;
+            const Doubles up = shiftIn(prev, prv[t]), diagonal = shiftIn(prevPrev, prv[t - 1]) + lambdas;
+            const Doubles viaAbove = minOf(up, diagonal) + cost, viaLeft = prev + cost;
+            Doubles v = minOf(viaAbove, viaLeft);
             int bits = (1 << kStrip) - 1;
             if constexpr (kEdge) {
-                const Pair at = Pair{} + double(t);
-                const PairMask in01 = (at >= lo01) & (at <= hi01), in23 = (at >= lo23) & (at <= hi23);
-                v01 = in01 ? v01 : infinities;
-                v23 = in23 ? v23 : infinities;
-                bits = bitsOf(in01) | bitsOf(in23) << 2;
+                const Doubles at = Doubles{} + double(t);
+                const DoublesMask in = (at >= los) & (at <= his);
+                v = in ? v : infinities;
+                bits = bitsOf(in);
             }
             if constexpr (kDrop) {
-                const Pair rest01 = (sum01 + load(lanes.restSum.data() + x)) -
-                                    minOf(excess01, load(lanes.restOther.data() + x));
-                const Pair rest23 = (sum23 + load(lanes.restSum.data() + x + 2)) -
-                                    minOf(excess23, load(lanes.restOther.data() + x + 2));
-                bits = bitsOf(v01 + rest01 < thresholds) | bitsOf(v23 + rest23 < thresholds) << 2;
+                const Doubles rest =
+                    (sums + load<Doubles>(lanes.restSum.data() + x)) - minOf(excesses, load<Doubles>(lanes.restOther.data() + x));
+                bits = bitsOf(v + rest < thresholds);
             }
             if constexpr (kRecordMoves) {
                 // kLeft, else kDiagonal or kUp, per lane; out-of-band lanes' slots are never read.
-                const int left = bitsOf(viaLeft01 < viaAbove01) | bitsOf(viaLeft23 < viaAbove23) << 2;
-                const int diagonal = bitsOf(diagonal01 < up01) | bitsOf(diagonal23 < up23) << 2;
-                const std::uint32_t four = kSpread[left] | kSpread[diagonal & ~left] << 1;
+                const int left = bitsOf(viaLeft < viaAbove), diagonalBits = bitsOf(diagonal < up);
+                const std::uint32_t four = kSpread[left] | kSpread[diagonalBits & ~left] << 1;
                 std::memcpy(stripMoves + std::size_t(t) * kStrip, &four, sizeof four);
             }
-            prv[t - (kStrip - 1)] = v23[1];
-            if (endStrip && t - lastLane == m - 1) end = lastLane < 2 ? v01[lastLane] : v23[lastLane - 2];
-            prevPrev01 = prev01;
-            prevPrev23 = prev23;
-            prev01 = v01;
-            prev23 = v23;
+            prv[t - (kStrip - 1)] = v[kStrip - 1];
+            if (endStrip && t - lastLane == m - 1) end = v[lastLane];
+            prevPrev = prev;
+            prev = v;
             return w.step(t, bits, kDrop);
         };
         for (; t <= stop; ++t) {
@@ -272,27 +268,26 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
 // (core/cpu_clones.h), two SSE ones in the baseline. Sixteen rows (two such vectors) ran
 // no fewer instructions in SSE quads, what a step saved being lost to the wider stagger and
 // later abandoning.
-constexpr int kLanes = 8, kFloatRows = kLanes;
-using Lanes = float __attribute__((vector_size(4 * kLanes)));
-using LanesMask = int __attribute__((vector_size(4 * kLanes)));
+constexpr int kFloatRows = 8;
+using Floats = float __attribute__((vector_size(4 * kFloatRows)));
+using FloatsMask = int __attribute__((vector_size(4 * kFloatRows)));
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 
-Lanes minOf(Lanes a, Lanes b) { return b < a ? b : a; }
-Lanes maxOf(Lanes a, Lanes b) { return b > a ? b : a; }
-int bitsOf(LanesMask live) {
+Floats minOf(Floats a, Floats b) { return b < a ? b : a; }
+Floats maxOf(Floats a, Floats b) { return b > a ? b : a; }
+int bitsOf(FloatsMask live) {
 #if defined(__x86_64__)
     using QuadMask = int __attribute__((vector_size(16)));
     const QuadMask low = __builtin_shufflevector(live, live, 0, 1, 2, 3), high = __builtin_shufflevector(live, live, 4, 5, 6, 7);
     return _mm_movemask_ps(reinterpret_cast<__m128>(low)) | _mm_movemask_ps(reinterpret_cast<__m128>(high)) << 4;
 #else
     int bits = 0;
-    for (int r = 0; r < kLanes; ++r) bits |= (live[r] ? 1 : 0) << r;
+    for (int r = 0; r < kFloatRows; ++r) bits |= (live[r] ? 1 : 0) << r;
     return bits;
 #endif
 }
-// One row down the strip: {in, v[0], ..., v[6]}, `in` being the last lane of the vector above.
-Lanes shiftIn(Lanes v, Lanes above) { return __builtin_shufflevector(v, above, 15, 0, 1, 2, 3, 4, 5, 6); }
-Lanes shiftIn(Lanes v, float in) { return shiftIn(v, Lanes{} + in); }
+// One row down the strip: {in, v[0], ..., v[6]}.
+Floats shiftIn(Floats v, float in) { return __builtin_shufflevector(v, Floats{} + in, 8, 0, 1, 2, 3, 4, 5, 6); }
 
 // A float at most x (at least x): rounding to nearest moves a normal float by at most a
 // relative 2^-24, less than the factor; 2^-100 keeps clear of subnormals. A floor sum
@@ -327,7 +322,7 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
     }
     if (n == 1) return !(w.last == m - 1 && prv[m - 1] < limit);
     const ColumnLanes<float, kFloatRows> lanes(g, cols, floatRest);
-    const Lanes lambdas = Lanes{} + float(lambda), limits = Lanes{} + limit, infinities = Lanes{} + kInfF;
+    const Floats lambdas = Floats{} + float(lambda), limits = Floats{} + limit, infinities = Floats{} + kInfF;
     float end = kInfF;
     for (int i = 1; i < n; i += kFloatRows) {
         const int valid = std::min(kFloatRows, n - i), lastLane = valid - 1;
@@ -340,9 +335,9 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
             lo[r] = row ? float(g.lo[i + r] + r) : kInfF;
             hi[r] = row ? float(g.hi[i + r] + r) : -kInfF;
         }
-        const Lanes qs = load<Lanes>(q), sums = load<Lanes>(rowSum), lesses = load<Lanes>(rowLess);
-        const Lanes los = load<Lanes>(lo), his = load<Lanes>(hi);
-        Lanes prev = infinities, prevPrev = infinities;
+        const Floats qs = load<Floats>(q), sums = load<Floats>(rowSum), lesses = load<Floats>(rowLess);
+        const Floats los = load<Floats>(lo), his = load<Floats>(hi);
+        Floats prev = infinities, prevPrev = infinities;
         const int start = std::max(w.first, g.lo[i]), stop = g.hi[i + lastLane] + lastLane;
         const int inside = valid == kFloatRows ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
         const bool endStrip = i + lastLane == n - 1;
@@ -350,16 +345,16 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
         int t = start;
         auto step = [&]<bool kEdge>() {
             const int x = lanes.base - t;
-            const Lanes gap = qs - load<Lanes>(lanes.c.data() + x);
-            const Lanes up = shiftIn(prev, prv[t]), diagonal = shiftIn(prevPrev, prv[t - 1]) + lambdas;
-            Lanes v = minOf(minOf(up, diagonal), prev) + gap * gap;
+            const Floats gap = qs - load<Floats>(lanes.c.data() + x);
+            const Floats up = shiftIn(prev, prv[t]), diagonal = shiftIn(prevPrev, prv[t - 1]) + lambdas;
+            Floats v = minOf(minOf(up, diagonal), prev) + gap * gap;
             if constexpr (kEdge) {
-                const Lanes at = Lanes{} + float(t);
+                const Floats at = Floats{} + float(t);
                 v = (at >= los) & (at <= his) ? v : infinities;
             }
-            const Lanes rest = maxOf(lesses + load<Lanes>(lanes.restSum.data() + x), sums + load<Lanes>(lanes.restOther.data() + x));
+            const Floats rest = maxOf(lesses + load<Floats>(lanes.restSum.data() + x), sums + load<Floats>(lanes.restOther.data() + x));
             const int bits = bitsOf(v + rest < limits);
-            prv[t - (kFloatRows - 1)] = v[kLanes - 1];
+            prv[t - (kFloatRows - 1)] = v[kFloatRows - 1];
             if (endStrip && t - lastLane == m - 1) end = v[lastLane];
             prevPrev = prev;
             prev = v;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <limits>
 #include <mutex>
 #include <string>
@@ -192,6 +193,9 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
     auto farther = [&](std::size_t id, double tau, const CellFloors& floors) {
         return dtwExceeds(query, store_[id], floors, tau, options_);
     };
+    // The exact distance is only needed below this, where a candidate at tau (which ties go
+    // to by id) still counts; tau only falls, so one found beyond it stays out.
+    auto admitting = [](double tau) { return std::nextafter(tau, kInf); };
     // Scan: each candidate that the bounds leave gets its staircase path, an upper bound
     // that tightens tau almost as the exact distance would for a fraction of its cost, when
     // staircase paths are close to the distances: far neighbours, as oblique lines have
@@ -224,7 +228,7 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
                 continue;
             }
             if (!byStaircase) {
-                progress.offerExact({id, dtwDistance(query, store_[id], options_, floors, {kInf, kInf})});
+                progress.offerExact({id, dtwDistance(query, store_[id], options_, floors, {kInf, kInf}, admitting(tau))});
                 ++counts[t].computed;
                 continue;
             }
@@ -252,7 +256,7 @@ std::vector<Neighbour> PrunedDtwSearch::search(std::span<const float> query, std
                 ++counts[t].abandoned;
                 continue;
             }
-            progress.offerExact({id, dtwDistance(query, store_[id], options_, floors, staircase)});
+            progress.offerExact({id, dtwDistance(query, store_[id], options_, floors, staircase, admitting(tau))});
             ++counts[t].computed;
         }
     });

@@ -51,7 +51,8 @@ QueryResult runQuery(const Retriever& retriever, FeatureExtractor* extractor, co
     r.confidence = soiConfidences(retriever.kb(), r.matches, r.sois);
     if (image)
         r.familiarity = assessFamiliarity(retriever.imageReference(fused && tiq.bandA), r.matches.front().imageDistance);
-    r.sampleLabels = transferLabelsVoted(r.ray.profile.intensity, retriever.kb(), r.matches, kLabelVotes, retriever.dtwOptions());
+    r.sampleLabels = transferLabelsVoted(r.ray.profile.intensity, retriever.kb(), r.matches, kLabelVotes,
+                                         retriever.dtwOptions(), retriever.threads());
     if (r.matches.size() > reported) r.matches.resize(reported);
     if (r.ray.reversed) {
         reverseProfile(r.ray.profile);

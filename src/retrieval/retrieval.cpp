@@ -214,14 +214,15 @@ std::vector<std::uint8_t> transferLabels(std::span<const float> query, std::span
 }
 
 std::vector<std::uint8_t> transferLabelsVoted(std::span<const float> query, const RetrievalKb& kb,
-                                              const std::vector<Match>& matches, std::size_t k, const DtwOptions& dtw) {
+                                              const std::vector<Match>& matches, std::size_t k, const DtwOptions& dtw,
+                                              unsigned threads) {
     k = std::min(k, matches.size());
     if (k == 0) throw Error("label transfer needs at least one match");
-    std::vector<std::vector<std::uint8_t>> each;
-    for (std::size_t i = 0; i < k; ++i) {
+    std::vector<std::vector<std::uint8_t>> each(k);
+    parallelFor(k, threads, [&](std::size_t i) {
         const std::size_t ray = matches[i].ray;
-        each.push_back(transferLabels(query, kb.profiles[ray], kb.rays[ray].ray.profile.labels, dtw));
-    }
+        each[i] = transferLabels(query, kb.profiles[ray], kb.rays[ray].ray.profile.labels, dtw);
+    });
     std::vector<std::uint8_t> out(query.size());
     std::array<std::uint16_t, 256> votes{};
     for (std::size_t s = 0; s < query.size(); ++s) {

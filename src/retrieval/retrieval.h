@@ -86,6 +86,7 @@ public:
 
     const RetrievalKb& kb() const { return kb_; }
     const DtwOptions& dtwOptions() const { return dtwOptions_; }
+    unsigned threads() const { return threads_; }
     // The KB's nearest-distance yardstick for the image stage with or without ray bands,
     // computed on first use (about a second on a 3840-ray KB; through the image index when
     // there is one) and kept; thread-safe.
@@ -141,8 +142,9 @@ inline constexpr std::size_t kLabelVotes = 5;
 
 // Label transfer from the best `k` matches: each sample takes the label most of them give
 // it along their own warping paths (ties: the better-ranked match's). k = 1 is
-// transferLabels of the best match.
+// transferLabels of the best match. `threads` (core/parallel.h) share the k warping paths.
 std::vector<std::uint8_t> transferLabelsVoted(std::span<const float> query, const RetrievalKb& kb,
-                                              const std::vector<Match>& matches, std::size_t k, const DtwOptions& dtw);
+                                              const std::vector<Match>& matches, std::size_t k, const DtwOptions& dtw,
+                                              unsigned threads = 1);
 
 }  // namespace cbr
