@@ -8,5 +8,7 @@ bash scripts/setup.sh
 e2e_packages=(chromium fonts-dejavu-core)
 command -v npm >/dev/null || e2e_packages+=(nodejs npm)
 bash scripts/install_packages.sh "${e2e_packages[@]}"
+# qemu-user runs the DTW kernels' baseline clones on an emulated CPU without AVX (tests/cpu_clones).
+bash scripts/install_packages.sh qemu-user
 (cd tests/e2e && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 ctest --test-dir build --output-on-failure -j "$(nproc)"

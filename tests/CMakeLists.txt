@@ -49,6 +49,12 @@ gtest_discover_tests(cbrtf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_test(NAME WebApp.EndToEndInChromium
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/e2e/run.sh $<TARGET_FILE:cbrtf> ${CMAKE_BINARY_DIR}/e2e)
 set_tests_properties(WebApp.EndToEndInChromium PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 LABELS e2e)
+# The DTW kernels' CPU clones against each other (tests/cpu_clones/run.sh; 77: skipped).
+add_executable(cbrtf_cpu_clone_digest cpu_clones/digest.cpp)
+target_link_libraries(cbrtf_cpu_clone_digest PRIVATE cbrtf_profile)
+add_test(NAME CpuClones.SameDistancesOnEveryCpu
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cpu_clones/run.sh $<TARGET_FILE:cbrtf_cpu_clone_digest>)
+set_tests_properties(CpuClones.SameDistancesOnEveryCpu PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # The layering the build enforces: a file linked as part of the volume module cannot include
 # the renderer's headers, and can include core's (the control that the probe itself builds).
 foreach(probe upward downward)
