@@ -155,6 +155,20 @@ struct Window {
     }
 };
 
+// Steps t = start..stop of a strip, step.template operator()<kEdge>(t) each, until one says
+// nothing of the strip can be live any more; the steps within [inside, insideEnd], where
+// every lane is a row inside its band, without the band's masks. Returns where it stopped.
+template <typename Step>
+int runStrip(int start, int stop, int inside, int insideEnd, Step& step) {
+    int t = start;
+    for (; t <= stop; ++t) {
+        const bool more = t >= inside && t <= insideEnd ? step.template operator()<false>(t)
+                                                        : step.template operator()<true>(t);
+        if (!more) break;
+    }
+    return t;
+}
+
 // One pass. Values are those of every path within the band and a window of columns: the
 // window starts at the first live cell of the row above and ends once no cell of the strip
 // can be live, a cell being live while its value plus the rest (restAfter) stays below the
@@ -209,9 +223,8 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
         std::uint8_t* const stripMoves = kRecordMoves ? moves + moveIndex(i, 0, m) : nullptr;
         Doubles prev = infinities, prevPrev = infinities;
         w.startStrip(lastLane);
-        int t = start;
         // One step; false when nothing of the strip can be live any more.
-        auto step = [&]<bool kEdge>() {
+        auto step = [&]<bool kEdge>(int t) {
             const int x = lanes.base - t;
             const Doubles gap = qs - load<Doubles>(lanes.c.data() + x), cost = gap * gap;
             const Doubles up = shiftIn(prev, prv[t]), diagonal = shiftIn(prevPrev, prv[t - 1]) + lambdas;
@@ -241,12 +254,7 @@ double pass(const Grid& g, double lambda, double threshold, std::span<const doub
             prev = v;
             return w.step(t, bits, kDrop);
         };
-        for (; t <= stop; ++t) {
-            const bool more = t >= inside && t <= insideEnd ? step.template operator()<false>()
-                                                            : step.template operator()<true>();
-            if (!more) break;
-        }
-        if (!w.endStrip(prv, t, stop, kStrip, kInf)) return kInf;
+        if (!w.endStrip(prv, runStrip(start, stop, inside, insideEnd, step), stop, kStrip, kInf)) return kInf;
     }
     return w.last == m - 1 ? end : kInf;
 }
@@ -342,8 +350,7 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
         const int inside = valid == kFloatRows ? g.lo[i + lastLane] + lastLane : stop + 1, insideEnd = g.hi[i];
         const bool endStrip = i + lastLane == n - 1;
         w.startStrip(lastLane);
-        int t = start;
-        auto step = [&]<bool kEdge>() {
+        auto step = [&]<bool kEdge>(int t) {
             const int x = lanes.base - t;
             const Floats gap = qs - load<Floats>(lanes.c.data() + x);
             const Floats up = shiftIn(prev, prv[t]), diagonal = shiftIn(prevPrev, prv[t - 1]) + lambdas;
@@ -360,12 +367,7 @@ bool exceedsInFloat(const Grid& g, double lambda, double threshold, std::span<co
             prev = v;
             return w.step(t, bits, true);
         };
-        for (; t <= stop; ++t) {
-            const bool more = t >= inside && t <= insideEnd ? step.template operator()<false>()
-                                                            : step.template operator()<true>();
-            if (!more) break;
-        }
-        if (!w.endStrip(prv, t, stop, kFloatRows, kInfF)) return true;
+        if (!w.endStrip(prv, runStrip(start, stop, inside, insideEnd, step), stop, kFloatRows, kInfF)) return true;
     }
     return !(w.last == m - 1 && end < limit);
 }
