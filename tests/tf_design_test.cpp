@@ -10,9 +10,11 @@
 #include "design/tf_legend.h"
 #include "volume/soi_colours.h"
 #include "phantom/phantom.h"
+#include "render/normal_map.h"
 #include "render/quarter_view.h"
 #include "render/raycaster.h"
 #include "tf/optimise.h"
+#include "tf/ownership.h"
 #include "tf/targets.h"
 #include "tf/tf_json.h"
 #include "test_support.h"
@@ -320,4 +322,56 @@ TEST(RenderPhantom, BoneAndSoftTissueByImageStatistics) {
     const double ratio = double(covered(bone, 0, 64)) / std::max(1, covered(bone, 64, 128));
     EXPECT_GT(ratio, 0.6);
     EXPECT_LT(ratio, 1.6);
+}
+
+// Issue 16's target where it arises: an organ and vessels over the same intensities, the
+// organ's voxels flat inside, the vessels (rods two voxels thick, in fat) steep throughout.
+// A 1D TF gives every intensity to one of them (the artery, with the larger target), so the
+// organ stays below half of its target; the 2D TF, its gradient fits from each label's
+// voxels, reaches at least half of it in the same view.
+TEST(TfOptimise2D, ReachesHalfTheTargetWhere1DCannot) {
+    const Geometry g = makeGeometry({40, 40, 40}, {1, 1, 1});
+    CtVolume ct = rampVolume(g, {0, 0, 0}, -100);
+    LabelVolume labels;
+    labels.geom = g;
+    labels.voxels.assign(ct.voxels.size(), 0);
+    const std::uint8_t organ = 4, vessel = 2;
+    for (int z = 4; z < 36; ++z)
+        for (int y = 4; y < 36; ++y)
+            for (int x = 0; x < 40; ++x) {
+                const bool inOrgan = x >= 4 && x < 18;
+                const bool inRod = x >= 22 && x < 36 && (x - 22) % 5 < 2 && (y - 4) % 5 < 2;
+                if (!inOrgan && !inRod) continue;
+                const std::size_t i = (std::size_t(z) * 40 + std::size_t(y)) * 40 + std::size_t(x);
+                ct.voxels[i] = 150;
+                labels.voxels[i] = inOrgan ? organ : vessel;
+            }
+    const std::vector<Tent> tents{{organ, "liver", 90, 150, 210, TentSource::kb, 0},
+                                  {vessel, "artery", 90, 150, 210, TentSource::kb, 0}};
+    std::vector<double> all, perLabel[2];
+    for (int z = 0; z < 40; ++z)
+        for (int y = 0; y < 40; ++y)
+            for (int x = 0; x < 40; ++x) {
+                const double gradient = voxelGradient(ct, {x, y, z});
+                const std::uint8_t l = labels.voxels[(std::size_t(z) * 40 + std::size_t(y)) * 40 + std::size_t(x)];
+                all.push_back(gradient);
+                if (l == organ || l == vessel) perLabel[l == vessel].push_back(gradient);
+            }
+    const std::vector<GradientFit> fits{fitGradients(perLabel[0], all), fitGradients(perLabel[1], all)};
+    const TransferFunction flat = styledTentTf(tents, std::nullopt, TentStyle::readable);
+    const TransferFunction twoD = styledTentTf(tents, std::nullopt, TentStyle::readable, fits);
+    ASSERT_TRUE(hasGradientDimension(twoD));
+    const Camera view = makeCamera(g, {Projection::orthographic, 0, 0, 0, 1, 30, 64, 64});
+    const std::vector<double> targets{0.2, 0.8};
+    const OptimiseResult r1 = optimiseVisibility(flat, targets, visibilitySharesFor(ct, flat, view, {}));
+    const OptimiseResult r2 = optimiseVisibility(twoD, targets, visibilitySharesFor(ct, twoD, view, {}));
+    std::size_t starved = 0;
+    for (std::size_t m = 0; m < targets.size(); ++m) {
+        if (r1.shares[m] >= targets[m] / 2) continue;
+        ++starved;
+        EXPECT_NE(r1.outcomes[m].reason.find("intensity range"), std::string::npos) << r1.outcomes[m].text();
+        EXPECT_GE(r2.shares[m], targets[m] / 2) << "2D: " << r2.outcomes[m].text();
+    }
+    EXPECT_EQ(starved, 1u) << "1D gives every shared intensity to one SOI, so the other gets under half its target";
+    for (std::size_t m = 0; m < targets.size(); ++m) EXPECT_GT(r2.shares[m], 0.05) << r2.outcomes[m].text();
 }
