@@ -979,7 +979,7 @@ TEST(RenderJitter, SegmentsStartLaterByTheOffsetOnTheSameRay) {
     const Camera cam = makeCamera(g, s);
     const double step = 0.5;
     for (int i : {12, 16, 21}) {
-        const RaySegment plain = pixelSegment(g, cam, i, 17, step, false), shifted = pixelSegment(g, cam, i, 17, step, true);
+        const RaySegment plain = PixelSegments(g, cam, step, false)(i, 17), shifted = PixelSegments(g, cam, step, true)(i, 17);
         const double o = pixelJitter(i, 17);
         for (int a = 0; a < 3; ++a) {
             EXPECT_NEAR(shifted.origin[a], plain.origin[a] + o * plain.delta[a], 1e-4);
@@ -990,6 +990,40 @@ TEST(RenderJitter, SegmentsStartLaterByTheOffsetOnTheSameRay) {
         EXPECT_NEAR(shifted.last, plain.last, 1);
         EXPECT_GT(shifted.last - shifted.first, 20);
     }
+}
+
+// The per-frame setup computes what raySegment of each pixel's ray gives, up to rounding,
+// in parallel and perspective views, jittered or not, oblique or along an axis.
+TEST(RenderJitter, PixelSegmentsAreEachPixelsRaySegment) {
+    const Geometry g = makeGeometry({30, 26, 20}, {0.8, 0.8, 2.5}, {-12, 5, 40});
+    int compared = 0;
+    for (const Projection p : {Projection::orthographic, Projection::perspective})
+        for (const double elevation : {0.0, 35.0})
+            for (const bool jitter : {false, true}) {
+                CameraSpec s;
+                s.projection = p;
+                s.elevationDeg = elevation;
+                s.azimuthDeg = elevation / 2;
+                s.width = s.height = 24;
+                const Camera cam = makeCamera(g, s);
+                const double step = 0.4;
+                const PixelSegments segments(g, cam, step, jitter);
+                for (int j = 0; j < 24; j += 5)
+                    for (int i = 0; i < 24; i += 3) {
+                        const RaySegment want = raySegment(g, pixelRay(cam, i + 0.5, j + 0.5), step, jitter ? pixelJitter(i, j) : 0);
+                        const RaySegment got = segments(i, j);
+                        EXPECT_EQ(got.first > got.last, want.first > want.last) << i << "," << j;
+                        if (want.first > want.last) continue;
+                        ++compared;
+                        EXPECT_NEAR(got.first, want.first, 1);
+                        EXPECT_NEAR(got.last, want.last, 1);
+                        for (int a = 0; a < 3; ++a) {
+                            EXPECT_NEAR(got.origin[a], want.origin[a], 1e-4) << i << "," << j << " axis " << a;
+                            EXPECT_NEAR(got.delta[a], want.delta[a], 1e-6) << i << "," << j << " axis " << a;
+                        }
+                    }
+            }
+    EXPECT_GT(compared, 100) << "the rays that meet the volume are compared";
 }
 
 namespace {

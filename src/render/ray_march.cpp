@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include "core/error.h"
@@ -27,21 +28,49 @@ void checkAddressable(const std::array<int, 3>& dims) {
                     "volume");
 }
 
-RaySegment raySegment(const Geometry& g, const Ray& unshifted, double stepMm, double startOffset) {
+namespace {
+
+// Direction v (mm) in index units along each axis of g.
+Vec3 indexDirection(const Geometry& g, Vec3 v) {
+    return {dot(v, g.axisDirection(0)) / g.spacing.x, dot(v, g.axisDirection(1)) / g.spacing.y,
+            dot(v, g.axisDirection(2)) / g.spacing.z};
+}
+
+// The segment of the ray from index-space point o along d (index units per mm) through the
+// box of voxel centres [0, last], from t = 0 on (clipToVolume's clipping, in index space).
+RaySegment indexSegment(Vec3 o, Vec3 d, const std::array<double, 3>& last, double stepMm) {
     RaySegment s;
-    const Ray ray{unshifted.at(startOffset * stepMm), unshifted.direction};
-    const auto clipped = clipToVolume(ray, g);
-    if (!clipped) return s;
-    const Vec3 o = g.physicalToIndex(ray.origin);
+    double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+        if (std::abs(d[a]) < 1e-15) {
+            if (o[a] < 0 || o[a] > last[a]) return s;
+            continue;
+        }
+        double ta = (0 - o[a]) / d[a], tb = (last[a] - o[a]) / d[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    if (!(t1 > t0)) return s;
     for (int a = 0; a < 3; ++a) {
         s.origin[a] = float(o[a]);
-        s.delta[a] = float(stepMm * dot(ray.direction, g.axisDirection(a)) / g.spacing[a]);
+        s.delta[a] = float(stepMm * d[a]);
     }
     // Sample numbers are carried in floats, exact below 2^24.
-    if (clipped->tExit / stepMm >= double(1 << 24)) throw Error("sample step too small for this view", "stepMm");
-    s.first = int(std::ceil(clipped->tEntry / stepMm));
-    s.last = int(std::floor(clipped->tExit / stepMm));
+    if (t1 / stepMm >= double(1 << 24)) throw Error("sample step too small for this view", "stepMm");
+    s.first = int(std::ceil(t0 / stepMm));
+    s.last = int(std::floor(t1 / stepMm));
     return s;
+}
+
+std::array<double, 3> lastVoxel(const Geometry& g) {
+    return {double(g.dims[0] - 1), double(g.dims[1] - 1), double(g.dims[2] - 1)};
+}
+
+}  // namespace
+
+RaySegment raySegment(const Geometry& g, const Ray& ray, double stepMm, double startOffset) {
+    return indexSegment(g.physicalToIndex(ray.at(startOffset * stepMm)), indexDirection(g, ray.direction), lastVoxel(g), stepMm);
 }
 
 namespace {
@@ -60,8 +89,25 @@ double pixelJitter(int i, int j) {
     return double(h >> 8) / double(1 << 24);
 }
 
-RaySegment pixelSegment(const Geometry& g, const Camera& camera, int i, int j, double stepMm, bool jitter) {
-    return raySegment(g, pixelRay(camera, i + 0.5, j + 0.5), stepMm, jitter ? pixelJitter(i, j) : 0);
+PixelSegments::PixelSegments(const Geometry& g, const Camera& camera, double stepMm, bool jitter)
+    : camera_(camera), step_(stepMm), jitter_(jitter),
+      last_(lastVoxel(g)),
+      eye_(g.physicalToIndex(camera.eye)), right_(indexDirection(g, camera.right)), up_(indexDirection(g, camera.up)),
+      forward_(indexDirection(g, camera.forward)) {}
+
+RaySegment PixelSegments::operator()(int i, int j) const {
+    // pixelRay in index space: a parallel view moves the origin, a perspective one turns the
+    // direction (normalised in mm, as pixelRay does, then mapped).
+    const double u = (i + 0.5 - 0.5 * camera_.width) * camera_.pixelSize, v = (0.5 * camera_.height - (j + 0.5)) * camera_.pixelSize;
+    Vec3 o = eye_, d = forward_;
+    if (camera_.projection == Projection::orthographic) {
+        o = eye_ + u * right_ + v * up_;
+    } else {
+        const Vec3 mm = camera_.forward + u * camera_.right + v * camera_.up;
+        d = (forward_ + u * right_ + v * up_) * (1 / norm(mm));
+    }
+    if (jitter_) o = o + d * (pixelJitter(i, j) * step_);
+    return indexSegment(o, d, last_, step_);
 }
 
 void checkLut(const TransferLut& lut, const char* where) {

@@ -49,9 +49,24 @@ RaySegment raySegment(const Geometry& volume, const Ray& ray, double stepMm, dou
 // pattern beats against smooth surfaces into moire contours of its own.
 double pixelJitter(int i, int j);
 
-// The segment of pixel (i, j): the ray through its centre, started pixelJitter(i, j) of a step
-// late when `jitter` is set.
-RaySegment pixelSegment(const Geometry& volume, const Camera& camera, int i, int j, double stepMm, bool jitter);
+// The segments of a frame's pixels: for pixel (i, j), the ray through its centre, started
+// pixelJitter(i, j) of a step late when `jitter` is set; raySegment of pixelRay up to
+// rounding. What every pixel shares (the camera's axes in index space, the eye, a parallel
+// view's direction) is worked out once, not per pixel (4% of a frame's instructions).
+class PixelSegments {
+public:
+    PixelSegments(const Geometry& volume, const Camera& camera, double stepMm, bool jitter);
+    RaySegment operator()(int i, int j) const;
+
+private:
+    Camera camera_;
+    double step_;
+    bool jitter_;
+    std::array<double, 3> last_{};  // dims - 1 per axis
+    // Index-space images of the eye (a point), and of the camera's right, up and forward
+    // (directions: mm along them in index units).
+    Vec3 eye_, right_, up_, forward_;
+};
 
 // Throws Error(reason, where) unless the LUT is usable: at least 2 entries (at most 65536,
 // so bins fit 16 bits), huMax > huMin, a positive reference step, values finite, and a

@@ -242,8 +242,7 @@ struct Frame {
     NormalTerms normals;
     Shading shading;
     const Camera* camera;
-    double stepMm;
-    bool jitter;
+    PixelSegments segments;
     float stopTransmittance;
     std::array<float, 3> background;
     RgbImage* image;
@@ -272,7 +271,7 @@ struct PixelRay {
     PixelRay() = default;
     PixelRay(const Frame& frame, int i, int j) : f(&frame) {
         const Geometry& g = frame.ct->geom;
-        seg = pixelSegment(g, *frame.camera, i, j, frame.stepMm, frame.jitter);
+        seg = frame.segments(i, j);
         if constexpr (kShading == Shading::smooth) {
             const Ray ray = pixelRay(*frame.camera, i + 0.5, j + 0.5);
             for (int a = 0; a < 3; ++a) light[a] = float(-dot(ray.direction, g.axisDirection(a)));
@@ -495,8 +494,7 @@ RgbImage render(const CtVolume& ct, const BrickMap& bricks, const NormalMap& nor
                   normalTerms(g, camera, options.coarseVoxelPixels, nearest ? &normals : nullptr, &shade),
                   !options.shading ? Shading::none : nearest ? Shading::normalMap : Shading::smooth,
                   &camera,
-                  step,
-                  options.jitter,
+                  PixelSegments(g, camera, step, options.jitter),
                   float(1 - options.earlyTermination),
                   {float(options.background[0]), float(options.background[1]), float(options.background[2])},
                   &image};

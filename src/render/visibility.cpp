@@ -194,6 +194,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
     const VoxelSampler sampler(ct);
     const SampleBin bin{&sampler, BinIndex(rangeLut), GradientRows(rangeLut, levels)};
     const Tiles tiles = tilesOf(camera.width, camera.height);
+    const PixelSegments segments(ct.geom, camera, view.stepMm, options.jitter);
 
     struct TileStreams {
         std::vector<std::uint32_t> rayLengths;
@@ -208,7 +209,7 @@ CompiledView compileView(const CtVolume& ct, const BrickMap& bricks, const Trans
             std::array<RayMarch, kRays> marches;
             std::array<KeptBins, kRays> visitors;
             for (int r = 0; r < n; ++r) {
-                segs[r] = pixelSegment(ct.geom, camera, i + r, j, view.stepMm, options.jitter);
+                segs[r] = segments(i + r, j);
                 marches[r] = RayMarch(segs[r], sampler);
                 streams[r].clear();
                 visitors[r] = {view.kept.data(), &bin, &streams[r]};
@@ -290,6 +291,7 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
     const std::vector<BinOpacity> table = opacityTable(lut, step);
     const std::size_t components = componentCount(lut);
     const Tiles tiles = tilesOf(camera.width, camera.height);
+    const PixelSegments segments(ct.geom, camera, step, options.jitter);
     std::vector<FixedSum> perTile(tiles.count() * components, 0);
     if (components == 0) return finish(perTile, 0);
     const VoxelSampler sampler(ct);
@@ -305,7 +307,7 @@ VisibilityResult visibility(const CtVolume& ct, const TransferLut& lut, const Ca
             std::array<RayMarch, kRays> marches;
             std::array<CompositeKept, kRays> visitors;
             for (int r = 0; r < n; ++r) {
-                segs[r] = pixelSegment(ct.geom, camera, i + r, j, step, options.jitter);
+                segs[r] = segments(i + r, j);
                 marches[r] = RayMarch(segs[r], sampler);
                 visitors[r] = {kept.data(), table.data(), &bin, stop, v, {}};
             }
