@@ -329,7 +329,11 @@ struct PixelRay {
         t = counts[3] ? t4 : counts[2] ? t3 : counts[1] ? t2 : t1;  // counts[0]: the ray is live
         return t > f->stopTransmittance;
     }
-    static Float4 transmittances(const std::array<Float4, 4>& e) { return Float4{e[0][3], e[1][3], e[2][3], e[3][3]}; }
+    // Three shuffles, where building the vector lane by lane took ten instructions.
+    static Float4 transmittances(const std::array<Float4, 4>& e) {
+        const Float4 t01 = __builtin_shufflevector(e[0], e[1], 3, 7, 3, 7), t23 = __builtin_shufflevector(e[2], e[3], 3, 7, 3, 7);
+        return __builtin_shufflevector(t01, t23, 0, 1, 4, 5);
+    }
     // The entries of four samples; with gradient rows, those of their nearest voxels' rows.
     std::array<Float4, 4> entries(Float4 hu, const UInt4& nearest) const {
         Int4 b = f->bin.four(hu);
