@@ -141,24 +141,32 @@ Ray pixelRay(const Camera& c, double x, double y) {
     return {c.eye, normalized(c.forward + u * c.right + v * c.up)};
 }
 
-std::optional<PickedRay> clipToVolume(const Ray& ray, const Geometry& g) {
-    const Vec3 o = g.physicalToIndex(ray.origin);
-    double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
+Vec3 indexDirection(const Geometry& g, Vec3 v) {
+    return {dot(v, g.axisDirection(0)) / g.spacing.x, dot(v, g.axisDirection(1)) / g.spacing.y,
+            dot(v, g.axisDirection(2)) / g.spacing.z};
+}
+
+std::optional<std::array<double, 2>> clipInIndexSpace(Vec3 o, Vec3 d, const std::array<int, 3>& dims) {
+    double t0 = 0, t1 = std::numeric_limits<double>::infinity();
     for (int a = 0; a < 3; ++a) {
-        const double d = dot(ray.direction, g.axisDirection(a)) / g.spacing[a];
-        const double hiIdx = g.dims[a] - 1;
-        if (std::abs(d) < 1e-15) {
+        const double hiIdx = dims[a] - 1;
+        if (std::abs(d[a]) < 1e-15) {
             if (o[a] < 0 || o[a] > hiIdx) return std::nullopt;
             continue;
         }
-        double ta = (0 - o[a]) / d, tb = (hiIdx - o[a]) / d;
+        double ta = (0 - o[a]) / d[a], tb = (hiIdx - o[a]) / d[a];
         if (ta > tb) std::swap(ta, tb);
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
     }
-    t0 = std::max(t0, 0.0);
     if (!(t1 > t0)) return std::nullopt;
-    return PickedRay{ray, t0, t1};
+    return std::array<double, 2>{t0, t1};
+}
+
+std::optional<PickedRay> clipToVolume(const Ray& ray, const Geometry& g) {
+    const auto t = clipInIndexSpace(g.physicalToIndex(ray.origin), indexDirection(g, ray.direction), g.dims);
+    if (!t) return std::nullopt;
+    return PickedRay{ray, (*t)[0], (*t)[1]};
 }
 
 std::optional<PickedRay> pickRay(const Camera& camera, const Geometry& volume, double x, double y) {

@@ -4,6 +4,7 @@
 // anisotropic spacing need no special case. No sampling or rendering here.
 #pragma once
 
+#include <array>
 #include <optional>
 
 #include "core/vec3.h"
@@ -76,6 +77,13 @@ Ray pixelRay(const Camera& camera, double x, double y);
 
 // The ray clipped to the volume box, or nothing when the ray misses the volume.
 std::optional<PickedRay> clipToVolume(const Ray& ray, const Geometry& volume);
+
+// Direction v (mm) in index units per mm along each axis of the volume.
+Vec3 indexDirection(const Geometry& volume, Vec3 v);
+// clipToVolume's clipping in index space: the ray from index point o along d (index units
+// per mm) inside the box of voxel centres for t in [tEntry, tExit], tEntry >= 0; nothing
+// when it misses.
+std::optional<std::array<double, 2>> clipInIndexSpace(Vec3 o, Vec3 d, const std::array<int, 3>& dims);
 
 // The click on the DVR: the ray through image point (x, y) clipped to the volume. Throws
 // Error for a point outside the image; returns nothing when the ray misses the volume.

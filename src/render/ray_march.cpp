@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <string>
 
 #include "core/error.h"
@@ -30,47 +29,26 @@ void checkAddressable(const std::array<int, 3>& dims) {
 
 namespace {
 
-// Direction v (mm) in index units along each axis of g.
-Vec3 indexDirection(const Geometry& g, Vec3 v) {
-    return {dot(v, g.axisDirection(0)) / g.spacing.x, dot(v, g.axisDirection(1)) / g.spacing.y,
-            dot(v, g.axisDirection(2)) / g.spacing.z};
-}
-
-// The segment of the ray from index-space point o along d (index units per mm) through the
-// box of voxel centres [0, last], from t = 0 on (clipToVolume's clipping, in index space).
-RaySegment indexSegment(Vec3 o, Vec3 d, const std::array<double, 3>& last, double stepMm) {
+// The samples of the ray from index point o along d (index units per mm) in the volume box.
+RaySegment indexSegment(Vec3 o, Vec3 d, const std::array<int, 3>& dims, double stepMm) {
     RaySegment s;
-    double t0 = 0, t1 = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-        if (std::abs(d[a]) < 1e-15) {
-            if (o[a] < 0 || o[a] > last[a]) return s;
-            continue;
-        }
-        double ta = (0 - o[a]) / d[a], tb = (last[a] - o[a]) / d[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    if (!(t1 > t0)) return s;
+    const auto t = clipInIndexSpace(o, d, dims);
+    if (!t) return s;
     for (int a = 0; a < 3; ++a) {
         s.origin[a] = float(o[a]);
         s.delta[a] = float(stepMm * d[a]);
     }
     // Sample numbers are carried in floats, exact below 2^24.
-    if (t1 / stepMm >= double(1 << 24)) throw Error("sample step too small for this view", "stepMm");
-    s.first = int(std::ceil(t0 / stepMm));
-    s.last = int(std::floor(t1 / stepMm));
+    if ((*t)[1] / stepMm >= double(1 << 24)) throw Error("sample step too small for this view", "stepMm");
+    s.first = int(std::ceil((*t)[0] / stepMm));
+    s.last = int(std::floor((*t)[1] / stepMm));
     return s;
-}
-
-std::array<double, 3> lastVoxel(const Geometry& g) {
-    return {double(g.dims[0] - 1), double(g.dims[1] - 1), double(g.dims[2] - 1)};
 }
 
 }  // namespace
 
 RaySegment raySegment(const Geometry& g, const Ray& ray, double stepMm, double startOffset) {
-    return indexSegment(g.physicalToIndex(ray.at(startOffset * stepMm)), indexDirection(g, ray.direction), lastVoxel(g), stepMm);
+    return indexSegment(g.physicalToIndex(ray.at(startOffset * stepMm)), indexDirection(g, ray.direction), g.dims, stepMm);
 }
 
 namespace {
@@ -91,7 +69,7 @@ double pixelJitter(int i, int j) {
 
 PixelSegments::PixelSegments(const Geometry& g, const Camera& camera, double stepMm, bool jitter)
     : camera_(camera), step_(stepMm), jitter_(jitter),
-      last_(lastVoxel(g)),
+      dims_(g.dims),
       eye_(g.physicalToIndex(camera.eye)), right_(indexDirection(g, camera.right)), up_(indexDirection(g, camera.up)),
       forward_(indexDirection(g, camera.forward)) {}
 
@@ -107,7 +85,7 @@ RaySegment PixelSegments::operator()(int i, int j) const {
         d = (forward_ + u * right_ + v * up_) * (1 / norm(mm));
     }
     if (jitter_) o = o + d * (pixelJitter(i, j) * step_);
-    return indexSegment(o, d, last_, step_);
+    return indexSegment(o, d, dims_, step_);
 }
 
 void checkLut(const TransferLut& lut, const char* where) {

@@ -62,7 +62,7 @@ private:
     Camera camera_;
     double step_;
     bool jitter_;
-    std::array<double, 3> last_{};  // dims - 1 per axis
+    std::array<int, 3> dims_{};
     // Index-space images of the eye (a point), and of the camera's right, up and forward
     // (directions: mm along them in index units).
     Vec3 eye_, right_, up_, forward_;
