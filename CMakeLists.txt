@@ -107,7 +107,7 @@ cbrtf_module(render
   PUBLIC cbrtf_rays cbrtf_tf
   PRIVATE PNG::PNG)
 cbrtf_module(retrieval
-  SOURCES src/retrieval/ray_location.cpp src/retrieval/retrieval_kb.cpp src/retrieval/retrieval.cpp
+  SOURCES src/retrieval/ray_location.cpp src/retrieval/feature_block.cpp src/retrieval/retrieval_kb.cpp src/retrieval/retrieval.cpp
           src/retrieval/confidence.cpp src/retrieval/evaluation.cpp src/retrieval/eval_report.cpp src/retrieval/query.cpp
           src/retrieval/query_trust.cpp src/retrieval/line_evaluation.cpp src/retrieval/image_index.cpp
   PUBLIC cbrtf_profile cbrtf_kb cbrtf_report nlohmann_json::nlohmann_json

@@ -27,6 +27,7 @@ add_executable(cbrtf_tests
   server_test.cpp
   hardening_test.cpp
   image_index_test.cpp
+  feature_block_test.cpp
   ${PROJECT_SOURCE_DIR}/tests/support/synthetic_profiles.cpp
 )
 # The tests reach into SQLite (to corrupt KBs), httplib (as the server's client), OpenCV

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <set>
 #include <sqlite3.h>
+#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -234,8 +235,62 @@ TEST(ImageIndex, RoundTripThroughTheKbKeepsTheGraph) {
     EXPECT_EQ(store.summary().imageIndexBytes.at(kb.extractorId), stored->data.size());
     EXPECT_DOUBLE_EQ(imageDistanceReference(kb, true, 256, loaded.get()).p99, imageDistanceReference(kb, true).p99)
         << "the far-from-KB yardstick through the index";
+    for (const bool withBands : {false, true}) {
+        // Stored with the index as the loaded graphs give it, to the bit.
+        const DistanceReference want = imageDistanceReference(kb, withBands, kReferenceSamples, loaded.get());
+        ASSERT_TRUE(loaded->reference(withBands));
+        EXPECT_EQ(loaded->reference(withBands)->samples, want.samples);
+        EXPECT_EQ(loaded->reference(withBands)->median, want.median);
+        EXPECT_EQ(loaded->reference(withBands)->p99, want.p99);
+    }
+    EXPECT_GT(loaded->reference(true)->samples, 0u);
+    // An index stored before the references were kept loads without them (the retriever then
+    // computes them); one whose references are cut short is damaged.
+    KbImageIndex older = *stored;
+    nlohmann::json params = nlohmann::json::parse(older.params);
+    params.erase("reference");
+    older.params = params.dump();
+    EXPECT_EQ(ImageIndex::load(older, uid, kb, path.string())->reference(true), nullptr);
+    params["reference"] = {{"images", {{"samples", 3}, {"median", 1.0}}}};
+    older.params = params.dump();
+    const std::string e = errorOf([&] { ImageIndex::load(older, uid, kb, path.string()); });
+    EXPECT_NE(e.find("distance reference is incomplete"), std::string::npos) << e;
     EXPECT_TRUE(imageIndexFaults(store).empty());
     EXPECT_EQ(store.putImageIndex(built->toStored()), uid) << "the KB keeps its uid";
+}
+
+TEST(ImageIndex, TheLoadedFeaturesAreResidentOnlyWhereRead) {
+    // The KB's image and band features are mapped, not copied to the heap: loading them, and
+    // loading the stored index (whose fingerprint reads every one), leaves them on disk.
+    ScratchDir tmp;
+    const fs::path path = copyOfKb(tmp);
+    ASSERT_EQ(runCbrtf("kb index --quiet --kb " + path.string()).exitCode, 0);
+    const KbStore store = KbStore::open(path, false);
+    Retriever retriever(loadRetrievalKb(store, extractorOf(path)));
+    ASSERT_TRUE(attachStoredImageIndex(retriever, store));
+    const RetrievalKb& kb = retriever.kb();
+    ASSERT_TRUE(kb.hasBandFeatures());
+    // The far-from-KB yardsticks come with the index, not from 2 x 256 searches of the KB.
+    EXPECT_GT(retriever.imageReference(true).samples, 0u);
+    EXPECT_GT(retriever.imageReference(false).samples, 0u);
+    for (const FeatureBlock* b : {&kb.imageFeatures, &kb.bandA, &kb.bandB}) EXPECT_EQ(residentKb(b->data()), 0);
+    EXPECT_FALSE(retriever.imageIndex()->candidates(rayTiq(kb, 0), true, 40, 48).empty());
+    EXPECT_GT(residentKb(kb.bandA.data()), 0) << "a query reads some bands";
+}
+
+TEST(ImageIndex, AnUnusableTemporaryDirectoryFailsTheQueryInOneLine) {
+    ScratchDir tmp;
+    const fs::path kb = copyOfKb(tmp), err = tmp / "err";
+    const int status = std::system(("TMPDIR=/nonexistent/cbrtf-tmp " + cbrtfBinary() + " " + retrieveLine(kb) +
+                                    " >/dev/null 2>" + err.string())
+                                       .c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_NE(WEXITSTATUS(status), 0);
+    const std::string message = bytesOf(err);
+    EXPECT_EQ(message.rfind("cbrtf: error: ", 0), 0u) << message;
+    EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
+    EXPECT_NE(message.find("temporary directory"), std::string::npos) << message;
+    EXPECT_NE(message.find("/nonexistent/cbrtf-tmp"), std::string::npos) << message;
 }
 
 TEST(ImageIndex, StaleAfterAddingAVolume) {

@@ -169,11 +169,12 @@ TEST(Retrieval, FusedReRankingWeighsImagesProfilesAndLocation) {
     // Slice features tell nothing apart; band features put ray 0 next to ray 3 (B's bone
     // ray), while its profile is nearest ray 2 (B's liver ray).
     kb.dim = kb.bandDim = 1;
-    kb.imageFeatures = {0};
+    kb.imageFeatures = FeatureBlock({0});
     kb.imageA.assign(4, 0);
     kb.imageB.assign(4, 0);
-    kb.bandA = {0, 5, 40, 0.1f};
-    kb.bandB = kb.bandA;
+    const std::vector<float> bands{0, 5, 40, 0.1f};
+    kb.bandA = FeatureBlock(bands);
+    kb.bandB = FeatureBlock(bands);
     kb.locations = {{0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}, {0.5f, 0.9f, 0}};
     const Retriever r(std::move(kb));
     const RetrievalKb& k = r.kb();
@@ -219,7 +220,7 @@ TEST(Confidence, FarFromTheKbIsBeyondItsOwnNearestDistances) {
     makeKb(tmp / "kb.sqlite");
     RetrievalKb kb = loadRetrievalKb(KbStore::open(tmp / "kb.sqlite", false), "");
     kb.dim = 1;
-    kb.imageFeatures = {0, 10, 1, 13, 0};  // A's rays at 0 and 10, B's at 1 and 13
+    kb.imageFeatures = FeatureBlock({0, 10, 1, 13, 0});  // A's rays at 0 and 10, B's at 1 and 13
     kb.imageA = {0, 1, 2, 3};
     kb.imageB = {4, 4, 4, 4};
     // Leave one volume out: 0 -> 1 (1), 1 -> 13 (3), 2 -> 0 (1), 3 -> 10 (3).

@@ -4,6 +4,7 @@
 #include "core/error.h"
 
 #include <array>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -34,6 +35,21 @@ ScratchDir::ScratchDir() {
 ScratchDir::~ScratchDir() {
     std::error_code ec;
     fs::remove_all(path_, ec);
+}
+
+long residentKb(const void* start) {
+    std::ifstream smaps("/proc/self/smaps");
+    const auto want = reinterpret_cast<std::uintptr_t>(start);
+    bool in = false;
+    for (std::string line; std::getline(smaps, line);) {
+        const auto dash = line.find('-');
+        if (dash != std::string::npos && dash > 0 && line.find_first_not_of("0123456789abcdef") == dash) {
+            in = std::stoull(line.substr(0, dash), nullptr, 16) == want;
+            continue;
+        }
+        if (in && line.rfind("Rss:", 0) == 0) return std::stol(line.substr(4));
+    }
+    return -1;
 }
 
 std::string errorOf(const std::function<void()>& f) {

@@ -46,6 +46,10 @@ std::string cbrtfBinary();
 // A failed run that printed exactly one line, `cbrtf: error: ...`, mentioning `mention`.
 void expectOneErrorLine(const RunResult& r, const std::string& mention);
 
+// The resident kB of this process's mapping that starts at `start` (/proc/self/smaps);
+// -1 when no mapping starts there.
+long residentKb(const void* start);
+
 // The message of the cbr::Error that `f` throws, or "" if it throws none.
 std::string errorOf(const std::function<void()>& f);
 

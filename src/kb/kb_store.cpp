@@ -539,19 +539,29 @@ std::vector<float> featureVector(const Stmt& s, int column, std::size_t dim, con
 }  // namespace
 
 std::map<std::int64_t, std::vector<float>> KbStore::features(const std::string& extractorId) const {
+    std::map<std::int64_t, std::vector<float>> out;
+    forEachFeature(extractorId, [&](std::int64_t image, std::vector<float>& v) { out[image] = std::move(v); });
+    return out;
+}
+
+void KbStore::forEachFeature(const std::string& extractorId,
+                             const std::function<void(std::int64_t, std::vector<float>&)>& visit) const {
     const std::size_t dim = extractorDim(extractorId);
     Stmt s(impl_->db, "SELECT image_id, vec FROM features WHERE extractor = ?", impl_->where());
     s.bind(1, extractorId);
-    std::map<std::int64_t, std::vector<float>> out;
-    while (s.step()) out[s.i64(0)] = featureVector(s, 1, dim, impl_->where(), "features", s.i64(0));
-    if (out.empty()) {
+    bool any = false;
+    while (s.step()) {
+        std::vector<float> v = featureVector(s, 1, dim, impl_->where(), "features", s.i64(0));
+        visit(s.i64(0), v);
+        any = true;
+    }
+    if (!any) {
         std::string known;
         for (const auto& e : extractors()) known += (known.empty() ? "" : ", ") + e.id;
         throw Error("the KB has no features for extractor '" + extractorId + "' (it has: " + (known.empty() ? "none" : known) +
                         "); run `cbrtf kb features`",
                     impl_->where());
     }
-    return out;
 }
 
 void KbStore::putRayFeatures(const ExtractorInfo& info, const std::vector<RayFeatureRow>& rows) {

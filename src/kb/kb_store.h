@@ -116,6 +116,9 @@ public:
     void putFeatures(const ExtractorInfo& info, const std::vector<std::pair<std::int64_t, std::vector<float>>>& byImage);
     // image id -> vector; throws Error naming the KB when the extractor has no features.
     std::map<std::int64_t, std::vector<float>> features(const std::string& extractorId) const;
+    // The same vectors in turn (image id, vector), without holding them all; the same Error.
+    void forEachFeature(const std::string& extractorId,
+                        const std::function<void(std::int64_t, std::vector<float>&)>& visit) const;
     std::size_t extractorDim(const std::string& extractorId) const;  // 0 when not stored
     // Per-ray features (ray bands) of one extractor, replacing earlier ones, in one
     // transaction; and reading them back (empty when the extractor has none).

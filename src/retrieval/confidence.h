@@ -29,7 +29,8 @@ std::vector<SoiConfidence> soiConfidences(const RetrievalKb& kb, const std::vect
 // the nearest ray of the same axis in another volume (image features, plus the ray bands
 // when `withBands`, as the method's image stage computes it). With `index` (built over
 // `kb`), each nearest ray is sought among its candidates rather than among all rays.
-DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, std::size_t samples = 256,
+inline constexpr std::size_t kReferenceSamples = 256;
+DistanceReference imageDistanceReference(const RetrievalKb& kb, bool withBands, std::size_t samples = kReferenceSamples,
                                          const ImageIndex* index = nullptr);
 
 // A query whose best image distance exceeds the reference's 99th percentile is far from

@@ -14,12 +14,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <unordered_set>
 
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "retrieval/confidence.h"
 #include "retrieval/retrieval_kb.h"
 
 namespace cbr {
@@ -139,16 +141,15 @@ std::uint32_t crc(const unsigned char* p, std::size_t n) {
 class Digest {
 public:
     void add(const void* data, std::size_t n) {
-        const auto* p = static_cast<const unsigned char*>(data);
-        std::size_t i = 0;
-        for (; i + 32 <= n; i += 32)
-            for (int l = 0; l < 4; ++l) {
-                std::uint64_t w;
-                std::memcpy(&w, p + i + 8 * l, 8);
-                mix(lanes_[l], w);
-            }
-        for (; i < n; ++i) mix(lanes_[i % 4], p[i] | 0x100u);
+        absorb(data, n);
         mix(lanes_[0], n);
+    }
+    // add() of a block's values, taken from it a piece at a time: the same digest as one
+    // add() of them all, since every piece but the last is a whole number of 32-byte words.
+    void add(const FeatureBlock& b) {
+        static_assert(FeatureBlock::kPiece * sizeof(float) % 32 == 0);
+        b.forEachPiece([&](const float* v, std::size_t n) { absorb(v, n * sizeof(float)); });
+        mix(lanes_[0], b.size() * sizeof(float));
     }
     void add(const std::string& s) { add(s.data(), s.size()); }
     template <class T>
@@ -165,6 +166,17 @@ public:
     }
 
 private:
+    void absorb(const void* data, std::size_t n) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        std::size_t i = 0;
+        for (; i + 32 <= n; i += 32)
+            for (int l = 0; l < 4; ++l) {
+                std::uint64_t w;
+                std::memcpy(&w, p + i + 8 * l, 8);
+                mix(lanes_[l], w);
+            }
+        for (; i < n; ++i) mix(lanes_[i % 4], p[i] | 0x100u);
+    }
     static void mix(std::uint64_t& h, std::uint64_t w) {
         h ^= w * 0x9fb21c651e98df25ull;
         h ^= h >> 29;
@@ -249,6 +261,8 @@ void checkGraph(Graph& g, const RetrievalKb& kb, int axis, const std::string& wh
     g.num_deleted_ = 0;  // hnswlib's loader only adds to it, never sets it
 }
 
+const char* referenceKey(bool withBands) { return withBands ? "images_and_bands" : "images"; }
+
 std::string paramsJson(const ImageIndexParams& p) {
     return nlohmann::json{{"kind", "hnsw"}, {"links", p.links}, {"ef_construction", p.efConstruction}, {"seed", p.seed}}.dump();
 }
@@ -261,6 +275,9 @@ struct ImageIndex::Impl {
     std::array<std::unique_ptr<Graph>, 3> graphs;  // per axis; null for an axis without rays
     std::array<std::vector<std::size_t>, 3> axisRays;
     std::string fingerprint, params;
+    // The KB's nearest-distance yardsticks, without and with the ray bands, computed through
+    // the graphs when they were built; absent from an index stored before they were kept.
+    std::array<std::optional<DistanceReference>, 2> references;
 
     explicit Impl(const RetrievalKb& k) : kb(&k), space(std::make_unique<RowSpace>(k.dim, k.bandDim)) {
         for (std::size_t i = 0; i < k.size(); ++i) axisRays[std::size_t(k.rays[i].ray.axis)].push_back(i);
@@ -280,11 +297,11 @@ std::string imageIndexFingerprint(const RetrievalKb& kb) {
     d.addValue(kb.bandDim);
     d.addValue(kb.size());
     for (const KbRay& r : kb.rays) d.addValue(r.id), d.addValue(r.volumeId), d.addValue(r.ray.axis);
-    d.add(kb.imageFeatures.data(), kb.imageFeatures.size() * sizeof(float));
+    d.add(kb.imageFeatures);
     d.add(kb.imageA.data(), kb.imageA.size() * sizeof(std::uint32_t));
     d.add(kb.imageB.data(), kb.imageB.size() * sizeof(std::uint32_t));
-    d.add(kb.bandA.data(), kb.bandA.size() * sizeof(float));
-    d.add(kb.bandB.data(), kb.bandB.size() * sizeof(float));
+    d.add(kb.bandA);
+    d.add(kb.bandB);
     return d.hex();
 }
 
@@ -311,7 +328,23 @@ std::unique_ptr<ImageIndex> ImageIndex::build(const RetrievalKb& kb, const Image
         impl->graphs[std::size_t(axis)] = std::move(g);
     }
     progress.finish();
-    return std::unique_ptr<ImageIndex>(new ImageIndex(std::move(impl)));
+    std::unique_ptr<ImageIndex> index(new ImageIndex(std::move(impl)));
+    // Kept with the index so that a query process need not find them: 256 searches wide
+    // enough to read most of a large KB's features, which would all become resident.
+    nlohmann::json params = nlohmann::json::parse(index->impl_->params), stored = nlohmann::json::object();
+    for (const bool withBands : {false, true}) {
+        const DistanceReference r = imageDistanceReference(kb, withBands, kReferenceSamples, index.get());
+        index->impl_->references[withBands] = r;
+        stored[referenceKey(withBands)] = {{"samples", r.samples}, {"median", r.median}, {"p99", r.p99}};
+    }
+    params["reference"] = stored;
+    index->impl_->params = params.dump();
+    return index;
+}
+
+const DistanceReference* ImageIndex::reference(bool withBands) const {
+    const auto& r = impl_->references[withBands];
+    return r ? &*r : nullptr;
 }
 
 KbImageIndex ImageIndex::toStored() const {
@@ -349,6 +382,18 @@ std::unique_ptr<ImageIndex> ImageIndex::load(const KbImageIndex& stored, const s
         refuse("is stale: the KB's rays or features changed since it was built", where);
     impl->fingerprint = stored.fingerprint;
     impl->params = stored.params;
+    const nlohmann::json params = nlohmann::json::parse(stored.params, nullptr, false);
+    if (!params.is_object()) refuse(damaged("its parameters are not a JSON object"), where);
+    if (const auto r = params.find("reference"); r != params.end()) {
+        for (const bool withBands : {false, true}) {
+            const auto e = r->find(referenceKey(withBands));
+            const auto has = [&](const char* key) { return e != r->end() && e->is_object() && e->contains(key) && e->at(key).is_number(); };
+            if (!has("samples") || !e->at("samples").is_number_unsigned() || !has("median") || !has("p99"))
+                refuse(damaged("its distance reference is incomplete"), where);
+            impl->references[withBands] =
+                DistanceReference{e->at("samples").get<std::size_t>(), e->at("median").get<double>(), e->at("p99").get<double>()};
+        }
+    }
     std::size_t at = kHeaderBytes;
     for (std::size_t axis = 0; axis < 3; ++axis) {
         const unsigned char* h = bytes.data() + sizeof kMagic + axis * 12;

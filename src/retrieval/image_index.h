@@ -65,6 +65,9 @@ public:
     // allowed rays. Approximate; the caller re-scores exactly. Thread-safe.
     std::vector<std::size_t> candidates(const Tiq& q, bool withBands, std::size_t k, std::size_t breadth,
                                         const IdFilter& allow = {}) const;
+    // imageDistanceReference(kb, withBands, kReferenceSamples, this), as computed when the
+    // index was built and stored with it; null for an index stored without it.
+    const DistanceReference* reference(bool withBands) const;
 
 private:
     struct Impl;

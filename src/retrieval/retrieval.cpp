@@ -137,7 +137,10 @@ std::vector<std::pair<double, std::size_t>> Retriever::imageStage(const Tiq& q, 
 
 const DistanceReference& Retriever::imageReference(bool withBands) const {
     const int k = withBands ? 1 : 0;
-    std::call_once(referenceOnce_[k], [&] { reference_[k] = imageDistanceReference(kb_, withBands, 256, index_.get()); });
+    std::call_once(referenceOnce_[k], [&] {
+        const DistanceReference* stored = index_ ? index_->reference(withBands) : nullptr;
+        reference_[k] = stored ? *stored : imageDistanceReference(kb_, withBands, kReferenceSamples, index_.get());
+    });
     return reference_[k];
 }
 

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "features/band_features.h"
+#include "retrieval/feature_block.h"
 
 namespace cbr {
 
@@ -38,49 +39,53 @@ RetrievalKb loadRetrievalKb(const KbStore& kb, const std::string& extractorId) {
     for (const KbRay& k : r.rays)
         r.locations.push_back(locateRay(boxes.at(k.volumeId), k.ray.profile.entryVoxel, k.ray.profile.exitVoxel));
     if (extractorId.empty()) return r;
-    const auto features = kb.features(extractorId);
-    r.extractorId = extractorId;
-    r.dim = int(features.begin()->second.size());
+    // Features go to mapped blocks (feature_block.h) row by row, never all on the heap.
+    // Image rows are numbered as the rays first name the images.
     std::map<std::int64_t, std::uint32_t> row;  // image id -> its row in imageFeatures
-    auto rowOf = [&](std::int64_t image) {
-        const auto [at, added] = row.try_emplace(image, std::uint32_t(row.size()));
-        if (added) {
-            const auto f = features.find(image);
-            if (f == features.end())
-                throw Error("extractor '" + extractorId + "' has no features for some images; rerun `cbrtf kb features`",
-                            kb.path().string());
-            r.imageFeatures.insert(r.imageFeatures.end(), f->second.begin(), f->second.end());
-        }
-        return at->second;
-    };
     r.imageA.reserve(r.rays.size());
     r.imageB.reserve(r.rays.size());
+    const auto rowOf = [&](std::int64_t image) { return row.try_emplace(image, std::uint32_t(row.size())).first->second; };
     for (const KbRay& k : r.rays) {
         r.imageA.push_back(rowOf(k.ray.imageA));
         r.imageB.push_back(rowOf(k.ray.imageB));
     }
+    FeatureBlockWriter images;
+    std::vector<bool> imageFilled(row.size(), false);
+    std::size_t imagesFilled = 0;
+    kb.forEachFeature(extractorId, [&](std::int64_t image, std::vector<float>& v) {
+        const auto at = row.find(image);
+        if (at == row.end()) return;  // an image of no ray
+        r.dim = int(v.size());
+        images.write(std::size_t(at->second) * v.size(), v.data(), v.size());
+        imagesFilled += !imageFilled[at->second];
+        imageFilled[at->second] = true;
+    });
+    if (imagesFilled != row.size())
+        throw Error("extractor '" + extractorId + "' has no features for some images; rerun `cbrtf kb features`",
+                    kb.path().string());
+    r.extractorId = extractorId;
+    r.imageFeatures = images.finish(row.size() * std::size_t(r.dim));
     const std::string band = storedBandExtractor(kb);
     if (band.empty()) return r;
     // Rays are in id order; each band row goes straight to its ray's place.
     r.bandExtractorId = band;
+    FeatureBlockWriter bandA, bandB;
     std::vector<bool> filled(r.rays.size(), false);
     std::size_t count = 0;
     kb.forEachRayFeature(band, [&](std::int64_t id, std::vector<float>& a, std::vector<float>& b) {
         const auto at = std::lower_bound(r.rays.begin(), r.rays.end(), id, [](const KbRay& k, std::int64_t v) { return k.id < v; });
         if (at == r.rays.end() || at->id != id) return;  // a row of no ray: kb check reports it
-        if (r.bandDim == 0) {
-            r.bandDim = int(a.size());
-            r.bandA.resize(r.rays.size() * a.size());
-            r.bandB.resize(r.rays.size() * a.size());
-        }
+        r.bandDim = int(a.size());
         const std::size_t i = std::size_t(at - r.rays.begin());
-        std::copy(a.begin(), a.end(), r.bandA.begin() + std::ptrdiff_t(i * a.size()));
-        std::copy(b.begin(), b.end(), r.bandB.begin() + std::ptrdiff_t(i * a.size()));
+        bandA.write(i * a.size(), a.data(), a.size());
+        bandB.write(i * b.size(), b.data(), b.size());
         count += !filled[i];
         filled[i] = true;
     });
     if (count != r.rays.size())
         throw Error("the KB's band features miss some rays; rerun `cbrtf kb features`", kb.path().string());
+    r.bandA = bandA.finish(r.rays.size() * std::size_t(r.bandDim));
+    r.bandB = bandB.finish(r.rays.size() * std::size_t(r.bandDim));
     return r;
 }
 

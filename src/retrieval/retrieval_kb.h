@@ -1,7 +1,8 @@
-// The KB as retrieval needs it, in memory: every ray's profile once, in a ProfileStore (ray
-// index = profile id), its axis, volume and SOI set, and, for one extractor, the feature
-// vectors of its two co-planar images. Loaded once; queries never touch SQLite or
-// recompute KB features.
+// The KB as retrieval needs it: every ray's profile once, in a ProfileStore (ray index =
+// profile id), its axis, volume and SOI set, in memory, and, for one extractor, the feature
+// vectors of its two co-planar images and its bands, in mapped blocks (feature_block.h)
+// whose pages are resident only where queries read them. Loaded once; queries never touch
+// SQLite or recompute KB features.
 #pragma once
 
 #include <cstdint>
@@ -10,6 +11,7 @@
 
 #include "kb/kb_store.h"
 #include "profile/search.h"
+#include "retrieval/feature_block.h"
 #include "retrieval/ray_location.h"
 
 namespace cbr {
@@ -32,13 +34,13 @@ struct RetrievalKb {
     // rows of its image A (lower normal axis) and image B: rays share images, a few per
     // image at the paper's density and more the denser the KB, so per-ray copies would
     // cost (2 x rays / images) times the memory.
-    std::vector<float> imageFeatures;
+    FeatureBlock imageFeatures;
     std::vector<std::uint32_t> imageA, imageB;
     std::vector<std::int64_t> volumeIds;  // distinct, ascending
     // Ray-band features (features/band_features.h), when the KB has them.
     std::string bandExtractorId;
     int bandDim = 0;
-    std::vector<float> bandA, bandB;      // rays.size() x bandDim
+    FeatureBlock bandA, bandB;            // rays.size() x bandDim
     std::vector<RayLocation> locations;   // per ray, within its volume's body box
 
     std::size_t size() const { return rays.size(); }
