@@ -74,12 +74,15 @@ for size in $sizes; do
   rows+=("$label $phantoms $n $kb")
 done
 
-/usr/bin/python3 - "$work" "$out" "${rows[@]}" <<'PY'
+# Rows of sizes not measured in this run stay as an earlier run wrote them, each with the
+# date and commit it was measured at.
+commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- src bench || echo "+changes")
+/usr/bin/python3 - "$work" "$out" "$commit" "${rows[@]}" <<'PY'
 import datetime, json, os, re, sys
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-work, out, rows = sys.argv[1], sys.argv[2], [r.split() for r in sys.argv[3:]]
+work, out, commit, rows = sys.argv[1], sys.argv[2], sys.argv[3], [r.split() for r in sys.argv[4:]]
 def kv(path):
     return dict(l.split(None, 1) for l in open(path).read().splitlines() if l.strip())
 def fused(label, mode):
@@ -100,7 +103,12 @@ for label, phantoms, n, kb in rows:
                   "index_build_s": index_s, "rays_per_s": round(rays / (build_s + index_s), 1),
                   "soi_recall": round(idx["all_recall"], 4), "soi_recall_exact": round(exact["all_recall"], 4),
                   "retrieve_ms_median_index": round(idx["median_ms"], 2), "retrieve_ms_median_exact": round(exact["median_ms"], 2),
-                  "recall_queries": int(probe["recall_queries"]), "soi_queries": json.load(open(f"{work}/eval_{label}_index/evaluation.json"))["runs"][0]["queries"]})
+                  "recall_queries": int(probe["recall_queries"]), "soi_queries": json.load(open(f"{work}/eval_{label}_index/evaluation.json"))["runs"][0]["queries"],
+                  "measured": str(datetime.date.today()), "commit": commit})
+measured = {r["label"] for r in table}
+if os.path.exists("bench/results/scale.json"):
+    table += [r for r in json.load(open("bench/results/scale.json")) if r["label"] not in measured]
+table.sort(key=lambda r: r["rays"])
 json.dump(table, open("bench/results/scale.json", "w"), indent=1)
 fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
 x = [r["rays"] for r in table]
@@ -113,18 +121,20 @@ ax.set_title("Query time against KB size (2 cores)")
 fig.tight_layout(); fig.savefig(f"{out}/query_time.png")
 lines = ["# Query cost against KB size", "",
          f"Written by `bench/scale.sh` on {datetime.date.today()}, {os.cpu_count()} cores, load average at the end "
-         f"{open('/proc/loadavg').read().split()[0]}. KBs of phantoms of seed 1 with MobileNet and ray-band features "
+         f"{open('/proc/loadavg').read().split()[0]}; rows not measured in that run keep the date and commit they were "
+         "measured at. KBs of phantoms of seed 1 with MobileNet and ray-band features "
          "and their image index (`cbrtf kb index`, defaults); queries: the rays of 5 unseen phantoms (seed 2) for "
          "recall, 48 lines through one of them for whole-query time. Times on a shared machine.", "",
          "| KB rays | phantoms x rays per axis | build + features + index (s) | rays/s | KB size (MB) | query process peak RSS (MB) "
-         "| fused query median (ms) | p95 (ms) | retrieval alone, index / exact (ms) | image recall@40 vs exact | SOI recall index / exact (delta) |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
+         "| fused query median (ms) | p95 (ms) | retrieval alone, index / exact (ms) | image recall@40 vs exact | SOI recall index / exact (delta) "
+         "| measured |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
 for r in table:
     lines.append(f"| {r['rays']} | {r['phantoms']} x {r['rays_per_axis']} | {r['build_s']} | {r['rays_per_s']} | "
                  f"{r['kb_bytes'] / 1e6:.0f} | {r['peak_rss_bytes'] / 1e6:.0f} | {r['query_ms_median']:.1f} | {r['query_ms_p95']:.1f} | "
                  f"{r['retrieve_ms_median_index']:.1f} / {r['retrieve_ms_median_exact']:.1f} | {r['recall_at_40_vs_exact']:.3f} "
                  f"({r['recall_queries']} queries) | {r['soi_recall']:.3f} / {r['soi_recall_exact']:.3f} ({r['soi_recall_delta']:+.3f}, "
-                 f"{r['soi_queries']} queries) |")
+                 f"{r['soi_queries']} queries) | {r.get('measured', 'an earlier run')} {r.get('commit', '')} |")
 lines += ["", "![query time against KB size](query_time.png)", ""]
 open(f"{out}/README.md", "w").write("\n".join(lines))
 print(f"wrote bench/results/scale.json and {out}/README.md")
