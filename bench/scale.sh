@@ -76,7 +76,7 @@ done
 
 # Rows of sizes not measured in this run stay as an earlier run wrote them, each with the
 # date and commit it was measured at.
-commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- src bench || echo "+changes")
+commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- src bench ':!bench/results' || echo "+changes")
 /usr/bin/python3 - "$work" "$out" "$commit" "${rows[@]}" <<'PY'
 import datetime, json, os, re, sys
 import matplotlib
