@@ -263,8 +263,8 @@ void checkGraph(Graph& g, const RetrievalKb& kb, int axis, const std::string& wh
 
 const char* referenceKey(bool withBands) { return withBands ? "images_and_bands" : "images"; }
 
-std::string paramsJson(const ImageIndexParams& p) {
-    return nlohmann::json{{"kind", "hnsw"}, {"links", p.links}, {"ef_construction", p.efConstruction}, {"seed", p.seed}}.dump();
+nlohmann::json paramsJson(const ImageIndexParams& p) {
+    return {{"kind", "hnsw"}, {"links", p.links}, {"ef_construction", p.efConstruction}, {"seed", p.seed}};
 }
 
 }  // namespace
@@ -311,7 +311,6 @@ std::unique_ptr<ImageIndex> ImageIndex::build(const RetrievalKb& kb, const Image
     if (p.efConstruction < 1) throw Error("the construction breadth must be positive", "ef-construction");
     auto impl = std::make_unique<Impl>(kb);
     impl->fingerprint = imageIndexFingerprint(kb);
-    impl->params = paramsJson(p);
     constexpr std::size_t kChunk = 256;  // rays inserted between progress steps
     std::size_t chunks = 0;
     for (const auto& rays : impl->axisRays) chunks += (rays.size() + kChunk - 1) / kChunk;
@@ -331,7 +330,7 @@ std::unique_ptr<ImageIndex> ImageIndex::build(const RetrievalKb& kb, const Image
     std::unique_ptr<ImageIndex> index(new ImageIndex(std::move(impl)));
     // Kept with the index so that a query process need not find them: 256 searches wide
     // enough to read most of a large KB's features, which would all become resident.
-    nlohmann::json params = nlohmann::json::parse(index->impl_->params), stored = nlohmann::json::object();
+    nlohmann::json params = paramsJson(p), stored = nlohmann::json::object();
     for (const bool withBands : {false, true}) {
         const DistanceReference r = imageDistanceReference(kb, withBands, kReferenceSamples, index.get());
         index->impl_->references[withBands] = r;
